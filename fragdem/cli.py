@@ -1,0 +1,124 @@
+"""Command-line interface: ``fragdem run | validate | schema | render``.
+
+Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer).
+Heavy modules (numba kernels, pyvista) are imported inside the command that needs them,
+so ``--help`` and ``validate`` stay fast.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="fragdem: 2-D deformable discrete elements for fragmenting geomaterials.",
+)
+console = Console()
+err_console = Console(stderr=True)
+
+
+def _fail(messages: list[str], header: str) -> None:
+    err_console.print(f"[bold red]{header}[/bold red]")
+    for message in messages:
+        err_console.print(f"  - {message}", markup=False, highlight=False)
+    raise typer.Exit(code=1)
+
+
+def _load_model(deck_path: Path, overrides: list[str]):
+    from fragdem.deck import DeckError, load_deck
+    from fragdem.model import ModelError, build_model
+
+    try:
+        deck = load_deck(deck_path, overrides)
+    except DeckError as error:
+        _fail(error.errors, f"Invalid deck {deck_path}:")
+    try:
+        model = build_model(deck, deck_path=deck_path)
+    except ModelError as error:
+        _fail(error.errors, f"Cannot build a model from {deck_path}:")
+    return deck, model
+
+
+SetOption = typer.Option(
+    None, "--set", help="Override a deck value: dotted.key=value (repeatable)."
+)
+
+
+@app.command()
+def validate(
+    deck: Path = typer.Argument(..., help="TOML deck to check."),
+    set_: Optional[List[str]] = SetOption,
+) -> None:
+    """Check a deck and print a summary of the model; nothing is run."""
+    from fragdem.model import describe
+
+    _, model = _load_model(deck, set_ or [])
+    console.print(describe(model), markup=False, highlight=False)
+    console.print("[green]Deck is valid.[/green]")
+
+
+@app.command()
+def schema(
+    out: Optional[Path] = typer.Option(None, "--out", help="Write the schema here instead of stdout."),
+) -> None:
+    """Print (or write) the JSON Schema of the deck."""
+    from fragdem.deck import deck_json_schema
+
+    text = json.dumps(deck_json_schema(), indent=2, sort_keys=True) + "\n"
+    if out is None:
+        typer.echo(text, nl=False)
+    else:
+        out.write_text(text, encoding="utf-8")
+        console.print(f"Schema written to {out}")
+
+
+@app.command()
+def run(
+    deck: Path = typer.Argument(..., help="TOML deck to run."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
+    set_: Optional[List[str]] = SetOption,
+    threads: Optional[int] = typer.Option(None, "--threads", min=1, help="Number of threads."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+) -> None:
+    """Run a deck and write a VTU/PVD series, history.csv and summary.json."""
+    deck_obj, model = _load_model(deck, set_ or [])
+    run_dir = out if out is not None else Path("runs") / deck.stem
+    from fragdem.run import RunError, execute
+
+    try:
+        summary = execute(deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
+    except RunError as error:
+        _fail(error.errors, "Run failed:")
+    console.print(
+        f"Finished {summary['steps']} steps in {summary['wall_time_s']:.1f} s "
+        f"({summary['element_steps_per_s'] / 1e6:.2f} M element-steps/s); results in {run_dir}"
+    )
+
+
+@app.command()
+def render(
+    run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
+    field: str = typer.Option("von_mises", "--field", help="Field to colour by."),
+    frame: str = typer.Option("last", "--frame", help="Frame index or 'last'."),
+    out: Optional[Path] = typer.Option(None, "--out", help="PNG file (default RUN/<field>_<frame>.png)."),
+) -> None:
+    """Render one frame to PNG off-screen (no display needed)."""
+    from fragdem.render import RenderError, render_frame
+
+    try:
+        path = render_frame(run_dir, field=field, frame=frame, out=out)
+    except RenderError as error:
+        _fail(error.errors, "Cannot render:")
+    console.print(f"Wrote {path}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()
