@@ -1,0 +1,1 @@
+"""Contact: penalty interaction of boundary nodes with the rigid indenter (and, later, between fragments)."""

@@ -1,0 +1,153 @@
+"""Corotational constant-strain triangle (CST) kernels, plane strain, unit thickness.
+
+For element e with reference shape-function gradients g_a = dN_a/dX (a = 0, 1, 2) and
+current node positions x_a:
+
+    F = sum_a x_a (x) g_a                         deformation gradient (2x2)
+    F = R U                                       closed-form 2-D polar decomposition:
+        p = F00 + F11, q = F10 - F01, cos = p/r, sin = q/r, r = sqrt(p^2 + q^2)
+    eps = U - I                                   Biot strain in the rotated frame
+    S = lam tr(eps) I + 2 mu eps,  S_zz = lam tr(eps)   (plane strain, eps_zz = 0)
+    P = R (S + S_d)                               first Piola stress
+    f_a = -A0 P g_a                               internal nodal force
+
+P = R S is the exact derivative of W = A0/2 eps:C:eps with respect to F for an isotropic
+linear C (S commutes with U), so the element is hyperelastic, objective and conserves energy.
+The stored stress is R S R^T (S rotated back to the global frame), which equals the Cauchy
+stress to first order in the strain; a rigid rotation leaves it at round-off.
+
+Stiffness-proportional Rayleigh damping adds S_d = beta C : D, D = sym(R^T Fdot),
+Fdot = sum_a v_a (x) g_a, the rate of deformation seen in the rotated frame.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, damping_energy):
+    """Internal (elastic + stiffness-damping) nodal forces of every element.
+
+    x, v: (n, 2) float64 current positions [m] and velocities [m/s] (v at t - dt/2)
+    triangles: (m, 3) int64 node ids, counter-clockwise in the reference configuration
+    grad_n: (m, 3, 2) float64 reference shape-function gradients [1/m]
+    area0: (m,) float64 reference areas [m^2]
+    lam, mu: Lame constants [Pa]; beta: stiffness-proportional damping [s]; dt [s]
+    stress: (m, 4) float64 out, (xx, yy, zz, xy) [Pa], tension positive
+    elem_force: (m, 3, 2) float64 out, force on each corner node [N per m thickness]
+    damping_energy: (m,) float64 in/out, accumulated stiffness-damping dissipation [J/m]
+    """
+    n_elements = triangles.shape[0]
+    for e in prange(n_elements):
+        f00 = 0.0
+        f01 = 0.0
+        f10 = 0.0
+        f11 = 0.0
+        d00 = 0.0
+        d01 = 0.0
+        d10 = 0.0
+        d11 = 0.0
+        for a in range(3):
+            node = triangles[e, a]
+            gx = grad_n[e, a, 0]
+            gy = grad_n[e, a, 1]
+            f00 += x[node, 0] * gx
+            f01 += x[node, 0] * gy
+            f10 += x[node, 1] * gx
+            f11 += x[node, 1] * gy
+            d00 += v[node, 0] * gx
+            d01 += v[node, 0] * gy
+            d10 += v[node, 1] * gx
+            d11 += v[node, 1] * gy
+        p = f00 + f11
+        q = f10 - f01
+        r = np.sqrt(p * p + q * q)
+        c = p / r
+        s = q / r
+        # U = R^T F (symmetric up to round-off; symmetrise the shear)
+        u00 = c * f00 + s * f10
+        u11 = -s * f01 + c * f11
+        u_shear = 0.5 * ((c * f01 + s * f11) + (-s * f00 + c * f10))
+        exx = u00 - 1.0
+        eyy = u11 - 1.0
+        exy = u_shear
+        trace = exx + eyy
+        sxx = lam * trace + 2.0 * mu * exx
+        syy = lam * trace + 2.0 * mu * eyy
+        sxy = 2.0 * mu * exy
+        # stress rotated back: R S R^T
+        cc = c * c
+        ss = s * s
+        cs = c * s
+        stress[e, 0] = cc * sxx - 2.0 * cs * sxy + ss * syy
+        stress[e, 1] = ss * sxx + 2.0 * cs * sxy + cc * syy
+        stress[e, 2] = lam * trace
+        stress[e, 3] = cs * (sxx - syy) + (cc - ss) * sxy
+        if beta > 0.0:
+            # D = sym(R^T Fdot)
+            dxx = c * d00 + s * d10
+            dyy = -s * d01 + c * d11
+            dxy = 0.5 * ((c * d01 + s * d11) + (-s * d00 + c * d10))
+            dtrace = dxx + dyy
+            bxx = beta * (lam * dtrace + 2.0 * mu * dxx)
+            byy = beta * (lam * dtrace + 2.0 * mu * dyy)
+            bxy = beta * 2.0 * mu * dxy
+            damping_energy[e] += dt * area0[e] * (bxx * dxx + byy * dyy + 2.0 * bxy * dxy)
+            sxx += bxx
+            syy += byy
+            sxy += bxy
+        # P = R S
+        p00 = c * sxx - s * sxy
+        p01 = c * sxy - s * syy
+        p10 = s * sxx + c * sxy
+        p11 = s * sxy + c * syy
+        a0 = area0[e]
+        for a in range(3):
+            gx = grad_n[e, a, 0]
+            gy = grad_n[e, a, 1]
+            elem_force[e, a, 0] = -a0 * (p00 * gx + p01 * gy)
+            elem_force[e, a, 1] = -a0 * (p10 * gx + p11 * gy)
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force, node_force):
+    """Sum element corner forces into nodes, one node per iteration (no write races).
+
+    node_elem_ptr: (n + 1,) int64 CSR offsets; node_elem_id, node_elem_corner: (k,) int64
+    element id and local corner (0..2) of each incidence, in ascending element order
+    elem_force: (m, 3, 2) float64 [N/m]; node_force: (n, 2) float64 out [N/m]
+    """
+    n_nodes = node_elem_ptr.shape[0] - 1
+    for i in prange(n_nodes):
+        fx = 0.0
+        fy = 0.0
+        for k in range(node_elem_ptr[i], node_elem_ptr[i + 1]):
+            e = node_elem_id[k]
+            a = node_elem_corner[k]
+            fx += elem_force[e, a, 0]
+            fy += elem_force[e, a, 1]
+        node_force[i, 0] = fx
+        node_force[i, 1] = fy
+
+
+@njit(**JIT_FLAGS)
+def strain_energy(stress, area0, youngs_modulus, poissons_ratio):
+    """Elastic strain energy sum_e A0 sigma:eps/2 [J/m], eps from the plane-strain compliance.
+
+    stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]. The sum is serial so it is reproducible.
+    """
+    total = 0.0
+    inv_e = 1.0 / youngs_modulus
+    nu = poissons_ratio
+    for e in range(stress.shape[0]):
+        sxx = stress[e, 0]
+        syy = stress[e, 1]
+        szz = stress[e, 2]
+        sxy = stress[e, 3]
+        exx = (sxx - nu * (syy + szz)) * inv_e
+        eyy = (syy - nu * (sxx + szz)) * inv_e
+        gxy = 2.0 * (1.0 + nu) * sxy * inv_e
+        total += 0.5 * area0[e] * (sxx * exx + syy * eyy + sxy * gxy)
+    return total

@@ -1,0 +1,54 @@
+"""Central-difference update of nodal velocities and positions (paper eqs 23-25).
+
+    a_n = (f_n - alpha m v_{n-1/2}) / m
+    v_{n+1/2} = v_{n-1/2} + a_n dt
+    x_{n+1} = x_n + v_{n+1/2} dt
+
+Mass-proportional Rayleigh damping uses the lagged velocity v_{n-1/2}, as eq 23 does.
+A constrained degree of freedom takes its prescribed velocity instead, and the force the
+constraint had to supply (its reaction) is recorded.
+"""
+
+from numba import njit, prange
+
+from fragdem.kernels.options import PARALLEL_JIT_FLAGS
+
+FREE = 0
+"""Degree of freedom moves under the forces."""
+FIXED = 1
+"""Degree of freedom held at zero velocity (bonded base, rollers, fixed sides)."""
+DRIVEN = 2
+"""Degree of freedom moved at the indenter velocity (bonded indenter)."""
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity, dof_kind,
+                 driven_velocity_x, driven_velocity_y, dt, reaction, damping_energy):
+    """Advance every node one step.
+
+    x, v: (n, 2) float64 positions [m], velocities [m/s] (in: x_n, v_{n-1/2}; out: x_{n+1},
+    v_{n+1/2}); node_force, contact_force: (n, 2) float64 [N/m]; mass: (n,) float64 [kg/m];
+    alpha: mass-proportional damping [1/s]; gravity: acceleration in -y [m/s^2];
+    dof_kind: (n, 2) int8 FREE / FIXED / DRIVEN; driven_velocity_x/y: velocity of DRIVEN dofs
+    during this step [m/s]; reaction: (n, 2) float64 out, force supplied by the constraint
+    [N/m] (0 on free dofs); damping_energy: (n,) float64 in/out, mass-damping dissipation [J/m].
+    """
+    n_nodes = x.shape[0]
+    for i in prange(n_nodes):
+        m = mass[i]
+        damping_energy[i] += dt * alpha * m * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        for d in range(2):
+            force = node_force[i, d] + contact_force[i, d] - alpha * m * v[i, d]
+            if d == 1:
+                force -= m * gravity
+            kind = dof_kind[i, d]
+            if kind == FREE:
+                v[i, d] += dt * force / m
+                reaction[i, d] = 0.0
+            else:
+                target = 0.0
+                if kind == DRIVEN:
+                    target = driven_velocity_x if d == 0 else driven_velocity_y
+                reaction[i, d] = m * (target - v[i, d]) / dt - force
+                v[i, d] = target
+            x[i, d] += dt * v[i, d]

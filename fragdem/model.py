@@ -1,0 +1,265 @@
+"""Deck -> arrays. This module is the single consumer of the Deck object.
+
+Everything the time loop needs is resolved here, before the loop: mesh, reference geometry,
+lumped masses, node-to-element incidence for the force gather, degree-of-freedom kinds from
+the boundary conditions, contact candidates, indenter geometry, and the time step with the
+limit that governs it. Only numpy is used, so ``fragdem validate`` needs no compilation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fragdem.kernels.nodes import DRIVEN, FIXED, FREE
+from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh
+from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits
+
+MAX_STEPS = 200_000_000
+"""Refuse decks whose step count is beyond any practical run (usually a mistyped unit)."""
+GROUP_TOLERANCE = 1e-9
+"""Relative tolerance (of the layer length) for selecting nodes under the indenter."""
+
+
+class ModelError(Exception):
+    """The deck is valid on its own but cannot be turned into a model."""
+
+    def __init__(self, errors: list[str]):
+        super().__init__("; ".join(errors))
+        self.errors = errors
+
+
+@dataclass(frozen=True)
+class Indenter:
+    """Rigid rectangular indenter moving down at constant speed (SI units)."""
+
+    centre_x: float
+    width: float
+    height: float
+    bottom_y: float          # initial y of the bottom face [m] (on the layer's top surface)
+    speed: float             # downward speed [m/s]
+    bonded: bool             # True: nodes under it are tied to it; False: penalty contact
+    stop_travel: float       # travel after which it holds still [m]; inf = never
+
+    def polygon(self, travel: float) -> np.ndarray:
+        """(4, 2) corners of the rectangle after ``travel`` metres of downward motion."""
+        x0, x1 = self.centre_x - 0.5 * self.width, self.centre_x + 0.5 * self.width
+        y0 = self.bottom_y - travel
+        return np.array([[x0, y0], [x1, y0], [x1, y0 + self.height], [x0, y0 + self.height]])
+
+
+@dataclass(frozen=True)
+class Model:
+    """Arrays and constants of one simulation. Shapes: n nodes, m elements, k contact nodes."""
+
+    title: str
+    seed: int
+    mesh: Mesh
+    mesh_description: str
+    reference_nodes: np.ndarray     # (n, 2) float64 [m]
+    triangles: np.ndarray           # (m, 3) int64
+    area: np.ndarray                # (m,) float64 reference areas [m^2]
+    grad_n: np.ndarray              # (m, 3, 2) float64 reference shape-function gradients [1/m]
+    mass: np.ndarray                # (n,) float64 lumped mass [kg per m thickness]
+    node_elem_ptr: np.ndarray       # (n+1,) int64 CSR offsets of node -> element incidence
+    node_elem_id: np.ndarray        # (3m,) int64 element ids
+    node_elem_corner: np.ndarray    # (3m,) int64 local corner index
+    dof_kind: np.ndarray            # (n, 2) int8 FREE / FIXED / DRIVEN
+    contact_nodes: np.ndarray       # (k,) int64 boundary nodes that may touch the indenter
+    tributary_length: np.ndarray    # (k,) float64 [m]
+    density: float
+    youngs_modulus: float
+    poissons_ratio: float
+    lam: float
+    mu: float
+    alpha: float                    # mass-proportional damping [1/s]
+    beta: float                     # stiffness-proportional damping [s]
+    gravity: float                  # [m/s^2], acting in -y
+    normal_stiffness: float         # [Pa/m]
+    shear_stiffness: float          # [Pa/m]
+    friction: float
+    adhesion: float                 # [Pa]
+    indenter: Indenter | None
+    dt: float
+    dt_limits: dict[str, float]
+    dt_governing: str
+    safety: float
+    n_steps: int
+    end_time: float
+    frame_steps: np.ndarray         # (frames+1,) int64 steps at which frames are written
+    history_interval: int
+    energy_tolerance: float
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.reference_nodes.shape[0])
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.triangles.shape[0])
+
+
+def shape_gradients(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Areas (m,) [m^2] and CST shape-function gradients (m, 3, 2) [1/m] of CCW triangles."""
+    p = nodes[triangles]                                   # (m, 3, 2)
+    x, y = p[..., 0], p[..., 1]
+    two_area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    grad = np.empty(p.shape)
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        grad[:, a, 0] = (y[:, b] - y[:, c]) / two_area
+        grad[:, a, 1] = (x[:, c] - x[:, b]) / two_area
+    return 0.5 * two_area, grad
+
+
+def node_element_incidence(triangles: np.ndarray, n_nodes: int):
+    """CSR incidence node -> (element, corner), elements ascending within each node."""
+    flat = triangles.ravel()
+    order = np.argsort(flat, kind="stable")
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(np.bincount(flat, minlength=n_nodes))
+    return ptr, (order // 3).astype(np.int64), (order % 3).astype(np.int64)
+
+
+def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
+    spec = deck.mesh
+    if spec.kind == "file":
+        return read_mesh(spec.file), f"file {spec.file}"
+    return (layer_mesh(deck.geometry.length, deck.geometry.thickness, spec.size, spec.kind),
+            f"{spec.kind}, size {spec.size:g} m")
+
+
+def _dof_kinds(mesh: Mesh, base: str, sides: str) -> np.ndarray:
+    kind = np.full((mesh.nodes.shape[0], 2), FREE, dtype=np.int8)
+    sides_nodes = np.concatenate([mesh.groups["left"], mesh.groups["right"]])
+    if sides == "roller":
+        kind[sides_nodes, 0] = FIXED
+    elif sides == "fixed":
+        kind[sides_nodes, :] = FIXED
+    if base == "bonded":
+        kind[mesh.groups["base"], :] = FIXED
+    elif base == "roller":
+        kind[mesh.groups["base"], 1] = FIXED
+    return kind
+
+
+def _tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    edges = boundary_edges(triangles)
+    lengths = np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1)
+    per_node = np.bincount(edges.ravel(), weights=np.repeat(0.5 * lengths, 2), minlength=nodes.shape[0])
+    boundary_nodes = np.unique(edges)
+    return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
+
+
+def build_model(deck, deck_path: Path | None = None) -> Model:
+    """Turn a validated Deck into a Model; raise ModelError for inconsistent combinations."""
+    try:
+        mesh, mesh_description = _build_mesh(deck, deck_path)
+    except MeshError as error:
+        raise ModelError([f"mesh: {message}" for message in error.errors]) from None
+    nodes, triangles = mesh.nodes, mesh.triangles
+    area, grad_n = shape_gradients(nodes, triangles)
+    mat = deck.material
+    density, e_mod, nu = mat.density, mat.youngs_modulus, mat.poissons_ratio
+    lam = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+    mu = e_mod / (2.0 * (1.0 + nu))
+    mass = np.bincount(triangles.ravel(), weights=np.repeat(density * area / 3.0, 3), minlength=nodes.shape[0])
+    ptr, elem_id, corner = node_element_incidence(triangles, nodes.shape[0])
+    dof_kind = _dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
+    xmin, ymin = nodes.min(axis=0)
+    xmax, ymax = nodes.max(axis=0)
+    errors: list[str] = []
+
+    indenter = None
+    contact_nodes = np.zeros(0, dtype=np.int64)
+    tributary = np.zeros(0)
+    contact_omega_sq = 0.0
+    spec = deck.indenter
+    if spec is not None:
+        centre = spec.position if spec.position is not None else 0.5 * (xmin + xmax)
+        if centre - 0.5 * spec.width < xmin or centre + 0.5 * spec.width > xmax:
+            errors.append(f"indenter: width {spec.width:g} m centred at x = {centre:g} m does not fit on "
+                          f"the layer top [{xmin:g}, {xmax:g}] m; reduce indenter.width or move indenter.position")
+        stop = spec.stop_displacement if spec.stop_displacement is not None else math.inf
+        indenter = Indenter(centre, spec.width, spec.height, float(ymax), spec.velocity,
+                            spec.contact == "bonded", stop)
+        if indenter.bonded:
+            top = mesh.groups["top"]
+            under = top[np.abs(nodes[top, 0] - centre) <= 0.5 * spec.width + GROUP_TOLERANCE * (xmax - xmin)]
+            if under.size == 0:
+                errors.append("indenter: no mesh node lies under the bonded indenter; refine mesh.size")
+            dof_kind[under, :] = DRIVEN
+        else:
+            contact_nodes, tributary = _tributary_lengths(nodes, triangles)
+            contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
+
+    quality = mesh_quality(mesh)
+    c_p = p_wave_speed(e_mod, nu, density)
+    limits = time_step_limits(
+        min_altitude=quality.min_altitude, eta=deck.solver.eta, c_p=c_p,
+        omega_elements=max_element_frequency(grad_n, area, lam, mu, density),
+        alpha=deck.damping.mass_proportional, beta=deck.damping.stiffness_proportional,
+        contact_omega_sq=contact_omega_sq)
+    governing = min(limits, key=limits.get)
+    stable = limits[governing]
+    requested = deck.solver.time_step
+    if requested == "auto":
+        dt = deck.solver.safety * stable
+    else:
+        dt = float(requested)
+        governing = "deck"
+        if dt > stable:
+            errors.append(f"solver.time_step = {dt:g} s: above the stable limit {stable:g} s "
+                          f"({min(limits, key=limits.get)}); use \"auto\" or a step below the limit")
+    end_time = deck.solver.end_time
+    n_steps = max(1, math.ceil(end_time / dt * (1.0 - 1e-12)))
+    if n_steps > MAX_STEPS:
+        errors.append(f"solver: time step {dt:g} s (limit '{governing}') needs {n_steps:.3g} steps to reach "
+                      f"end_time = {end_time:g} s (more than {MAX_STEPS:.0e}); check the units of the "
+                      f"stiffnesses, the density and mesh.size")
+    if errors:
+        raise ModelError(errors)
+    dt = end_time / n_steps
+    frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
+    history_interval = max(1, n_steps // deck.output.history_points)
+
+    from fragdem.deck import unused_keys
+
+    return Model(
+        title=deck.meta.title, seed=deck.meta.seed, mesh=mesh, mesh_description=mesh_description,
+        reference_nodes=nodes, triangles=triangles, area=area, grad_n=grad_n, mass=mass,
+        node_elem_ptr=ptr, node_elem_id=elem_id, node_elem_corner=corner, dof_kind=dof_kind,
+        contact_nodes=contact_nodes, tributary_length=tributary,
+        density=density, youngs_modulus=e_mod, poissons_ratio=nu, lam=lam, mu=mu,
+        alpha=deck.damping.mass_proportional, beta=deck.damping.stiffness_proportional,
+        gravity=deck.solver.gravity, normal_stiffness=deck.interface.normal_stiffness,
+        shear_stiffness=deck.interface.shear_stiffness, friction=deck.interface.friction,
+        adhesion=deck.interface.adhesion, indenter=indenter, dt=dt, dt_limits=limits,
+        dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
+        frame_steps=frame_steps, history_interval=history_interval,
+        energy_tolerance=deck.solver.energy_tolerance, notes=list(unused_keys(deck)))
+
+
+def describe(model: Model) -> str:
+    """Short human-readable summary printed by ``fragdem validate``."""
+    quality = mesh_quality(model.mesh)
+    limits = ", ".join(f"{name} {value:.3e} s" for name, value in model.dt_limits.items())
+    lines = [
+        f"Title:      {model.title or '(untitled)'}  (seed {model.seed})",
+        f"Mesh:       {model.mesh_description}: {model.n_nodes} nodes, {model.n_elements} elements, "
+        f"min angle {quality.min_angle_deg:.1f} deg, min altitude {quality.min_altitude:.4g} m",
+        f"Time step:  {model.dt:.4e} s, governed by {model.dt_governing} (safety {model.safety:g}); "
+        f"limits: {limits}",
+        f"Steps:      {model.n_steps} to t = {model.end_time:g} s; {len(model.frame_steps)} frames "
+        f"(including t = 0); history every {model.history_interval} steps",
+    ]
+    if model.indenter is not None:
+        ind = model.indenter
+        lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "
+                     f"{'bonded' if ind.bonded else 'penalty contact'}")
+    lines += [f"Note:       {note}" for note in model.notes]
+    return "\n".join(lines)

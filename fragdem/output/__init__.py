@@ -1,0 +1,1 @@
+"""Writers of the run directory. Writers format and store; they never compute physics."""

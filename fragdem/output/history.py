@@ -1,0 +1,39 @@
+"""history.csv: one row per sampled step, flushed as it goes."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+HISTORY_COLUMNS = (
+    ("step", "", "step number"),
+    ("time", "s", "simulated time"),
+    ("indenter_displacement", "m", "downward travel of the indenter"),
+    ("indenter_force", "N/m", "downward force of the indenter on the layer, per metre thickness"),
+    ("indenter_force_x", "N/m", "horizontal force of the indenter on the layer"),
+    ("kinetic_energy", "J/m", ""),
+    ("strain_energy", "J/m", ""),
+    ("contact_energy", "J/m", "energy stored in the penalty contact springs"),
+    ("damping_energy", "J/m", "dissipated by Rayleigh damping"),
+    ("friction_energy", "J/m", "dissipated by Coulomb friction"),
+    ("external_work", "J/m", "work of the indenter and of gravity"),
+    ("energy_error", "J/m", "external_work minus all the energies"),
+    ("relative_energy_error", "", "|energy_error| / max(|external_work|, sum of energies)"),
+)
+
+
+class HistoryWriter:
+    """Append rows of named values in the order of HISTORY_COLUMNS."""
+
+    def __init__(self, path: Path):
+        self._file = open(path, "w", newline="", encoding="utf-8")
+        self._writer = csv.writer(self._file)
+        self._writer.writerow([name for name, _, _ in HISTORY_COLUMNS])
+
+    def write(self, row: dict[str, float]) -> None:
+        self._writer.writerow([repr(row[name]) if isinstance(row[name], float) else row[name]
+                               for name, _, _ in HISTORY_COLUMNS])
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()

@@ -1,0 +1,59 @@
+"""VTU frames (meshio) and PVD collections for ParaView.
+
+Frames are written to a temporary name and renamed, so a killed run never leaves a truncated
+frame, and the PVD index is rewritten (also atomically) after each frame so it lists only
+complete files.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+
+def _atomic_replace(tmp: Path, final: Path) -> None:
+    os.replace(tmp, final)
+
+
+def write_vtu(path: Path, points: np.ndarray, cells: list[tuple[str, np.ndarray]],
+              point_data: dict[str, np.ndarray] | None = None,
+              cell_data: dict[str, np.ndarray] | None = None,
+              field_data: dict[str, np.ndarray] | None = None) -> None:
+    """Write one unstructured-grid file. points (n, 2) or (n, 3) [m]; cells meshio-style;
+    cell_data arrays refer to the single cell block."""
+    import meshio
+
+    points3 = np.zeros((points.shape[0], 3))
+    points3[:, : points.shape[1]] = points
+    mesh = meshio.Mesh(
+        points3, cells,
+        point_data=point_data or {},
+        cell_data={name: [np.ascontiguousarray(values)] for name, values in (cell_data or {}).items()},
+        field_data=field_data or {},
+    )
+    tmp = path.with_name(path.name + ".tmp")
+    meshio.write(tmp, mesh, file_format="vtu", binary=True, compression="zlib")
+    _atomic_replace(tmp, path)
+
+
+class PvdSeries:
+    """A growing ParaView collection: ``add(time, relative_file)`` rewrites ``series.pvd``."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.entries: list[tuple[float, str]] = []
+
+    def add(self, time: float, relative_file: str) -> None:
+        self.entries.append((time, relative_file))
+        lines = ['<?xml version="1.0"?>',
+                 '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+                 "  <Collection>"]
+        lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>'
+                  for t, f in self.entries]
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text("\n".join(lines), encoding="utf-8")
+        _atomic_replace(tmp, self.path)

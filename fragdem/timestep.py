@@ -1,0 +1,64 @@
+"""Stable explicit time step (paper eqs 26 and 27, plus the contact-stiffness limit).
+
+Numpy only: ``fragdem validate`` reports the step without compiling any kernel.
+
+- ``eq27``: dt <= eta L sqrt(rho (1+nu)(1-2nu) / (E (1-nu))) = eta L / c_p, with L the
+  smallest element altitude.
+- ``eq26``: dt <= 2 (sqrt(1 + D^2) - D) / omega_max, D = alpha/(2 omega) + beta omega/2 the
+  fraction of critical damping at omega_max. omega_max is bounded from above by the largest
+  element eigenfrequency of M_e^-1 K_e with the element's lumped mass (element eigenvalue
+  inequality), so the bound is rigorous for the assembled mesh.
+- ``contact``: the same formula with omega^2 = omega_max^2 + max_i k_n l_i / m_i, i over
+  boundary nodes with tributary length l_i and mass m_i: a node pressed by a penalty spring
+  sees both stiffnesses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def p_wave_speed(youngs_modulus: float, poissons_ratio: float, density: float) -> float:
+    """Plane-strain P-wave speed c_p = sqrt(E (1-nu) / (rho (1+nu) (1-2nu))) [m/s]."""
+    nu = poissons_ratio
+    return float(np.sqrt(youngs_modulus * (1.0 - nu) / (density * (1.0 + nu) * (1.0 - 2.0 * nu))))
+
+
+def max_element_frequency(grad_n: np.ndarray, area: np.ndarray, lam: float, mu: float,
+                          density: float) -> float:
+    """Largest eigenfrequency omega [rad/s] over elements of (rho A/3)^-1 K_e.
+
+    grad_n: (m, 3, 2) float64 shape-function gradients [1/m]; area: (m,) [m^2].
+    """
+    m = grad_n.shape[0]
+    b = np.zeros((m, 3, 6))
+    b[:, 0, 0::2] = grad_n[:, :, 0]
+    b[:, 1, 1::2] = grad_n[:, :, 1]
+    b[:, 2, 0::2] = grad_n[:, :, 1]
+    b[:, 2, 1::2] = grad_n[:, :, 0]
+    d = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+    # K_e / m_node = B^T D B * A / (rho A / 3) = 3 B^T D B / rho
+    k_over_m = 3.0 / density * np.einsum("eki,kl,elj->eij", b, d, b)
+    # eigvalsh on chunks keeps memory modest on large meshes
+    omega_sq = 0.0
+    for start in range(0, m, 65536):
+        omega_sq = max(omega_sq, float(np.linalg.eigvalsh(k_over_m[start:start + 65536])[:, -1].max()))
+    return float(np.sqrt(omega_sq))
+
+
+def damped_limit(omega: float, alpha: float, beta: float) -> float:
+    """Eq 26: 2 (sqrt(1 + D^2) - D) / omega with D = alpha/(2 omega) + beta omega / 2."""
+    damping_fraction = alpha / (2.0 * omega) + beta * omega / 2.0
+    return float(2.0 * (np.sqrt(1.0 + damping_fraction ** 2) - damping_fraction) / omega)
+
+
+def time_step_limits(*, min_altitude: float, eta: float, c_p: float, omega_elements: float,
+                     alpha: float, beta: float, contact_omega_sq: float) -> dict[str, float]:
+    """All stability limits [s], keyed by name ('eq27', 'eq26' and, with contact, 'contact')."""
+    limits = {
+        "eq27": eta * min_altitude / c_p,
+        "eq26": damped_limit(omega_elements, alpha, beta),
+    }
+    if contact_omega_sq > 0.0:
+        limits["contact"] = damped_limit(float(np.sqrt(omega_elements ** 2 + contact_omega_sq)), alpha, beta)
+    return limits
