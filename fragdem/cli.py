@@ -60,7 +60,7 @@ def validate(
     from fragdem.model import describe
 
     _, model = _load_model(deck, set_ or [])
-    console.print(describe(model), markup=False, highlight=False)
+    console.print(describe(model), markup=False, highlight=False, soft_wrap=True)
     console.print("[green]Deck is valid.[/green]")
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fragdem.kernels.nodes import DRIVEN, FIXED, FREE
+from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
 from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits
 

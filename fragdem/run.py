@@ -180,7 +180,7 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
     finally:
         history.close()
     loop_time = time.perf_counter() - loop_start
-    steps_done = solver.state.step
+    steps_done = 0 if last is None else last.step
     summary = {
         "fragdem_version": __version__, "title": model.title, "seed": model.seed,
         "status": status, "message": message, "deck": "deck.resolved.toml",

@@ -17,14 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from fragdem.kernels.elements import strain_energy
-from fragdem.kernels.nodes import DRIVEN
+from fragdem.kernels.enumerations import DRIVEN
 from fragdem.kernels.step import (IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT, IND_SPEED, IND_STOP,
                                   IND_XMAX, IND_XMIN, N_INDENTER, advance)
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
                            INDENTER_SPEED, POWER_PLUS, TRAVEL, State)
 
-ENERGY_FLOOR = 1e-30
-"""Energies below this [J/m] are treated as zero when forming relative errors."""
+ROUNDOFF_STRAIN = 1e-8
+"""Energy scales below that of this uniform strain over the body are round-off: the relative
+energy error is not formed below them (reference coordinates alone carry ~1e-16 strains)."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,7 @@ class Solver:
         self.model = model
         self.state = State.initial(model)
         # kinetic energy given at t = 0 (nodes tied to a moving indenter start with its speed)
+        self.energy_floor = 0.5 * model.youngs_modulus * ROUNDOFF_STRAIN ** 2 * float(np.sum(model.area))
         self.initial_energy = 0.5 * float(np.sum(model.mass[:, None] * self.state.v ** 2))
         self.indenter = np.zeros(N_INDENTER)
         self.driven_nodes = np.flatnonzero((model.dof_kind == DRIVEN).any(axis=1)).astype(np.int64)
@@ -114,7 +116,7 @@ class Solver:
         held = kinetic + strain + contact + damping + friction
         error = external - held
         scale = max(abs(external), held)
-        relative = abs(error) / scale if scale > ENERGY_FLOOR else 0.0
+        relative = abs(error) / scale if scale > self.energy_floor else 0.0
         finite = bool(np.isfinite(x_n).all() and np.isfinite(velocity).all() and np.isfinite(s.stress).all()
                       and np.isfinite(error))
         return Snapshot(

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fragdem.kernels.nodes import DRIVEN
+from fragdem.kernels.enumerations import DRIVEN
 
 # Slots of State.scalars (named so kernels and writers agree; PyMPDATA-style enumeration)
 TIME = 0                # simulated time t_n [s]

@@ -11,14 +11,8 @@ constraint had to supply (its reaction) is recorded.
 
 from numba import njit, prange
 
+from fragdem.kernels.enumerations import DRIVEN, FREE
 from fragdem.kernels.options import PARALLEL_JIT_FLAGS
-
-FREE = 0
-"""Degree of freedom moves under the forces."""
-FIXED = 1
-"""Degree of freedom held at zero velocity (bonded base, rollers, fixed sides)."""
-DRIVEN = 2
-"""Degree of freedom moved at the indenter velocity (bonded indenter)."""
 
 
 @njit(**PARALLEL_JIT_FLAGS)

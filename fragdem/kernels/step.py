@@ -11,7 +11,8 @@ from numba import njit
 
 from fragdem.contact.indenter import indenter_contact
 from fragdem.kernels.elements import element_forces, gather_node_forces
-from fragdem.kernels.nodes import DRIVEN, update_nodes
+from fragdem.kernels.enumerations import DRIVEN
+from fragdem.kernels.nodes import update_nodes
 from fragdem.kernels.options import JIT_FLAGS
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
                            INDENTER_SPEED, POWER_PLUS, TIME, TRAVEL)

@@ -1,0 +1,45 @@
+"""Meshes of the intact body: the ``Mesh`` type, layer generators, file import, quality.
+
+Public API (docs/contracts.md, "Mesh")::
+
+    Mesh(nodes, triangles, groups)        # immutable, validated; raises MeshError
+    layer_mesh(length, thickness, size, pattern, min_angle_deg=30.0) -> Mesh
+    read_mesh(path) -> Mesh
+    mesh_quality(mesh) -> MeshQuality
+
+plus array helpers shared with the model build and the fracture code: ``element_areas``,
+``element_altitudes``, ``element_angles``, ``element_edge_lengths``, ``boundary_edges``,
+``unique_edges``.
+"""
+
+from .core import Mesh
+from .errors import MeshError
+from .generators import PATTERNS, layer_mesh
+from .geometry import (
+    boundary_edges,
+    element_altitudes,
+    element_angles,
+    element_areas,
+    element_edge_lengths,
+    unique_edges,
+)
+from .groups import STANDARD_GROUPS
+from .quality import MeshQuality, mesh_quality
+from .reader import read_mesh
+
+__all__ = [
+    "PATTERNS",
+    "STANDARD_GROUPS",
+    "Mesh",
+    "MeshError",
+    "MeshQuality",
+    "boundary_edges",
+    "element_altitudes",
+    "element_angles",
+    "element_areas",
+    "element_edge_lengths",
+    "layer_mesh",
+    "mesh_quality",
+    "read_mesh",
+    "unique_edges",
+]

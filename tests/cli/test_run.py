@@ -1,0 +1,87 @@
+"""End-to-end ``fragdem run`` on a small deck: outputs, refusals, failure reporting, threads."""
+
+import json
+import re
+
+import meshio
+import numpy as np
+from typer.testing import CliRunner
+
+from fragdem.cli import app
+
+runner = CliRunner()
+
+
+def _plain(text):
+    return re.sub(r"\s+", " ", text)
+
+
+def test_run_writes_the_run_directory(small_deck, tmp_path):
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    for name in ["series.pvd", "history.csv", "summary.json", "deck.resolved.toml", "indenter.pvd"]:
+        assert (out / name).is_file(), name
+    frames = sorted((out / "frames").glob("frame_*.vtu"))
+    assert len(frames) == 5
+    frame = meshio.read(frames[-1])
+    assert set(frame.point_data) >= {"displacement", "velocity"}
+    assert set(frame.cell_data) >= {"stress", "stress_xx", "stress_yy", "stress_zz", "stress_xy",
+                                    "s_max", "s_min", "von_mises"}
+    assert frame.cell_data["stress"][0].shape[1] == 9
+    assert np.all(frame.cell_data["s_max"][0] >= frame.cell_data["s_min"][0])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "finished" and summary["steps"] > 0
+    assert summary["dt_governing"] in summary["dt_limits"]
+    header = (out / "history.csv").read_text().splitlines()[0].split(",")
+    assert {"time", "indenter_displacement", "indenter_force", "kinetic_energy", "strain_energy",
+            "damping_energy", "external_work", "energy_error"} <= set(header)
+    # the resolved deck is itself a valid deck that gives the same model
+    again = runner.invoke(app, ["validate", str(out / "deck.resolved.toml")])
+    assert again.exit_code == 0, again.output
+    # an existing run directory is not overwritten silently
+    refused = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
+    assert refused.exit_code == 1
+    assert "--overwrite" in _plain(refused.output)
+    replaced = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet", "--overwrite"])
+    assert replaced.exit_code == 0, replaced.output
+
+
+def test_failed_energy_check_stops_the_run_and_says_why(small_deck, tmp_path):
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
+                                 "--set", "solver.energy_tolerance=1e-12"])
+    assert result.exit_code == 1
+    text = _plain(result.output)
+    assert "energy balance" in text and "at step" in text and "t =" in text
+    assert "Traceback" not in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "energy balance" in summary["message"]
+
+
+def test_non_finite_state_is_reported():
+    from types import SimpleNamespace
+
+    from fragdem.run import _check
+
+    reason = _check(SimpleNamespace(energy_tolerance=0.05),
+                    SimpleNamespace(finite=False, relative_energy_error=float("nan")))
+    assert "non-finite" in reason
+
+
+def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path):
+    """Parallel loops gather, never race: 1 and 2 threads give identical bytes."""
+    outputs = []
+    for threads in (1, 2):
+        out = tmp_path / f"t{threads}"
+        result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
+                                     "--threads", str(threads), "--set", "mesh.size=0.25"])
+        assert result.exit_code == 0, result.output
+        outputs.append(out)
+    a, b = outputs
+    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
+    for fa in sorted((a / "frames").glob("*.vtu")):
+        ma, mb = meshio.read(fa), meshio.read(b / "frames" / fa.name)
+        assert np.array_equal(ma.points, mb.points)
+        for name in ma.cell_data:
+            assert np.array_equal(ma.cell_data[name][0], mb.cell_data[name][0]), name
