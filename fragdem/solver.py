@@ -6,6 +6,10 @@ v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
     W_ext = W_indenter + W_gravity + E_kinetic(t = 0)
     error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction)
 
+with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
+central differences conserve the energy of a linear system exactly (it differs from
+|v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near the limit).
+
 Taking it needs step s itself (v_{s+1/2} comes out of it), so the solver copies x and v just
 before that step. Numba is imported here, never by ``validate``.
 """
@@ -105,7 +109,9 @@ class Solver:
         m, s = self.model, self.state
         velocity = 0.5 * (v_before + s.v)
         sc = s.scalars
-        kinetic = 0.5 * float(np.sum(m.mass * np.einsum("ij,ij->i", velocity, velocity)))
+        # leapfrog kinetic energy v_{n-1/2} . M v_{n+1/2} / 2: with it the discrete energy of a
+        # linear undamped system is conserved exactly, not just to O((omega dt)^2)
+        kinetic = 0.5 * float(np.sum(m.mass * np.einsum("ij,ij->i", v_before, s.v)))
         strain = float(strain_energy(s.stress, m.area, m.youngs_modulus, m.poissons_ratio))
         damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping))
         friction = float(sc[FRICTION_ENERGY])

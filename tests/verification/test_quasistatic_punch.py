@@ -17,8 +17,8 @@ from tests.verification.static_fe import solve_prescribed, stiffness_matrix
 TRAVEL = 1e-4  # m, small against the 2 m layer: linear response
 
 
-def punch_overrides(size):
-    return [f"mesh.size={size}", "indenter.contact='bonded'", f"indenter.stop_displacement={TRAVEL}",
+def punch_overrides(size, width=2.4):
+    return [f"mesh.size={size}", f"indenter.width={width}", "indenter.contact='bonded'", f"indenter.stop_displacement={TRAVEL}",
             "damping.mass_proportional=1500.0", "solver.end_time=0.05"]
 
 
@@ -56,11 +56,12 @@ def test_punch_force_converges_with_mesh_refinement(tmp_path):
     """Mesh convergence of the quasi-static punch force with a fitted rate.
 
     Successive differences |F(h) - F(h/2)| fall as h^p; the fit over h = 1, 0.5, 0.25, 0.125 m
-    (crossed meshes) gives p. The rigid bonded punch has stress singularities at its corners,
-    so the force converges more slowly than the O(h^2) of a smooth energy norm; the measured
-    rate is about 1 (the test accepts 0.6 to 2.2) and each refinement must shrink the change."""
+    (crossed meshes). The punch is 2 m wide so that its edges fall on nodes of every mesh and
+    only the discretisation changes. The rigid bonded punch has stress singularities at its
+    corners, so the force converges more slowly than the O(h^2) of a smooth energy norm; the
+    test accepts rates 0.6 to 2.2 and requires each refinement to shrink the change."""
     sizes = [1.0, 0.5, 0.25, 0.125]
-    forces = [dynamic_force(load_model(SMALL_DECK, tmp_path, punch_overrides(h))[1]) for h in sizes]
+    forces = [dynamic_force(load_model(SMALL_DECK, tmp_path, punch_overrides(h, width=2.0))[1]) for h in sizes]
     differences = np.abs(np.diff(forces))
     assert np.all(differences[1:] < differences[:-1])
     rate = np.polyfit(np.log(sizes[:-1]), np.log(differences), 1)[0]
