@@ -27,18 +27,19 @@ err_console = Console(stderr=True)
 def _fail(messages: list[str], header: str) -> None:
     err_console.print(f"[bold red]{header}[/bold red]")
     for message in messages:
-        err_console.print(f"  - {message}", markup=False, highlight=False)
+        err_console.print(f"  - {message}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code=1)
 
 
 def _load_model(deck_path: Path, overrides: list[str]):
     from fragdem.deck import DeckError, load_deck
-    from fragdem.model import ModelError, build_model
 
     try:
         deck = load_deck(deck_path, overrides)
     except DeckError as error:
         _fail(error.errors, f"Invalid deck {deck_path}:")
+    from fragdem.model import ModelError, build_model
+
     try:
         model = build_model(deck, deck_path=deck_path)
     except ModelError as error:

@@ -79,7 +79,7 @@ def format_validation_errors(error: ValidationError, data: dict, root: type[Base
 
 
 def _line(keys: list, raw: Any, reason: str) -> str:
-    path = ".".join(str(key) for key in keys) or "deck"
+    path = "".join(f"[{key}]" if isinstance(key, int) else f".{key}" for key in keys).lstrip(".") or "deck"
     return f"{path}: {reason}" if raw is _ABSENT else f"{path} = {show_value(raw)}: {reason}"
 
 
@@ -88,7 +88,8 @@ def _describe(item: dict, keys: list, field: Optional[FieldInfo], parent, raw: A
     kind, ctx = item["type"], item.get("ctx", {})
     if kind == "missing":
         is_table = field is not None and _models_in(field.annotation)
-        return keys, raw, "required section is missing" if is_table and len(keys) == 1 else "required key is missing"
+        what = "section" if is_table and len(keys) == 1 else "key"
+        return keys, raw, f"required {what} is missing"
     if kind == "extra_forbidden":
         shown = _ABSENT if isinstance(raw, dict) else raw  # a whole unknown table would be noise
         return keys, shown, _unknown_key_reason(str(keys[-1]), parent, is_section=len(keys) == 1)
@@ -124,7 +125,10 @@ def _bound_reason(kind: str, ctx: dict, quantity: Optional[QuantityInfo], raw: A
     reason = f"must be {words} {math.degrees(limit):.6g} deg ({limit:.6g} rad)"
     if isinstance(raw, (int, float)) and not isinstance(raw, bool):
         # The common mistake: degrees written as a bare number, which is read in radians.
-        reason += f'; a bare number is in radians ({raw} rad = {math.degrees(raw):.6g} deg): write "{raw} deg" for degrees'
+        reason += (
+            f"; a bare number is in radians ({raw} rad = {math.degrees(raw):.6g} deg): "
+            f'write "{raw} deg" for degrees'
+        )
     return reason
 
 
@@ -187,7 +191,8 @@ def _models_in(annotation: Any) -> list[type[BaseModel]]:
 
 def _tagged_models(annotation: Any) -> dict[str, type[BaseModel]]:
     """{law tag: model} for a discriminated union of size laws."""
-    return {_literal_choices(model.model_fields["law"].annotation)[0]: model for model in _models_in(annotation)}
+    models = _models_in(annotation)
+    return {_literal_choices(model.model_fields["law"].annotation)[0]: model for model in models}
 
 
 def _literal_choices(annotation: Any) -> list:

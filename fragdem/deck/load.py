@@ -57,7 +57,7 @@ def read_deck_text(path: Path) -> str:
             "save the deck as UTF-8"
         ]) from None
     if not text.strip():
-        raise DeckError([f"{path} is empty; a deck needs at least [geometry], [mesh], [material] and [solver]"])
+        raise DeckError([f"{path} is empty; a deck needs [geometry], [mesh], [material] and [solver]"])
     return text
 
 
@@ -66,17 +66,20 @@ def parse_toml(text: str) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        message = str(error)
-        lines = text.splitlines()
-        match = _TOML_POSITION.search(message)
-        if match is None:  # "(at end of document)"
-            reason = message.replace(" (at end of document)", "")
-            raise DeckError([f"TOML syntax error at the end of the file (line {len(lines)}): {reason}"]) from None
-        line, column = int(match.group(1)), int(match.group(2))
-        source = lines[line - 1].strip() if line <= len(lines) else ""
-        raise DeckError([
-            f"TOML syntax error at line {line}, column {column}: {message[: match.start()]}; the line reads: {source}"
-        ]) from None
+        raise DeckError([_syntax_error_message(str(error), text.splitlines())]) from None
+
+
+def _syntax_error_message(message: str, lines: list[str]) -> str:
+    match = _TOML_POSITION.search(message)
+    if match is None:  # tomllib says "(at end of document)"
+        reason = message.replace(" (at end of document)", "")
+        return f"TOML syntax error at the end of the file (line {len(lines)}): {reason}"
+    line, column = int(match.group(1)), int(match.group(2))
+    source = lines[line - 1].strip() if line <= len(lines) else ""
+    return (
+        f"TOML syntax error at line {line}, column {column}: {message[: match.start()]}; "
+        f"the line reads: {source}"
+    )
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> list[str]:
@@ -86,14 +89,16 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> list[str]
         dotted, equals, text = override.partition("=")
         keys = [key.strip() for key in dotted.split(".")]
         if not equals or not all(keys):
-            errors.append(f'--set "{override}": expected dotted.key=value, e.g. --set solver.end_time="0.1 s"')
+            errors.append(f'--set "{override}": expected dotted.key=value, e.g. --set solver.end_time=0.1')
             continue
         table = data
         for depth, key in enumerate(keys[:-1]):
             table = table.setdefault(key, {})
             if not isinstance(table, dict):
                 where = ".".join(keys[: depth + 1])
-                errors.append(f'--set "{override}": {where} is a value, not a table, so it has no key {keys[depth + 1]}')
+                errors.append(
+                    f'--set "{override}": {where} is a value, not a table, so it has no key {keys[depth + 1]}'
+                )
                 break
         else:
             table[keys[-1]] = override_value(text.strip())

@@ -73,13 +73,16 @@ class TableStrength(BaseModel):
     @classmethod
     def _points_to_si(cls, points: Any, info: ValidationInfo) -> Any:
         """Convert each [x, sigma] pair to SI floats (the unit of x depends on ``variable``)."""
+        if not isinstance(points, list):
+            return points  # reported as "must be an array"
         x_unit = {"area": "m^2", "size": "m"}.get(info.data.get("variable"))
-        if x_unit is None or not isinstance(points, list):
-            return points  # the variable's own error, or a list_type error, is reported instead
         converted = []
         for index, point in enumerate(points):
             if not isinstance(point, (list, tuple)) or len(point) != 2:
                 raise value_error(f"point {index + 1} must be a pair [x, sigma]")
+            if x_unit is None:  # `variable` is invalid and reported; its unit is unknown
+                converted.append(tuple(point))
+                continue
             try:
                 converted.append((parse_quantity(point[0], x_unit), parse_quantity(point[1], "Pa")))
             except PydanticCustomError as error:

@@ -81,19 +81,18 @@ def _magnitude_of_text(text: str, unit: str) -> float:
     if "," in stripped:
         # pint would read "3,5 MPa" as 35 MPa.
         raise value_error("use a decimal point, not a comma")
-    registry = unit_registry()
+    import pint
+
     try:
-        quantity = registry.Quantity(stripped)
+        quantity = unit_registry().Quantity(stripped)
     except Exception as error:  # pint raises many kinds of error for malformed text
         detail = f" ({error})" if str(error) else ""
         raise value_error(
             f'cannot read "{text}" as {name}{detail}; write a number and a unit, e.g. "{example}"'
         ) from None
-    if not isinstance(quantity, registry.Quantity):
-        quantity = registry.Quantity(quantity)  # "2*3" parses to a plain number
     try:
         return float(quantity.to(unit).magnitude)
-    except Exception:
+    except (pint.DimensionalityError, pint.OffsetUnitCalculusError):
         given = f"{quantity.units:~}" or "dimensionless"
         raise value_error(
             f'"{text}" is in {given} ({quantity.dimensionality}), but {name} in {unit} is expected, '

@@ -1,0 +1,282 @@
+"""One pydantic model per TOML section of a deck.
+
+Every quantity is a float in SI units once validated (angles in radians). Field
+descriptions are the user documentation: they become the JSON Schema that TOML editors
+show. Equation numbers refer to Selvadurai & Sepehr (1999).
+"""
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, Optional, Union
+
+from pydantic import BaseModel, BeforeValidator, Field, ValidationInfo, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+import fragdem
+from fragdem.deck.base import SECTION_CONFIG, raise_problems, value_error
+from fragdem.deck.size_laws import SizeLaw
+from fragdem.deck.units import Quantity, QuantityInfo, parse_quantity
+
+BUILT_SCHEMES = ("elastic",)
+
+
+def _not_supported(what: str, value: str, built: tuple[str, ...]) -> PydanticCustomError:
+    choices = ", ".join(f'"{name}"' for name in built)
+    return value_error(f'{what} "{value}" is not supported yet (built so far: {choices})', "not_supported")
+
+
+def _time_step(value: Any) -> Any:
+    """"auto", or a positive time converted to seconds."""
+    if value == "auto":
+        return value
+    try:
+        seconds = parse_quantity(value, "s")
+    except PydanticCustomError as error:
+        raise value_error(f'{error.message()}; or write "auto"') from None
+    if seconds <= 0:
+        raise value_error('must be "auto" or a positive time, e.g. "1e-6 s"')
+    return seconds
+
+
+TimeStep = Annotated[
+    Union[Literal["auto"], float],
+    BeforeValidator(_time_step, json_schema_input_type=Union[Literal["auto"], float, str]),
+    QuantityInfo("s", (("gt", 0.0),)),
+]
+
+
+class MetaSection(BaseModel):
+    """Run identification."""
+
+    model_config = SECTION_CONFIG
+
+    title: str = Field("", description="Free text shown in summaries and written to the run directory.")
+    seed: int = Field(
+        0, ge=0, description="Seed of the random generator (e.g. the sign of shear fracture planes, eq 9)."
+    )
+    fragdem_version: str = Field(
+        default_factory=lambda: fragdem.__version__,
+        description="fragdem version that wrote this deck (recorded in deck.resolved.toml); "
+        "informational, defaults to the running version.",
+    )
+
+
+class GeometrySection(BaseModel):
+    """The body: a layer on a rigid base, occupying 0 <= x <= length, 0 <= y <= thickness."""
+
+    model_config = SECTION_CONFIG
+
+    kind: Literal["layer", "disc"] = Field("layer", description='"layer" ("disc" is not supported yet).')
+    length: Optional[Quantity("m", gt=0)] = Field(
+        None, description="Layer length along x; required for a generated mesh."
+    )
+    thickness: Optional[Quantity("m", gt=0)] = Field(
+        None, description="Layer thickness along y; required for a generated mesh."
+    )
+
+    @field_validator("kind")
+    @classmethod
+    def _only_built_kinds(cls, kind: str) -> str:
+        if kind != "layer":
+            raise _not_supported("geometry kind", kind, ("layer",))
+        return kind
+
+
+class MeshSection(BaseModel):
+    """Constant-strain triangles, generated over the layer or read from a file (Gmsh .msh, via meshio)."""
+
+    model_config = SECTION_CONFIG
+
+    kind: Literal["right", "crossed", "unstructured", "file"] = Field(
+        "crossed",
+        description='"right" (each square cut by one diagonal), "crossed" (each square cut by both '
+        'diagonals), "unstructured" (quality Delaunay triangulation) or "file".',
+    )
+    size: Optional[Quantity("m", gt=0)] = Field(
+        None,
+        description='Target element edge length; required unless kind = "file"; smaller than the thickness.',
+    )
+    file: Optional[Path] = Field(
+        None,
+        strict=False,
+        description='Mesh file, required iff kind = "file"; a relative path is taken from the folder '
+        "of the deck.",
+    )
+    min_angle: Quantity("rad", gt=0, le=math.radians(34)) = Field(
+        math.radians(30),
+        description='Smallest triangle angle for kind = "unstructured", in (0, 34 deg]; default 30 deg.',
+    )
+
+    @field_validator("file")
+    @classmethod
+    def _resolve_file(cls, file: Path, info: ValidationInfo) -> Path:
+        """Make the path absolute, relative to the deck's folder, and check the file exists."""
+        deck_dir = Path((info.context or {}).get("deck_dir", "."))
+        path = (deck_dir / file.expanduser()).resolve()
+        if not path.is_file():
+            raise value_error(f"mesh file not found: {path}")
+        return path
+
+    @model_validator(mode="after")
+    def _size_or_file(self) -> "MeshSection":
+        problems = []
+        if self.kind == "file" and self.file is None:
+            problems.append(("file", 'required when kind = "file"'))
+        if self.kind != "file" and self.size is None:
+            problems.append(("size", f'required for a generated mesh (kind = "{self.kind}")'))
+        if self.kind != "file" and self.file is not None:
+            problems.append(("file", f'only read when kind = "file" (kind is "{self.kind}")'))
+        raise_problems(problems)
+        return self
+
+
+class ViscoplasticSection(BaseModel):
+    """Perzyna viscoplasticity with a Mohr-Coulomb yield function F (eqs 2-6, 15-21)."""
+
+    model_config = SECTION_CONFIG
+
+    fluidity: Quantity("1/s", gt=0) = Field(description="Fluidity parameter gamma of the flow rule (eq 3).")
+    flow_function: Literal["power", "exponential"] = Field(
+        description='Flow function Phi (eq 4): "power" (F/F0)^N or "exponential" exp(M F/F0) - 1, '
+        "with F0 = c cos(phi)."
+    )
+    exponent: float = Field(1.0, gt=0, description="N of the power law or M of the exponential law (eq 4).")
+    omega: float = Field(
+        0.0, ge=0, le=1,
+        description="Time-integration parameter Omega (eq 15): 0 explicit, 0.5 Crank-Nicolson, 1 implicit.",
+    )
+
+
+class MaterialSection(BaseModel):
+    """Isotropic elastic solid (eq 1), with the Mohr-Coulomb parameters of the fracture and
+    viscoplastic schemes."""
+
+    model_config = SECTION_CONFIG
+
+    density: Quantity("kg/m^3", gt=0) = Field(description="Mass density rho.")
+    youngs_modulus: Quantity("Pa", gt=0) = Field(description="Young's modulus E (eq 1).")
+    poissons_ratio: float = Field(gt=-1, lt=0.5, description="Poisson's ratio nu (eq 1), -1 < nu < 0.5.")
+    cohesion: Optional[Quantity("Pa", ge=0)] = Field(
+        None, description="Mohr-Coulomb cohesion c (eqs 5, 7, 8)."
+    )
+    friction_angle: Optional[Quantity("rad", ge=0, lt=math.pi / 2)] = Field(
+        None, description="Mohr-Coulomb friction angle phi (eqs 5, 7, 8), in [0, 90 deg)."
+    )
+    viscoplastic: Optional[ViscoplasticSection] = Field(None, description="Viscoplastic flow parameters.")
+
+
+class FractureSection(BaseModel):
+    """Fragmentation scheme (section 3.1) and size-dependent strengths (sections 4.1, 7)."""
+
+    model_config = SECTION_CONFIG
+
+    scheme: Literal["brittle", "brittle-viscoplastic", "elastic", "viscoplastic"] = Field(
+        "elastic",
+        description='"elastic" (no fragmentation). "brittle", "brittle-viscoplastic" and "viscoplastic" '
+        "are not supported yet.",
+    )
+    tensile_strength: Optional[SizeLaw] = Field(
+        None, description="Tensile strength sigma_T(A) of criterion eq 10."
+    )
+    compressive_strength: Optional[SizeLaw] = Field(
+        None,
+        description="Compressive strength sigma_c(A) of criterion eq 7 (from c and phi by eq 8 if omitted).",
+    )
+
+    @field_validator("scheme")
+    @classmethod
+    def _only_built_schemes(cls, scheme: str) -> str:
+        if scheme not in BUILT_SCHEMES:
+            raise _not_supported("fracture scheme", scheme, BUILT_SCHEMES)
+        return scheme
+
+
+class InterfaceSection(BaseModel):
+    """Contact law between fragments and with the indenter (eqs 12-14)."""
+
+    model_config = SECTION_CONFIG
+
+    normal_stiffness: Quantity("Pa/m", gt=0) = Field(
+        1e10, description="Normal stiffness k_n: sigma_n = k_n * overlap."
+    )
+    shear_stiffness: Quantity("Pa/m", ge=0) = Field(
+        1e10, description="Shear stiffness k_s of the incremental shear traction."
+    )
+    friction: float = Field(
+        0.577, ge=0, description="Coulomb coefficient mu_f in |tau| <= c_f + mu_f sigma_n."
+    )
+    adhesion: Quantity("Pa", ge=0) = Field(0.0, description="Adhesion c_f in |tau| <= c_f + mu_f sigma_n.")
+
+
+class IndenterSection(BaseModel):
+    """Rigid rectangular indenter pushed down into the top of the layer at constant velocity."""
+
+    model_config = SECTION_CONFIG
+
+    width: Quantity("m", gt=0) = Field(description="Indenter width; smaller than geometry.length.")
+    height: Quantity("m", gt=0) = Field(
+        0.5, description="Height of the indenter polygon (drawing and contact)."
+    )
+    position: Optional[Quantity("m")] = Field(None, description="x of the indenter centre; default mid-span.")
+    velocity: Quantity("m/s", gt=0) = Field(description="Downward speed.")
+    contact: Literal["frictional", "bonded"] = Field(
+        "frictional",
+        description='"frictional" (the interface law) or "bonded" (touching nodes tied to the indenter).',
+    )
+    stop_displacement: Optional[Quantity("m", gt=0)] = Field(
+        None, description="Travel after which the indenter holds still; default: it never stops."
+    )
+
+
+class BoundarySection(BaseModel):
+    """Supports of the layer."""
+
+    model_config = SECTION_CONFIG
+
+    base: Literal["bonded", "roller", "free"] = Field(
+        "bonded", description='Base y = 0: "bonded" (fixed), "roller" (v_y = 0) or "free".'
+    )
+    sides: Literal["free", "roller", "fixed"] = Field(
+        "roller", description='Sides x = 0 and x = length: "free", "roller" (v_x = 0) or "fixed".'
+    )
+
+
+class DampingSection(BaseModel):
+    """Rayleigh damping C = alpha M + beta K (eqs 22-26)."""
+
+    model_config = SECTION_CONFIG
+
+    mass_proportional: Quantity("1/s", ge=0) = Field(
+        0.0, description="alpha, the mass-proportional coefficient."
+    )
+    stiffness_proportional: Quantity("s", ge=0) = Field(
+        0.0, description="beta, the stiffness-proportional coefficient."
+    )
+
+
+class SolverSection(BaseModel):
+    """Explicit central-difference time integration (eqs 22-27)."""
+
+    model_config = SECTION_CONFIG
+
+    end_time: Quantity("s", gt=0) = Field(description="Simulated time at which the run ends.")
+    time_step: TimeStep = Field(
+        "auto",
+        description='"auto" (the stable step of eqs 21, 26, 27 and the contact limit, times safety) '
+        "or a fixed time step.",
+    )
+    safety: float = Field(0.8, gt=0, le=1, description="Factor in (0, 1] applied to the automatic time step.")
+    eta: float = Field(1.0, gt=0, description="Coefficient eta of eq 27: dt <= eta L / c_p.")
+    gravity: Quantity("m/s^2", ge=0) = Field(0.0, description="Gravitational acceleration, acting in -y.")
+    energy_tolerance: float = Field(
+        0.05, gt=0, description="Relative energy-balance error above which the run stops."
+    )
+
+
+class OutputSection(BaseModel):
+    """What the run writes."""
+
+    model_config = SECTION_CONFIG
+
+    frames: int = Field(20, ge=1, description="Frames written after the initial one, evenly spaced in time.")
+    history_points: int = Field(1000, ge=10, description="Rows of history.csv, evenly spaced in time.")
