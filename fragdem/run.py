@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from fragdem import __version__
+from fragdem.mesh import mesh_quality
 from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
@@ -180,6 +181,7 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
     finally:
         history.close()
     loop_time = time.perf_counter() - loop_start
+    quality = mesh_quality(model.mesh)
     steps_done = 0 if last is None else last.step
     summary = {
         "fragdem_version": __version__, "title": model.title, "seed": model.seed,
@@ -187,7 +189,9 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
         "wall_time_s": loop_time, "compile_time_s": compile_time, "threads": n_threads,
         "steps": steps_done, "dt": model.dt, "dt_governing": model.dt_governing,
         "dt_limits": model.dt_limits, "safety": model.safety, "end_time": model.end_time,
-        "n_nodes": model.n_nodes, "n_elements": model.n_elements,
+        "n_nodes": model.n_nodes, "n_elements": model.n_elements, "mesh": model.mesh_description,
+        "mesh_quality": {"min_angle_deg": quality.min_angle_deg, "max_angle_deg": quality.max_angle_deg,
+                         "min_altitude_m": quality.min_altitude, "max_edge_m": quality.max_edge},
         "element_steps_per_s": model.n_elements * steps_done / loop_time if loop_time > 0 else 0.0,
         "frames": len(frames.series.entries), "max_relative_energy_error": max_error,
         "final": None if last is None else {

@@ -68,3 +68,16 @@ def test_undamped_energy_balance_below_half_percent(tmp_path, contact):
     print(f"{contact}: worst relative energy error {worst:.2e}")
     assert snap.external_work > 0 and snap.strain_energy > 0.5 * snap.external_work
     assert worst < 0.005
+
+
+def test_damped_run_with_gravity_closes_its_energy_balance(tmp_path):
+    """With Rayleigh damping (both terms) and gravity, the work of the indenter and of gravity
+    equals the stored energies plus the damping and friction dissipation within 0.5%."""
+    _, model = load_model(SMALL_DECK, tmp_path, [
+        "mesh.size=0.25", "solver.end_time=0.03", "solver.gravity=9.81",
+        "damping.mass_proportional=500.0", "damping.stiffness_proportional=2e-6"])
+    solver = Solver(model)
+    for step in np.linspace(0, model.n_steps, 11).astype(int)[1:]:
+        snap = solver.snapshot_at(int(step))
+        assert snap.relative_energy_error < 0.005
+    assert snap.damping_energy > 0.01 * snap.external_work
