@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fragdem.fracture.size_laws import StrengthLaw
 from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
 from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits
@@ -77,7 +78,7 @@ class Model:
     mu: float
     alpha: float                    # mass-proportional damping [1/s]
     beta: float                     # stiffness-proportional damping [s]
-    gravity: float                  # [m/s^2], acting in -y
+    gravity: tuple[float, float]    # gravity vector (g_x, g_y) [m/s^2]
     normal_stiffness: float         # [Pa/m]
     shear_stiffness: float          # [Pa/m]
     friction: float
@@ -92,7 +93,22 @@ class Model:
     frame_steps: np.ndarray         # (frames+1,) int64 steps at which frames are written
     history_interval: int
     energy_tolerance: float
+    scheme: str = "elastic"
+    tensile_strength: StrengthLaw | None = None     # sigma_T(A) (eq 10)
+    compressive_strength: StrengthLaw | None = None  # sigma_c(A) (eq 7), from eq 8 if not given
+    friction_angle: float = 0.0                     # phi [rad] of the shear planes (eqs 7, 9)
+    contact_depth_limit: float = 0.0                # deepest accepted node-to-face penetration [m]
+    contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def fragmenting(self) -> bool:
+        return self.scheme == "brittle"
+
+    @property
+    def node_capacity(self) -> int:
+        """Nodes preallocated: every corner its own node once fully fragmented (3m)."""
+        return 3 * self.n_elements if self.fragmenting else self.n_nodes
 
     @property
     def n_nodes(self) -> int:
@@ -155,6 +171,45 @@ def _tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.nda
     return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
 
 
+def strength_law(spec) -> StrengthLaw | None:
+    """Deck size-law section -> StrengthLaw (None stays None)."""
+    if spec is None:
+        return None
+    fields = {"constant": ("value",), "inverse-area": ("coefficient", "area_limit"),
+              "power": ("reference", "reference_area", "exponent", "floor")}
+    if spec.law == "table":
+        return StrengthLaw("table", table_variable=spec.variable, table_x=tuple(x for x, _ in spec.points),
+                           table_y=tuple(y for _, y in spec.points))
+    return StrengthLaw(spec.law, **{name: getattr(spec, name) for name in fields[spec.law]})
+
+
+def _fracture_settings(deck) -> dict:
+    if deck.fracture.scheme != "brittle":
+        return {"scheme": deck.fracture.scheme}
+    phi = deck.material.friction_angle
+    compressive = strength_law(deck.fracture.compressive_strength)
+    if compressive is None:
+        # eq 8: uniaxial compressive strength of the Mohr-Coulomb material
+        c = deck.material.cohesion
+        compressive = StrengthLaw("constant", value=2.0 * c * math.cos(phi) / (1.0 - math.sin(phi)))
+    return {"scheme": "brittle", "tensile_strength": strength_law(deck.fracture.tensile_strength),
+            "compressive_strength": compressive, "friction_angle": phi}
+
+
+def count_bodies(triangles: np.ndarray, n_nodes: int) -> int:
+    """Connected components of a triangle mesh (through shared nodes): min-label propagation
+    with pointer jumping, numpy only."""
+    label = np.arange(n_nodes)
+    while True:
+        smallest = label[triangles].min(axis=1)
+        updated = label.copy()
+        np.minimum.at(updated, triangles.ravel(), np.repeat(smallest, 3))
+        updated = updated[updated]
+        if np.array_equal(updated, label):
+            return int(np.unique(label).size)
+        label = updated
+
+
 def build_model(deck, deck_path: Path | None = None) -> Model:
     """Turn a validated Deck into a Model; raise ModelError for inconsistent combinations."""
     try:
@@ -197,6 +252,15 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
             contact_nodes, tributary = _tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
 
+    if deck.fracture.scheme == "brittle" or count_bodies(triangles, nodes.shape[0]) > 1:
+        # bodies in contact (fragments, or several meshed bodies): once fragmented, a node may
+        # be one element's corner (mass rho A / 3) pressed by faces over up to one edge length;
+        # the two passes together give a spring k_n l between two such corners, whose relative
+        # motion has omega^2 = k_n l (1/m_1 + 1/m_2): that worst case bounds the step
+        max_edge = float(np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
+        corner_mass = float(np.min(density * area / 3.0))
+        contact_omega_sq = max(contact_omega_sq, 2.0 * deck.interface.normal_stiffness * max_edge / corner_mass)
+
     quality = mesh_quality(mesh)
     c_p = p_wave_speed(e_mod, nu, density)
     limits = time_step_limits(
@@ -224,6 +288,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     if errors:
         raise ModelError(errors)
     dt = end_time / n_steps
+    min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
     history_interval = max(1, n_steps // deck.output.history_points)
 
@@ -236,12 +301,14 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         contact_nodes=contact_nodes, tributary_length=tributary,
         density=density, youngs_modulus=e_mod, poissons_ratio=nu, lam=lam, mu=mu,
         alpha=deck.damping.mass_proportional, beta=deck.damping.stiffness_proportional,
-        gravity=deck.solver.gravity, normal_stiffness=deck.interface.normal_stiffness,
+        gravity=(deck.solver.gravity * math.sin(deck.solver.gravity_tilt),
+                 -deck.solver.gravity * math.cos(deck.solver.gravity_tilt)), normal_stiffness=deck.interface.normal_stiffness,
         shear_stiffness=deck.interface.shear_stiffness, friction=deck.interface.friction,
         adhesion=deck.interface.adhesion, indenter=indenter, dt=dt, dt_limits=limits,
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
-        energy_tolerance=deck.solver.energy_tolerance, notes=list(unused_keys(deck)))
+        energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=0.5 * min_edge,
+        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), **_fracture_settings(deck))
 
 
 def describe(model: Model) -> str:
@@ -261,5 +328,11 @@ def describe(model: Model) -> str:
         ind = model.indenter
         lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "
                      f"{'bonded' if ind.bonded else 'penalty contact'}")
+    if model.fragmenting:
+        lines.append(f"Fracture:   scheme {model.scheme}; sigma_T(A): {model.tensile_strength.describe()}; "
+                     f"sigma_c(A): {model.compressive_strength.describe()}; "
+                     f"phi = {math.degrees(model.friction_angle):g} deg; up to {model.node_capacity} nodes")
+    else:
+        lines.append(f"Fracture:   scheme {model.scheme} (no fragmentation)")
     lines += [f"Note:       {note}" for note in model.notes]
     return "\n".join(lines)

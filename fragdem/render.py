@@ -54,6 +54,7 @@ class FieldStyle:
     scale: float = 1.0  # multiply the stored (SI) values by this for display
     signed: bool = False  # diverging colour map, symmetric about zero
     cmap: str = "viridis"
+    categorical: bool = False  # integer labels: a qualitative map, no colour bar
 
     @property
     def bar_title(self) -> str:
@@ -69,6 +70,11 @@ FIELD_STYLES: dict[str, FieldStyle] = {
     "stress_yy": FieldStyle("Stress yy", signed=True, cmap="coolwarm", **_STRESS_MPA),
     "stress_zz": FieldStyle("Stress zz", signed=True, cmap="coolwarm", **_STRESS_MPA),
     "stress_xy": FieldStyle("Shear stress xy", signed=True, cmap="coolwarm", **_STRESS_MPA),
+    "fragment": FieldStyle("Fragments", cmap="tab20", categorical=True),
+    "fragment_area": FieldStyle("Fragment area", unit="m^2"),
+    "tensile_strength": FieldStyle("Tensile strength", cmap="viridis", **_STRESS_MPA),
+    "compressive_strength": FieldStyle("Compressive strength", cmap="viridis", **_STRESS_MPA),
+    "state": FieldStyle("Element state (0 intact, 1 tension crack, 2 shear crack, 3 both)", cmap="viridis"),
     "displacement": FieldStyle("|displacement|", unit="m"),
     "velocity": FieldStyle("|velocity|", unit="m/s"),
 }
@@ -266,16 +272,19 @@ def render_frame(
         mesh = read_frame_mesh(entry.path)
         values, association, style = field_values(mesh, field)
         indenter = _read_matching_indenter(run_dir, entry.time, frame_index, len(frames))
+        cracks = _read_matching_series(run_dir / "cracks.pvd", entry.time, frame_index, len(frames))
         if show_edges is None:
             show_edges = mesh.n_cells <= EDGE_CELL_LIMIT
         time_text = format_time(entry.time, [each.time for each in frames])
         title = f"{style.label} at t = {time_text} s"
+        if style.categorical and field == "fragment":
+            title = f"{len(np.unique(values))} fragments at t = {time_text} s"
 
         out_path.parent.mkdir(parents=True, exist_ok=True)
         plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
         try:
             with _plain_text_rendering():
-                _draw(plotter, mesh, values, association, style, indenter, show_edges, title)
+                _draw(plotter, mesh, values, association, style, indenter, show_edges, title, cracks)
                 _fit_camera(plotter, mesh.bounds, window_size)
                 plotter.screenshot(str(out_path))
         finally:
@@ -331,9 +340,36 @@ def _use_font(text_property, font_file: str | None) -> None:
         text_property.SetFontFile(font_file)
 
 
-def _draw(plotter, mesh, values, association, style, indenter, show_edges, title) -> None:
-    """Add the coloured mesh, colour bar, indenter and title to ``plotter``."""
+CATEGORY_COLOURS = 20
+"""Colours of the qualitative map used for fragment ids."""
+CATEGORY_STRIDE = 7
+"""Consecutive ids (usually neighbours: ids follow the lowest element id) are spread over the
+map by this stride, coprime with CATEGORY_COLOURS."""
+CRACK_COLOR = "black"
+
+
+def _draw_categories(plotter, mesh, values, association) -> None:
+    categories = (np.rint(values).astype(np.int64) * CATEGORY_STRIDE) % CATEGORY_COLOURS
+    plotter.add_mesh(mesh, scalars=categories.astype(float), preference=association, cmap="tab20",
+                     clim=(-0.5, CATEGORY_COLOURS - 0.5), n_colors=CATEGORY_COLOURS, lighting=False,
+                     show_scalar_bar=False)
+
+
+def _draw(plotter, mesh, values, association, style, indenter, show_edges, title, cracks=None) -> None:
+    """Add the coloured mesh, colour bar, indenter, cracks and title to ``plotter``."""
     plotter.set_background("white")
+    lift = 1e-3 * _diagonal(mesh.bounds)
+    if cracks is not None and cracks.n_cells > 0:
+        plotter.add_mesh(cracks.translate((0.0, 0.0, 0.5 * lift), inplace=False), color=CRACK_COLOR,
+                         line_width=1.5, lighting=False, show_scalar_bar=False)
+    if style.categorical:
+        _draw_categories(plotter, mesh, values, association)
+        if indenter is not None:
+            plotter.add_mesh(indenter.translate((0.0, 0.0, lift), inplace=False), color=INDENTER_COLOR,
+                             lighting=False, show_scalar_bar=False)
+        _use_font(plotter.add_text(title, position="upper_edge", font_size=14, color="black").GetTextProperty(),
+                  _font_file())
+        return
     plotter.add_mesh(
         mesh,
         scalars=values,
@@ -396,9 +432,13 @@ def _fit_camera(plotter, bounds, window_size) -> None:
 
 
 def _read_matching_indenter(run_dir: Path, time: float, frame_index: int, n_frames: int):
-    """The indenter polygon of the frame (same index if ``indenter.pvd`` has as many
-    frames as the series, otherwise the one closest in time), or None if there is none."""
-    pvd_path = run_dir / "indenter.pvd"
+    """The indenter polygon of the frame, or None if there is none."""
+    return _read_matching_series(run_dir / "indenter.pvd", time, frame_index, n_frames)
+
+
+def _read_matching_series(pvd_path: Path, time: float, frame_index: int, n_frames: int):
+    """The dataset of a companion series (indenter, cracks) for this frame: same index if it
+    has as many frames as the series, otherwise the one closest in time; None if absent."""
     if not pvd_path.is_file():
         return None
     entries = read_collection(pvd_path)

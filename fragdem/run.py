@@ -18,6 +18,8 @@ import numpy as np
 from fragdem import __version__
 from fragdem.mesh import mesh_quality
 from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
+from fragdem.fracture.fragments import fragment_properties
+from fragdem.output.fragments import FragmentWriter
 from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
 
@@ -63,14 +65,17 @@ def _history_row(snap) -> dict:
         "contact_energy": snap.contact_energy, "damping_energy": snap.damping_energy,
         "friction_energy": snap.friction_energy, "external_work": snap.external_work,
         "energy_error": snap.energy_error, "relative_energy_error": snap.relative_energy_error,
+        "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
+        "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
     }
 
 
 def frame_fields(model, snap) -> tuple[dict, dict]:
     """Point and cell data of one frame (see docs/contracts.md, 'Output')."""
-    displacement = np.zeros((model.n_nodes, 3))
-    displacement[:, :2] = snap.x - model.reference_nodes
-    velocity = np.zeros((model.n_nodes, 3))
+    n = snap.x.shape[0]
+    displacement = np.zeros((n, 3))
+    displacement[:, :2] = snap.x - snap.reference_x
+    velocity = np.zeros((n, 3))
     velocity[:, :2] = snap.velocity
     s_max, s_min = principal_stresses(snap.stress)
     cell_data = {
@@ -78,7 +83,12 @@ def frame_fields(model, snap) -> tuple[dict, dict]:
         "stress_xx": snap.stress[:, 0], "stress_yy": snap.stress[:, 1],
         "stress_zz": snap.stress[:, 2], "stress_xy": snap.stress[:, 3],
         "s_max": s_max, "s_min": s_min, "von_mises": von_mises(snap.stress),
+        "fragment": snap.fragment, "fragment_area": snap.fragment_area[snap.fragment],
+        "state": snap.element_state,
     }
+    if model.fragmenting:
+        cell_data["tensile_strength"] = snap.tensile_strength
+        cell_data["compressive_strength"] = snap.compressive_strength
     return {"displacement": displacement, "velocity": velocity}, cell_data
 
 
@@ -88,6 +98,9 @@ class _Frames:
     def __init__(self, run_dir: Path, model):
         self.run_dir, self.model = run_dir, model
         self.series = PvdSeries(run_dir / "series.pvd")
+        (run_dir / "cracks").mkdir(exist_ok=True)
+        self.crack_series = PvdSeries(run_dir / "cracks.pvd")
+        self.fragments = FragmentWriter(run_dir / "fragments.csv")
         self.indenter_series = None
         if model.indenter is not None:
             (run_dir / "indenter").mkdir(exist_ok=True)
@@ -98,8 +111,17 @@ class _Frames:
         name = f"frames/frame_{index:04d}.vtu"
         point_data, cell_data = frame_fields(self.model, snap)
         field_data = {"time": np.array([snap.time])}
-        write_vtu(self.run_dir / name, snap.x, [("triangle", self.model.triangles)], point_data,
+        write_vtu(self.run_dir / name, snap.x, [("triangle", snap.triangles)], point_data,
                   cell_data, field_data)
+        crack_name = f"cracks/cracks_{index:04d}.vtu"
+        cracks = snap.cracks
+        write_vtu(self.run_dir / crack_name, snap.x, [("line", cracks["nodes"])],
+                  cell_data={"mode": cracks["mode"], "time": cracks["time"], "misfit": cracks["misfit"]},
+                  field_data=field_data)
+        self.crack_series.add(snap.time, crack_name)
+        self.fragments.write(index, snap.time, fragment_properties(
+            snap.fragment, snap.n_fragments, snap.triangles, snap.x, snap.velocity, snap.mass,
+            self.model.area))
         if self.indenter_series is not None:
             ind_name = f"indenter/indenter_{index:04d}.vtu"
             polygon = self.model.indenter.polygon(snap.indenter_travel)
@@ -180,6 +202,7 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
         status, message = "interrupted", "interrupted by the user"
     finally:
         history.close()
+        frames.fragments.close()
     loop_time = time.perf_counter() - loop_start
     quality = mesh_quality(model.mesh)
     steps_done = 0 if last is None else last.step
@@ -197,7 +220,10 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
         "final": None if last is None else {
             "time": last.time, "indenter_displacement": last.indenter_travel,
             "indenter_force": last.indenter_force, "kinetic_energy": last.kinetic_energy,
-            "strain_energy": last.strain_energy, "relative_energy_error": last.relative_energy_error},
+            "strain_energy": last.strain_energy, "relative_energy_error": last.relative_energy_error,
+            "fragments": last.n_fragments, "cracks_tensile": last.crack_counts[0],
+            "cracks_shear": last.crack_counts[1]},
+        "scheme": model.scheme,
     }
     tmp = run_dir / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

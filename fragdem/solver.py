@@ -1,4 +1,4 @@
-"""Time loop driver: owns the State, advances it with the compiled step, takes snapshots.
+"""Time loop driver: owns the State and the fracture topology, advances them, takes snapshots.
 
 A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
@@ -9,23 +9,36 @@ v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
 central differences conserve the energy of a linear system exactly (it differs from
 |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near the limit).
+Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver copies x and
+v just before that step.
 
-Taking it needs step s itself (v_{s+1/2} comes out of it), so the solver copies x and v just
-before that step. Numba is imported here, never by ``validate``.
+Fragmentation happens between steps: when the compiled loop reports failing elements, the
+solver inserts cracks (node splitting), relabels fragments, updates their strengths and
+rebuilds the node incidence, the contact faces and the candidate lists. Splitting copies
+positions and velocities and partitions masses, so it changes no energy.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from fragdem.contact.faces import boundary_nodes_and_tributary, node_face_incidence, remap_shear_history
+from fragdem.contact.pairs import empty_shear_history
+from fragdem.contact.grid import CandidateList
+from fragdem.fracture.fragments import fragment_labels
+from fragdem.fracture.split import insert_cracks_into
+from fragdem.fracture.topology import build_topology, contact_faces, face_nodes
 from fragdem.kernels.elements import strain_energy
-from fragdem.kernels.enumerations import DRIVEN
-from fragdem.kernels.step import (IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT, IND_SPEED, IND_STOP,
-                                  IND_XMAX, IND_XMIN, N_INDENTER, advance)
+from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT
+from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, FR_KP, FR_SEED,
+                                  FR_SHEAR_OFFSET, IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT,
+                                  IND_SPEED, IND_STOP, IND_XMAX, IND_XMIN, N_FRACTURE, N_INDENTER, advance)
+from fragdem.model import node_element_incidence
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
-                           INDENTER_SPEED, POWER_PLUS, TRAVEL, State)
+                           INDENTER_SPEED, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
 
 ROUNDOFF_STRAIN = 1e-8
 """Energy scales below that of this uniform strain over the body are round-off: the relative
@@ -39,7 +52,10 @@ class Snapshot:
     step: int
     time: float
     x: np.ndarray                 # (n, 2) [m]
+    reference_x: np.ndarray       # (n, 2) [m]
     velocity: np.ndarray          # (n, 2) [m/s]
+    mass: np.ndarray              # (n,) [kg/m]
+    triangles: np.ndarray         # (m, 3) current node ids
     stress: np.ndarray            # (m, 4) [Pa]
     indenter_travel: float        # [m]
     indenter_force: float         # downward push of the indenter on the layer [N/m]
@@ -53,6 +69,14 @@ class Snapshot:
     energy_error: float           # W_ext - sum of the energies above
     relative_energy_error: float  # |error| / max(|W_ext|, sum of energies)
     finite: bool                  # every position, velocity and stress is finite
+    fragment: np.ndarray          # (m,) int64 fragment id of each element
+    n_fragments: int
+    fragment_area: np.ndarray     # (n_fragments,) reference areas [m^2]
+    tensile_strength: np.ndarray  # (m,) current sigma_T [Pa] (nan for non-fragmenting schemes)
+    compressive_strength: np.ndarray  # (m,) current sigma_c [Pa]
+    element_state: np.ndarray     # (m,) int8: 0 intact, 1 cracked in tension, 2 in shear, 3 both
+    cracks: dict                  # edge arrays of the cracked edges: nodes (c,2), mode, time, misfit
+    crack_counts: tuple[int, int]  # (tensile, shear)
 
 
 class Solver:
@@ -61,62 +85,175 @@ class Solver:
     def __init__(self, model):
         self.model = model
         self.state = State.initial(model)
-        # kinetic energy given at t = 0 (nodes tied to a moving indenter start with its speed)
+        s = self.state
         self.energy_floor = 0.5 * model.youngs_modulus * ROUNDOFF_STRAIN ** 2 * float(np.sum(model.area))
-        self.initial_energy = 0.5 * float(np.sum(model.mass[:, None] * self.state.v ** 2))
-        self.indenter = np.zeros(N_INDENTER)
-        self.driven_nodes = np.flatnonzero((model.dof_kind == DRIVEN).any(axis=1)).astype(np.int64)
+        # kinetic energy given at t = 0 (nodes tied to a moving indenter start with its speed)
+        self.initial_energy = 0.5 * float(np.sum(s.mass[:, None] * s.v ** 2))
+        self.indenter = self._indenter_vector(model)
+        self.fracture = np.zeros(N_FRACTURE)
+        m = model.n_elements
+        self.topology = build_topology(model.triangles, model.n_nodes)
+        self.tensile_strength = np.full(m, np.nan)
+        self.compressive_strength = np.full(m, np.nan)
+        self.crackable = np.zeros(m, dtype=np.bool_)
+        self.mode = np.zeros(m, dtype=np.int8)
+        self.ratio = np.zeros(m)
+        self.plane_angle = np.zeros(m)
+        self.touched = np.zeros(m, dtype=np.bool_)
+        self.pending_failures = False
+        self.candidates = CandidateList(cutoff=model.contact_depth_limit + model.contact_skin)
+        if model.fragmenting:
+            self.fracture[FR_ACTIVE] = 1.0
+            phi = model.friction_angle
+            self.fracture[FR_KP] = math.tan(0.25 * math.pi + 0.5 * phi) ** 2
+            self.fracture[FR_SHEAR_OFFSET] = 0.25 * math.pi - 0.5 * phi
+            self.fracture[FR_SEED] = float(model.seed)
+        self._relabel()
+        self._rebuild_lists()
+
+    @staticmethod
+    def _indenter_vector(model) -> np.ndarray:
+        vector = np.zeros(N_INDENTER)
         ind = model.indenter
         if ind is not None:
-            self.indenter[IND_PRESENT] = 1.0
-            self.indenter[IND_BONDED] = 1.0 if ind.bonded else 0.0
-            self.indenter[IND_XMIN] = ind.centre_x - 0.5 * ind.width
-            self.indenter[IND_XMAX] = ind.centre_x + 0.5 * ind.width
-            self.indenter[IND_BOTTOM] = ind.bottom_y
-            self.indenter[IND_HEIGHT] = ind.height
-            self.indenter[IND_SPEED] = ind.speed
-            self.indenter[IND_STOP] = ind.stop_travel
+            vector[IND_PRESENT] = 1.0
+            vector[IND_BONDED] = 1.0 if ind.bonded else 0.0
+            vector[IND_XMIN] = ind.centre_x - 0.5 * ind.width
+            vector[IND_XMAX] = ind.centre_x + 0.5 * ind.width
+            vector[IND_BOTTOM] = ind.bottom_y
+            vector[IND_HEIGHT] = ind.height
+            vector[IND_SPEED] = ind.speed
+            vector[IND_STOP] = ind.stop_travel
+        return vector
 
+    # ---------------------------------------------------------------- topology bookkeeping
+    @property
+    def crack_count(self) -> int:
+        return int(np.count_nonzero(self.topology.edge_state != INTACT))
+
+    def _relabel(self) -> None:
+        """Fragments, their strengths and which elements can still crack."""
+        topo, model = self.topology, self.model
+        self.fragment, self.n_fragments = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
+        self.fragment_area = np.bincount(self.fragment, weights=model.area, minlength=self.n_fragments)
+        if model.fragmenting:
+            element_area = self.fragment_area[self.fragment]
+            self.tensile_strength[:] = model.tensile_strength(element_area)
+            self.compressive_strength[:] = model.compressive_strength(element_area)
+            open_interior = (topo.edge_state == INTACT) & (topo.edge_elements[:, 1] >= 0)
+            self.crackable[:] = open_interior[topo.element_edges].any(axis=1)
+
+    def _rebuild_lists(self) -> None:
+        """Node incidence, contact faces, boundary nodes and contact histories after a change."""
+        s, topo, model = self.state, self.topology, self.model
+        n = s.n_nodes
+        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_incidence(topo.triangles, n)
+        self.driven_nodes = np.flatnonzero((s.dof_kind[:n] == DRIVEN).any(axis=1)).astype(np.int64)
+        face_element, face_local_edge = contact_faces(topo)
+        faces = face_nodes(topo, face_element, face_local_edge)
+        reference_length = np.linalg.norm(s.reference_x[faces[:, 1]] - s.reference_x[faces[:, 0]], axis=1)
+        boundary, tributary = boundary_nodes_and_tributary(faces, reference_length, n)
+        s.node_face_ptr, s.node_face_ids = node_face_incidence(faces, boundary)
+        # carry contact histories over by node id and by stable face key (3 element + local edge)
+        keys = 3 * face_element + face_local_edge
+        indenter_shear = np.zeros(boundary.shape[0])
+        if s.boundary_nodes.size:
+            where = np.searchsorted(boundary, s.boundary_nodes)
+            keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == s.boundary_nodes)
+            indenter_shear[where[keep]] = s.indenter_shear[keep]
+        s.indenter_shear = indenter_shear
+        if s.slot_face.shape[0] == 0:
+            s.slot_face, s.slot_tau = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
+        else:
+            s.slot_face, s.slot_tau = remap_shear_history(s.boundary_nodes, s.face_id, s.slot_face, s.slot_tau,
+                                                          boundary, keys)
+        s.boundary_nodes, s.tributary, s.face_id = boundary, tributary, keys
+        s.faces, s.face_element, s.face_length = faces, face_element, reference_length
+        # faces take part in contact as soon as there is a crack (its faces start coincident
+        # and must not interpenetrate) or more than one body
+        self.face_contact_on = bool(self.n_fragments > 1 or self.crack_count > 0)
+        self._rebuild_candidates()
+
+    def _rebuild_candidates(self) -> None:
+        s, model = self.state, self.model
+        if not self.face_contact_on:
+            return
+        self.candidates.build(s.x[: s.n_nodes], s.faces, s.face_element, self.topology.triangles,
+                              s.boundary_nodes)
+
+    def _insert_failures(self) -> None:
+        """Crack the failing elements of the last step (descending overstress, ties by id)."""
+        self.pending_failures = False
+        failing = np.flatnonzero(self.mode != 0)
+        if failing.size == 0:
+            return
+        order = failing[np.lexsort((failing, -self.ratio[failing]))]
+        s, model = self.state, self.model
+        inserted = insert_cracks_into(
+            self.topology, order.astype(np.int64), self.mode[order], self.plane_angle[order],
+            float(s.scalars[TIME]), s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
+        if inserted:
+            s.n_nodes = self.topology.n_nodes
+            self._relabel()
+            self._rebuild_lists()
+
+    # ---------------------------------------------------------------- time stepping
     def warm_up(self) -> None:
         """Compile (or load from cache) the step kernel without advancing."""
         self._call_advance(0)
 
     def _advance(self, n_steps: int) -> None:
-        if n_steps > 0:
-            self._call_advance(n_steps)
-            self.state.step += n_steps
+        remaining = n_steps
+        while remaining > 0:
+            if self.pending_failures:
+                self._insert_failures()
+            done, reason = self._call_advance(remaining)
+            self.state.step += done
+            remaining -= done
+            if reason == ELEMENTS_FAILED:
+                self.pending_failures = True
+            elif reason == CONTACT_REBUILD:
+                self._rebuild_candidates()
 
-    def _call_advance(self, n_steps: int) -> None:
-        m, s = self.model, self.state
-        advance(n_steps, m.dt, s.x, s.v, m.triangles, m.grad_n, m.area, m.lam, m.mu, m.alpha, m.beta,
-                m.gravity, m.mass, m.node_elem_ptr, m.node_elem_id, m.node_elem_corner, m.dof_kind,
-                self.driven_nodes, m.contact_nodes, m.tributary_length, m.normal_stiffness,
-                m.shear_stiffness, m.friction, m.adhesion, self.indenter, s.stress, s.elem_force,
-                s.node_force, s.contact_force, s.reaction, s.elem_damping, s.node_damping,
-                s.shear_traction, s.scalars)
+    def _call_advance(self, n_steps: int):
+        m, s, c = self.model, self.state, self.candidates
+        n = s.n_nodes
+        return advance(
+            n_steps, s.step, m.dt, s.x[:n], s.v[:n], self.topology.triangles, m.grad_n, m.area, m.lam, m.mu,
+            m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
+            s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
+            s.face_length, self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_tau, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
+            self.tensile_strength, self.compressive_strength, self.crackable, self.mode, self.ratio,
+            self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
+            s.reaction[:n], s.elem_damping, s.node_damping[:n], s.scalars)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
         if step < self.state.step:
             raise ValueError(f"cannot go back from step {self.state.step} to {step}")
         self._advance(step - self.state.step)
-        x_n = self.state.x.copy()
-        v_before = self.state.v.copy()
-        self._advance(1)
+        if self.pending_failures:
+            self._insert_failures()
+        n = self.state.n_nodes
+        x_n = self.state.x[:n].copy()
+        v_before = self.state.v[:n].copy()
+        self._advance(1)   # any failure of this step is inserted after the snapshot
         return self._snapshot(step, x_n, v_before)
 
     def _snapshot(self, step: int, x_n: np.ndarray, v_before: np.ndarray) -> Snapshot:
-        m, s = self.model, self.state
-        velocity = 0.5 * (v_before + s.v)
+        m, s, topo = self.model, self.state, self.topology
+        n = x_n.shape[0]
+        mass = s.mass[:n]
+        v_after = s.v[:n]
+        velocity = 0.5 * (v_before + v_after)
         sc = s.scalars
-        # leapfrog kinetic energy v_{n-1/2} . M v_{n+1/2} / 2: with it the discrete energy of a
-        # linear undamped system is conserved exactly, not just to O((omega dt)^2)
-        kinetic = 0.5 * float(np.sum(m.mass * np.einsum("ij,ij->i", v_before, s.v)))
+        kinetic = 0.5 * float(np.sum(mass * np.einsum("ij,ij->i", v_before, v_after)))
         strain = float(strain_energy(s.stress, m.area, m.youngs_modulus, m.poissons_ratio))
-        damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping))
+        damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping[:n]))
         friction = float(sc[FRICTION_ENERGY])
         contact = float(sc[CONTACT_ENERGY])
-        gravity_work = -m.gravity * float(np.sum(m.mass * (x_n[:, 1] - m.reference_nodes[:, 1])))
+        gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))
         indenter_work = float(sc[EXTERNAL_WORK] - 0.5 * m.dt * sc[POWER_PLUS])
         external = indenter_work + gravity_work + self.initial_energy
         held = kinetic + strain + contact + damping + friction
@@ -125,10 +262,28 @@ class Solver:
         relative = abs(error) / scale if scale > self.energy_floor else 0.0
         finite = bool(np.isfinite(x_n).all() and np.isfinite(velocity).all() and np.isfinite(s.stress).all()
                       and np.isfinite(error))
+        cracked = np.flatnonzero(topo.edge_state != INTACT)
+        crack_side = topo.edge_elements[cracked, 0]
+        local = np.argmax(topo.element_edges[crack_side] == cracked[:, None], axis=1)
+        crack_nodes = np.column_stack([topo.triangles[crack_side, local],
+                                       topo.triangles[crack_side, (local + 1) % 3]])
+        modes = topo.edge_state[cracked]
+        state_flags = np.zeros(m.n_elements, dtype=np.int8)
+        for value, flag in ((CRACK_TENSILE, 1), (CRACK_SHEAR, 2)):
+            edge_has = topo.edge_state == value
+            state_flags |= np.where(edge_has[topo.element_edges].any(axis=1), flag, 0).astype(np.int8)
         return Snapshot(
-            step=step, time=step * m.dt, x=x_n, velocity=velocity, stress=s.stress.copy(),
+            step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(), velocity=velocity,
+            mass=mass.copy(), triangles=topo.triangles.copy(), stress=s.stress.copy(),
             indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
             kinetic_energy=kinetic, strain_energy=strain, contact_energy=contact,
             damping_energy=damping, friction_energy=friction, external_work=external,
-            energy_error=error, relative_energy_error=relative, finite=finite)
+            energy_error=error, relative_energy_error=relative, finite=finite,
+            fragment=self.fragment.copy(), n_fragments=int(self.n_fragments),
+            fragment_area=self.fragment_area.copy(), tensile_strength=self.tensile_strength.copy(),
+            compressive_strength=self.compressive_strength.copy(), element_state=state_flags,
+            cracks={"nodes": crack_nodes, "mode": modes.copy(), "time": topo.edge_time[cracked].copy(),
+                    "misfit": topo.edge_misfit[cracked].copy()},
+            crack_counts=(int(np.count_nonzero(modes == CRACK_TENSILE)),
+                          int(np.count_nonzero(modes == CRACK_SHEAR))))

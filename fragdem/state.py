@@ -1,11 +1,14 @@
 """Mutable simulation state: struct of arrays, plus a small vector of running scalars.
 
-Shapes: n nodes, m elements, k contact candidate nodes. Units SI, per metre of thickness.
+Node arrays have a fixed capacity (``Model.node_capacity``: 3m for fragmenting schemes, so
+node splitting never reallocates) and only the first ``n_nodes`` rows are active.
+Shapes: cap node capacity, m elements, B boundary nodes, F contact faces. SI units, per
+metre of thickness.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,34 +26,61 @@ POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W 
 INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
 N_SCALARS = 9
 
+SHEAR_SLOTS = 2
+"""Shear-history slots per boundary node for node-to-face contact."""
+
 
 @dataclass
 class State:
-    x: np.ndarray               # (n, 2) positions at t_n (after a step: t_{n+1}) [m]
-    v: np.ndarray               # (n, 2) velocities at t_{n-1/2} [m/s]
+    n_nodes: int
+    x: np.ndarray               # (cap, 2) positions at t_n (after a step: t_{n+1}) [m]
+    v: np.ndarray               # (cap, 2) velocities at t_{n-1/2} [m/s]
+    reference_x: np.ndarray     # (cap, 2) reference positions (copied on splitting) [m]
+    mass: np.ndarray            # (cap,) lumped masses [kg/m]
+    dof_kind: np.ndarray        # (cap, 2) int8 FREE / FIXED / DRIVEN
     stress: np.ndarray          # (m, 4) (xx, yy, zz, xy) at the last force evaluation [Pa]
     elem_force: np.ndarray      # (m, 3, 2) element corner forces [N/m]
-    node_force: np.ndarray      # (n, 2) internal nodal forces [N/m]
-    contact_force: np.ndarray   # (n, 2) contact forces [N/m]
-    reaction: np.ndarray        # (n, 2) constraint reactions [N/m]
+    node_force: np.ndarray      # (cap, 2) internal nodal forces [N/m]
+    contact_force: np.ndarray   # (cap, 2) contact forces [N/m]
+    reaction: np.ndarray        # (cap, 2) constraint reactions [N/m]
     elem_damping: np.ndarray    # (m,) stiffness-damping dissipation [J/m]
-    node_damping: np.ndarray    # (n,) mass-damping dissipation [J/m]
-    shear_traction: np.ndarray  # (k,) contact shear history [Pa]
+    node_damping: np.ndarray    # (cap,) mass-damping dissipation [J/m]
     scalars: np.ndarray         # (N_SCALARS,) running scalars, see the slot names above
+    # topology-dependent lists, rebuilt after every batch of crack insertions
+    node_elem_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    node_elem_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    node_elem_corner: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))        # (F, 2) node ids
+    face_element: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))     # (F,)
+    face_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))          # (F,) 3 e + k, stable
+    boundary_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # (B,)
+    tributary: np.ndarray = field(default_factory=lambda: np.zeros(0))                  # (B,) [m]
+    node_face_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))    # (B+1,) CSR
+    node_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))    # faces of each
+    face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))                # (F,) reference [m]
+    indenter_shear: np.ndarray = field(default_factory=lambda: np.zeros(0))             # (B,) [Pa]
+    slot_face: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS), np.int64))
+    slot_tau: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS)))
     step: int = 0
 
     @classmethod
     def initial(cls, model) -> "State":
         """At rest in the reference configuration; nodes tied to the indenter move with it."""
-        n, m = model.n_nodes, model.n_elements
+        n, m, cap = model.n_nodes, model.n_elements, model.node_capacity
+
+        def nodal(values, dtype=np.float64):
+            array = np.zeros((cap,) + values.shape[1:], dtype=dtype)
+            array[:n] = values
+            return array
+
         v = np.zeros((n, 2))
         scalars = np.zeros(N_SCALARS)
         if model.indenter is not None:
             scalars[INDENTER_SPEED] = model.indenter.speed
             v[:, 1] = np.where(model.dof_kind[:, 1] == DRIVEN, -model.indenter.speed, 0.0)
         return cls(
-            x=np.ascontiguousarray(model.reference_nodes, dtype=np.float64).copy(), v=v,
-            stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((n, 2)),
-            contact_force=np.zeros((n, 2)), reaction=np.zeros((n, 2)), elem_damping=np.zeros(m),
-            node_damping=np.zeros(n), shear_traction=np.zeros(model.contact_nodes.shape[0]),
-            scalars=scalars)
+            n_nodes=n, x=nodal(model.reference_nodes), v=nodal(v), reference_x=nodal(model.reference_nodes),
+            mass=nodal(model.mass), dof_kind=nodal(model.dof_kind, np.int8),
+            stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((cap, 2)),
+            contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
+            node_damping=np.zeros(cap), scalars=scalars)

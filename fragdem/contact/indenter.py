@@ -16,17 +16,22 @@ per node (a rigid indenter is the only partner) and is reset when the node separ
 import numpy as np
 from numba import njit
 
+from fragdem.contact.pairs import facing_length
 from fragdem.kernels.options import JIT_FLAGS
 
 
 @njit(**JIT_FLAGS)
-def indenter_contact(x, v, contact_nodes, tributary_length, box, indenter_vx, indenter_vy,
+def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, face_length, box,
+                     indenter_vx, indenter_vy,
                      normal_stiffness, shear_stiffness, friction, adhesion, dt,
                      shear_traction, contact_force):
     """Contact forces of the rigid indenter on the candidate boundary nodes.
 
     x, v: (n, 2) float64 positions [m] at t_n and velocities [m/s] at t_n - dt/2
-    contact_nodes: (k,) int64 candidate node ids; tributary_length: (k,) float64 [m]
+    contact_nodes: (k,) int64 candidate (boundary) node ids; node_face_ptr (k + 1,),
+    node_face_ids: int64 CSR of each node's boundary faces; faces (F, 2) int64; face_length
+    (F,) float64 reference lengths [m]: a node's tributary length is the part of its faces
+    that faces the indenter side it touches (fragdem.contact.pairs.facing_length)
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
     indenter_vx, indenter_vy: indenter velocity [m/s]
     shear_traction: (k,) float64 in/out shear traction history tau [Pa]
@@ -62,7 +67,8 @@ def indenter_contact(x, v, contact_nodes, tributary_length, box, indenter_vx, in
             p = xmax - px
             nx, ny = 1.0, 0.0
         tx, ty = -ny, nx
-        length = tributary_length[k]
+        # the node's faces seen from the indenter side: their outward normals oppose n
+        length = facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny)
         sigma_n = normal_stiffness * p
         slip = ((v[i, 0] - indenter_vx) * tx + (v[i, 1] - indenter_vy) * ty) * dt
         tau_old = shear_traction[k]

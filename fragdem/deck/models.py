@@ -58,8 +58,25 @@ class Deck(BaseModel):
                 )
         if self.indenter is not None and geometry.length is not None:
             problems += _indenter_problems(self.indenter, geometry.length)
+        problems += _fracture_problems(self)
         raise_problems(problems)
         return self
+
+
+def _fracture_problems(deck: "Deck") -> list[tuple[str, str]]:
+    """A fragmenting scheme needs its strengths: sigma_T(A), phi, and sigma_c(A) or c (eq 8)."""
+    if deck.fracture.scheme != "brittle":
+        return []
+    problems = []
+    if deck.fracture.tensile_strength is None:
+        problems.append(("fracture.tensile_strength", 'required by scheme "brittle", e.g. '
+                         '{ law = "inverse-area", coefficient = "0.3125 MPa*m^2", area_limit = "0.625 m^2" }'))
+    if deck.material.friction_angle is None:
+        problems.append(("material.friction_angle", 'required by scheme "brittle" (shear planes, eqs 7-9), e.g. "30 deg"'))
+    if deck.fracture.compressive_strength is None and deck.material.cohesion is None:
+        problems.append(("fracture.compressive_strength", 'scheme "brittle" needs it, or material.cohesion '
+                         "to derive sigma_c = 2 c cos(phi) / (1 - sin(phi)) (eq 8)"))
+    return problems
 
 
 def _indenter_problems(indenter: IndenterSection, length: float) -> list[tuple[str, str]]:

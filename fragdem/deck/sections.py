@@ -17,7 +17,7 @@ from fragdem.deck.base import SECTION_CONFIG, raise_problems, value_error
 from fragdem.deck.size_laws import SizeLaw
 from fragdem.deck.units import Quantity, QuantityInfo, parse_quantity
 
-BUILT_SCHEMES = ("elastic",)
+BUILT_SCHEMES = ("elastic", "brittle")
 
 
 def _not_supported(what: str, value: str, built: tuple[str, ...]) -> PydanticCustomError:
@@ -172,8 +172,9 @@ class FractureSection(BaseModel):
 
     scheme: Literal["brittle", "brittle-viscoplastic", "elastic", "viscoplastic"] = Field(
         "elastic",
-        description='"elastic" (no fragmentation). "brittle", "brittle-viscoplastic" and "viscoplastic" '
-        "are not supported yet.",
+        description='"elastic" (no fragmentation) or "brittle" (fragmentation in tension, eq 10, and in '
+        'compression, eq 7, for all stress states; paper Fig. 3). "brittle-viscoplastic" and '
+        '"viscoplastic" are not supported yet.',
     )
     tensile_strength: Optional[SizeLaw] = Field(
         None, description="Tensile strength sigma_T(A) of criterion eq 10."
@@ -268,6 +269,11 @@ class SolverSection(BaseModel):
     safety: float = Field(0.8, gt=0, le=1, description="Factor in (0, 1] applied to the automatic time step.")
     eta: float = Field(1.0, gt=0, description="Coefficient eta of eq 27: dt <= eta L / c_p.")
     gravity: Quantity("m/s^2", ge=0) = Field(0.0, description="Gravitational acceleration, acting in -y.")
+    gravity_tilt: Quantity("rad", gt=-math.pi / 2, lt=math.pi / 2) = Field(
+        0.0,
+        description="Rotation of the gravity vector from -y towards +x: g = g (sin tilt, -cos tilt). "
+        "A horizontal mesh with tilted gravity models a slope inclined by the tilt angle.",
+    )
     energy_tolerance: float = Field(
         0.05, gt=0, description="Relative energy-balance error above which the run stops."
     )

@@ -16,13 +16,13 @@ from fragdem.kernels.options import PARALLEL_JIT_FLAGS
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity, dof_kind,
+def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity_x, gravity_y, dof_kind,
                  driven_velocity_x, driven_velocity_y, dt, reaction, damping_energy):
     """Advance every node one step.
 
     x, v: (n, 2) float64 positions [m], velocities [m/s] (in: x_n, v_{n-1/2}; out: x_{n+1},
     v_{n+1/2}); node_force, contact_force: (n, 2) float64 [N/m]; mass: (n,) float64 [kg/m];
-    alpha: mass-proportional damping [1/s]; gravity: acceleration in -y [m/s^2];
+    alpha: mass-proportional damping [1/s]; gravity_x, gravity_y: gravity vector [m/s^2];
     dof_kind: (n, 2) int8 FREE / FIXED / DRIVEN; driven_velocity_x/y: velocity of DRIVEN dofs
     during this step [m/s]; reaction: (n, 2) float64 out, force supplied by the constraint
     [N/m] (0 on free dofs); damping_energy: (n,) float64 in/out, mass-damping dissipation [J/m].
@@ -33,8 +33,7 @@ def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity, dof_kind
         damping_energy[i] += dt * alpha * m * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
         for d in range(2):
             force = node_force[i, d] + contact_force[i, d] - alpha * m * v[i, d]
-            if d == 1:
-                force -= m * gravity
+            force += m * (gravity_x if d == 0 else gravity_y)
             kind = dof_kind[i, d]
             if kind == FREE:
                 v[i, d] += dt * force / m

@@ -1,40 +1,77 @@
 """The explicit step, compiled as one loop so the Python time loop only sees events.
 
 Per step n (state x_n, v_{n-1/2}):
-  1. element forces and stress at x_n (stiffness damping with v_{n-1/2});
-  2. gather to nodes; 3. indenter contact at x_n;
-  4. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
-  5. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent).
+  1. element forces and stress at x_n (stiffness damping with v_{n-1/2}); gather to nodes;
+  2. contact at x_n: rigid indenter, then node-to-face contact between bodies;
+  3. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
+  4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
+  5. fragmentation criteria on the stress at x_n.
+The loop returns early after a step in which an element fails (the caller inserts cracks
+between steps, so the new topology applies from the next step) or in which a boundary node
+moved more than half the Verlet skin since the contact candidates were built.
 """
 
+import numpy as np
 from numba import njit
 
 from fragdem.contact.indenter import indenter_contact
+from fragdem.contact.pairs import face_contact
+from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.elements import element_forces, gather_node_forces
 from fragdem.kernels.enumerations import DRIVEN
 from fragdem.kernels.nodes import update_nodes
 from fragdem.kernels.options import JIT_FLAGS
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
-                           INDENTER_SPEED, POWER_PLUS, TIME, TRAVEL)
-
-import numpy as np
+                           INDENTER_SPEED, POWER_PLUS, TRAVEL, TIME)
 
 # Slots of the indenter parameter vector
 IND_PRESENT, IND_BONDED, IND_XMIN, IND_XMAX, IND_BOTTOM, IND_HEIGHT, IND_SPEED, IND_STOP = range(8)
 N_INDENTER = 8
 
+# Slots of the fracture parameter vector
+FR_ACTIVE, FR_KP, FR_SHEAR_OFFSET, FR_SEED = range(4)
+N_FRACTURE = 4
+
+# Why advance() returned
+RAN_ALL_STEPS = 0
+ELEMENTS_FAILED = 1
+CONTACT_REBUILD = 2
+
 
 @njit(**JIT_FLAGS)
-def advance(n_steps, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity, mass,
+def _moved_beyond(x, nodes, build_x, limit):
+    limit_sq = limit * limit
+    for k in range(nodes.shape[0]):
+        i = nodes[k]
+        dx = x[i, 0] - build_x[k, 0]
+        dy = x[i, 1] - build_x[k, 1]
+        if dx * dx + dy * dy > limit_sq:
+            return True
+    return False
+
+
+@njit(**JIT_FLAGS)
+def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
+            gravity_y, mass,
             node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
-            contact_nodes, tributary_length, normal_stiffness, shear_stiffness, friction, adhesion,
-            indenter, stress, elem_force, node_force, contact_force, reaction, elem_damping,
-            node_damping, shear_traction, scalars):
-    """Advance ``n_steps`` explicit steps in place. Arrays as in fragdem.state.State and
-    fragdem.model.Model; ``indenter`` is the (N_INDENTER,) float64 parameter vector and
-    ``driven_nodes`` the (j,) int64 nodes tied to a bonded indenter."""
+            boundary_nodes, node_face_ptr, node_face_ids, faces, face_length, face_contact_on,
+            indenter_shear, candidate_ptr, candidate_face,
+            slot_face, slot_tau, build_x, skin, depth_limit,
+            normal_stiffness, shear_stiffness, friction, adhesion, indenter,
+            fracture, tensile_strength, compressive_strength, crackable, mode, ratio, plane_angle,
+            stress, elem_force, node_force, contact_force, reaction, elem_damping, node_damping, scalars):
+    """Advance up to ``n_steps`` steps in place; return (steps done, reason).
+
+    Node arrays are the active rows only (n nodes). Shapes and units as in
+    fragdem.state.State; ``indenter`` (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
+    parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``faces`` all
+    boundary faces (outer boundary and crack faces), ``face_contact_on`` whether they take
+    part in body-to-body contact (there is a crack or more than one body).
+    """
     box = np.empty(4)
-    for _ in range(n_steps):
+    n_nodes = x.shape[0]
+    fragmenting = fracture[FR_ACTIVE] > 0.0
+    for step in range(n_steps):
         travel = scalars[TRAVEL]
         speed_prev = scalars[INDENTER_SPEED]
         speed = 0.0
@@ -42,19 +79,32 @@ def advance(n_steps, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, g
             speed = min(indenter[IND_SPEED], max(0.0, (indenter[IND_STOP] - travel) / dt))
         element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping)
         gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force, node_force)
+        for i in range(n_nodes):
+            contact_force[i, 0] = 0.0
+            contact_force[i, 1] = 0.0
         fx = 0.0
         fy = 0.0
+        stored = 0.0
         if indenter[IND_PRESENT] > 0.0 and indenter[IND_BONDED] == 0.0:
             box[0] = indenter[IND_XMIN]
             box[1] = indenter[IND_XMAX]
             box[2] = indenter[IND_BOTTOM] - travel
             box[3] = box[2] + indenter[IND_HEIGHT]
-            fx, fy, stored, dissipated = indenter_contact(
-                x, v, contact_nodes, tributary_length, box, 0.0, -speed_prev, normal_stiffness,
-                shear_stiffness, friction, adhesion, dt, shear_traction, contact_force)
-            scalars[CONTACT_ENERGY] = stored
+            fx, fy, stored_indenter, dissipated = indenter_contact(
+                x, v, boundary_nodes, node_face_ptr, node_face_ids, faces, face_length, box, 0.0,
+                -speed_prev, normal_stiffness,
+                shear_stiffness, friction, adhesion, dt, indenter_shear, contact_force)
+            stored += stored_indenter
             scalars[FRICTION_ENERGY] += dissipated
-        update_nodes(x, v, node_force, contact_force, mass, alpha, gravity, dof_kind,
+        if face_contact_on:
+            stored_faces, dissipated = face_contact(
+                x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
+                candidate_face, normal_stiffness,
+                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_tau, contact_force)
+            stored += stored_faces
+            scalars[FRICTION_ENERGY] += dissipated
+        scalars[CONTACT_ENERGY] = stored
+        update_nodes(x, v, node_force, contact_force, mass, alpha, gravity_x, gravity_y, dof_kind,
                      0.0, -speed, dt, reaction, node_damping)
         if indenter[IND_PRESENT] > 0.0 and indenter[IND_BONDED] > 0.0:
             for k in range(driven_nodes.shape[0]):
@@ -71,3 +121,13 @@ def advance(n_steps, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, g
         scalars[INDENTER_SPEED] = speed
         scalars[TRAVEL] = travel + speed * dt
         scalars[TIME] += dt
+        if fragmenting:
+            failing = evaluate_criteria(stress, tensile_strength, compressive_strength, crackable,
+                                        fracture[FR_KP], fracture[FR_SHEAR_OFFSET], True, True,
+                                        np.int64(fracture[FR_SEED]), first_step + step, mode, ratio,
+                                        plane_angle)
+            if failing > 0:
+                return step + 1, ELEMENTS_FAILED
+        if face_contact_on and _moved_beyond(x, boundary_nodes, build_x, 0.5 * skin):
+            return step + 1, CONTACT_REBUILD
+    return n_steps, RAN_ALL_STEPS

@@ -19,6 +19,10 @@ HISTORY_COLUMNS = (
     ("external_work", "J/m", "work of the indenter and of gravity"),
     ("energy_error", "J/m", "external_work minus all the energies"),
     ("relative_energy_error", "", "|energy_error| / max(|external_work|, sum of energies)"),
+    ("fragments", "", "number of fragments (connected bodies)"),
+    ("largest_fragment_area", "m^2", "reference area of the largest fragment"),
+    ("cracks_tensile", "", "edges cracked in tension"),
+    ("cracks_shear", "", "edges cracked in shear"),
 )
 
 

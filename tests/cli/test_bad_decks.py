@@ -135,8 +135,8 @@ BAD_DECKS = [
         id="mesh-size-not-below-thickness",
     ),
     pytest.param(
-        replaced('scheme = "elastic"', 'scheme = "brittle"'), [],
-        ['fracture.scheme = "brittle"', "not supported yet"],
+        replaced('scheme = "elastic"', 'scheme = "brittle-viscoplastic"'), [],
+        ['fracture.scheme = "brittle-viscoplastic"', "not supported yet"],
         id="unsupported-scheme",
     ),
     pytest.param(

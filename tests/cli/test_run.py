@@ -5,6 +5,7 @@ import re
 
 import meshio
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from fragdem.cli import app
@@ -69,13 +70,22 @@ def test_non_finite_state_is_reported():
     assert "non-finite" in reason
 
 
-def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path):
-    """Parallel loops gather, never race: 1 and 2 threads give identical bytes."""
+BRITTLE = ["--set", 'fracture.scheme="brittle"', "--set", 'material.friction_angle="30 deg"',
+           "--set", 'fracture.tensile_strength={law="inverse-area", coefficient="0.3125 MPa*m^2", area_limit="0.625 m^2"}',
+           "--set", 'fracture.compressive_strength={law="inverse-area", coefficient="0.9375 MPa*m^2", area_limit="0.625 m^2"}',
+           "--set", "solver.end_time=0.012", "--set", "solver.energy_tolerance=1.0"]
+
+
+@pytest.mark.parametrize("scheme", ["elastic", "brittle"])
+def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
+    """Parallel loops gather, never race, and crack insertion is serial: 1 and 2 threads give
+    identical bytes, with and without fragmentation."""
     outputs = []
+    extra = BRITTLE if scheme == "brittle" else []
     for threads in (1, 2):
         out = tmp_path / f"t{threads}"
         result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
-                                     "--threads", str(threads), "--set", "mesh.size=0.25"])
+                                     "--threads", str(threads), "--set", "mesh.size=0.25", *extra])
         assert result.exit_code == 0, result.output
         outputs.append(out)
     a, b = outputs
@@ -84,4 +94,8 @@ def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path):
         ma, mb = meshio.read(fa), meshio.read(b / "frames" / fa.name)
         assert np.array_equal(ma.points, mb.points)
         for name in ma.cell_data:
-            assert np.array_equal(ma.cell_data[name][0], mb.cell_data[name][0]), name
+            assert np.array_equal(ma.cell_data[name][0], mb.cell_data[name][0], equal_nan=True), name
+    assert (a / "fragments.csv").read_bytes() == (b / "fragments.csv").read_bytes()
+    if scheme == "brittle":
+        summary = json.loads((a / "summary.json").read_text())
+        assert summary["final"]["cracks_shear"] + summary["final"]["cracks_tensile"] > 0

@@ -134,7 +134,7 @@ def test_defaults_follow_the_contract(tmp_path):
     assert (deck.boundary.base, deck.boundary.sides) == ("bonded", "roller")
     assert deck.damping.model_dump() == {"mass_proportional": 0.0, "stiffness_proportional": 0.0}
     assert deck.solver.model_dump() == {
-        "end_time": 0.12, "time_step": "auto", "safety": 0.8, "eta": 1.0, "gravity": 0.0,
+        "end_time": 0.12, "time_step": "auto", "safety": 0.8, "eta": 1.0, "gravity": 0.0, "gravity_tilt": 0.0,
         "energy_tolerance": 0.05}
     assert (deck.output.frames, deck.output.history_points) == (20, 1000)
 
@@ -159,11 +159,18 @@ def test_schema_comment_and_byte_order_mark_are_accepted(tmp_path):
     assert load_deck(path).mesh.size == 0.25
 
 
-@pytest.mark.parametrize("scheme", ["brittle", "brittle-viscoplastic", "viscoplastic"])
+@pytest.mark.parametrize("scheme", ["brittle-viscoplastic", "viscoplastic"])
 def test_unbuilt_schemes_are_refused(tmp_path, scheme):
     errors = deck_errors(tmp_path, MINIMAL_DECK + f'[fracture]\nscheme = "{scheme}"\n')
     assert errors == [f'fracture.scheme = "{scheme}": fracture scheme "{scheme}" is not supported yet '
-                      '(built so far: "elastic")']
+                      '(built so far: "elastic", "brittle")']
+
+
+def test_brittle_scheme_needs_its_strengths(tmp_path):
+    errors = deck_errors(tmp_path, MINIMAL_DECK + '[fracture]\nscheme = "brittle"\n')
+    assert any(e.startswith("fracture.tensile_strength") and "required" in e for e in errors)
+    assert any(e.startswith("material.friction_angle") and "required" in e for e in errors)
+    assert any(e.startswith("fracture.compressive_strength") and "eq 8" in e for e in errors)
 
 
 def test_unused_keys_are_noted(tmp_path):

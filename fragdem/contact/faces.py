@@ -1,0 +1,109 @@
+"""Array helpers for contact faces: lengths, boundary nodes and tributary lengths, history remap.
+
+Faces are (F, 2) int64 node ids a -> b with the body on the left (local edge k of an element
+runs from corner k to corner (k + 1) % 3, triangles CCW). Plain numpy: these run when the
+face set changes (model build, crack insertion), not every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def faces_from_local_edges(triangles, face_element, face_local_edge) -> np.ndarray:
+    """Current node ids of faces given as (element, local edge): (F, 2) int64.
+
+    triangles: (m, 3) int64 current corner node ids; face_element, face_local_edge: (F,) int64
+    (as returned by ``fragdem.fracture.topology.contact_faces``).
+    """
+    tri = np.asarray(triangles, dtype=np.int64)
+    e = np.asarray(face_element, dtype=np.int64)
+    k = np.asarray(face_local_edge, dtype=np.int64)
+    return np.stack([tri[e, k], tri[e, (k + 1) % 3]], axis=1)
+
+
+def face_lengths(x, faces) -> np.ndarray:
+    """Lengths [m] of the faces at positions x (n, 2): (F,) float64."""
+    faces = np.asarray(faces, dtype=np.int64)
+    d = x[faces[:, 1]] - x[faces[:, 0]]
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+
+def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
+    """Unique nodes of the faces and their tributary lengths.
+
+    faces: (F, 2) int64; reference_face_length: (F,) float64 [m] (lengths in the reference
+    configuration, so the contact area of a node does not change as the body deforms);
+    n_nodes: number of active nodes (ids < n_nodes).
+    Returns (boundary_nodes (B,) int64 ascending, tributary (B,) float64 [m]): half the summed
+    lengths of the faces at each node. A crack face counts on its own side only, so the two
+    sides of a crack each carry the full crack length.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    half = np.repeat(0.5 * np.asarray(reference_face_length, dtype=np.float64), 2)
+    per_node = np.bincount(faces.ravel(), weights=half, minlength=n_nodes)
+    boundary_nodes = np.unique(faces)
+    return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
+
+
+def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_tau,
+                        new_boundary_nodes, new_face_keys):
+    """Carry shear history across a change of the face set (e.g. after crack insertion).
+
+    Face ids are positions in the face list, which is rebuilt (in edge order) when cracks are
+    inserted, so history keyed by face id must be translated. A face's stable identity is
+    its key 3 * element + local edge; node ids of existing nodes do not change on splitting.
+
+    old_boundary_nodes (B0,), new_boundary_nodes (B1,) int64; old_face_keys (F0,),
+    new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_tau (B0, S) float64.
+    Returns (slot_face (B1, S) int64, slot_tau (B1, S) float64): the old entries of nodes still
+    on the boundary whose face still exists, -1 / 0 elsewhere (new nodes start without history).
+    """
+    old_nodes = np.asarray(old_boundary_nodes, dtype=np.int64)
+    new_nodes = np.asarray(new_boundary_nodes, dtype=np.int64)
+    old_keys = np.asarray(old_face_keys, dtype=np.int64)
+    new_keys = np.asarray(new_face_keys, dtype=np.int64)
+    n_slots = slot_face.shape[1]
+    out_face = np.full((new_nodes.shape[0], n_slots), -1, np.int64)
+    out_tau = np.zeros((new_nodes.shape[0], n_slots))
+    if old_nodes.size == 0 or new_nodes.size == 0:
+        return out_face, out_tau
+
+    # new boundary row -> old boundary row (or -1)
+    order = np.argsort(old_nodes, kind="stable")
+    pos = np.clip(np.searchsorted(old_nodes[order], new_nodes), 0, old_nodes.size - 1)
+    old_row = np.where(old_nodes[order][pos] == new_nodes, order[pos], -1)
+
+    # old face id -> new face id (or -1), through the stable keys
+    key_order = np.argsort(new_keys, kind="stable")
+    sorted_keys = new_keys[key_order]
+    old_to_new = np.full(old_keys.shape[0], -1, np.int64)
+    if new_keys.size:
+        kpos = np.clip(np.searchsorted(sorted_keys, old_keys), 0, new_keys.size - 1)
+        hit = sorted_keys[kpos] == old_keys
+        old_to_new[hit] = key_order[kpos[hit]]
+
+    rows = np.nonzero(old_row >= 0)[0]
+    src = old_row[rows]
+    faces = slot_face[src]
+    valid = faces >= 0
+    mapped = np.where(valid, old_to_new[np.where(valid, faces, 0)], -1)
+    out_face[rows] = mapped
+    out_tau[rows] = np.where(mapped >= 0, slot_tau[src], 0.0)
+    return out_face, out_tau
+
+
+def node_face_incidence(faces, boundary_nodes):
+    """CSR boundary node -> its faces: (ptr (B + 1,) int64, face ids (2F,) int64 ascending).
+
+    Rows follow ``boundary_nodes`` (ascending node ids, as from boundary_nodes_and_tributary).
+    The contact kernels use it to find, per contact, how much of a node's boundary faces the
+    surface it touches (``facing_length``)."""
+    faces = np.asarray(faces, dtype=np.int64)
+    boundary_nodes = np.asarray(boundary_nodes, dtype=np.int64)
+    flat = faces.ravel()
+    order = np.argsort(flat, kind="stable")
+    rows = np.searchsorted(boundary_nodes, flat[order])
+    ptr = np.zeros(boundary_nodes.shape[0] + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(np.bincount(rows, minlength=boundary_nodes.shape[0]))
+    return ptr, (order // 2).astype(np.int64)

@@ -1,0 +1,255 @@
+"""Narrow phase of contact between bodies: two-pass node-to-face penalty (paper eqs 12-14).
+
+Every boundary node i is tested against its candidate faces (from ``fragdem.contact.grid``).
+For a face f = (a, b) of length L with unit tangent t = (x_b - x_a) / L and outward normal
+n = (t_y, -t_x) (triangles are CCW, the body lies on the left of a -> b):
+
+    xi = (x_i - x_a) . t / L        projection parameter, active if 0 <= xi <= 1 (within
+                                    PROJECTION_TOLERANCE; clipped to [0, 1])
+    g  = (x_i - x_a) . n            gap [m], active if -depth_limit < g < 0 (penetration)
+
+The node takes the active face with the smallest |g| (ties: lower face id). Then
+
+    sigma_n = (k_n / 2) (-g)                                 normal traction [Pa]; 0 if g >= 0
+    s       = (xi - xi_0) L                                  stretch of the shear spring [m]
+    tau     = -(k_s / 2) s,  |tau| <= c_f / 2 + mu_f sigma_n (Coulomb-adhesion; on slip the
+              anchor xi_0 follows the node so that |tau| = cap)
+    F_i     = l_i (sigma_n n + tau t)    on node i [N/m], l_i its tributary length facing f
+    F_a     = -(1 - xi) F_i,  F_b = -xi F_i                  reactions on the face nodes
+
+Why half stiffness: both bodies' boundary nodes are tested (every node against the faces of
+the other body), so two flat faces pressed together are held by two springs in parallel,
+each of (k_n / 2) l per node: the interface closes by sigma_n / k_n, as eq 14 requires,
+and slides at |tau| = c_f + mu_f sigma_n (the caps add up too). On a single pass (a node
+pressing on a face whose own nodes see nothing, e.g. a corner on a flat) the stiffness is
+k_n / 2.
+
+Why ``depth_limit`` (the caller passes about half the smallest face length): a genuine
+penetration stays a small fraction of an element (sigma_n / k_n, e.g. 10 MPa / 1e10 Pa/m =
+1 mm against 50 mm elements); a node deeper than half a face length behind a face is much
+more likely a false pairing, e.g. with the far side of a thin sliver, or with the other leg
+of an acute corner of the same body (a node one face length h up the other leg of a corner
+of angle alpha is h sin(alpha) deep, so corners down to 30 deg are safe), and pushing it
+"out" through that face would tear the body apart.
+
+Shear history (eq 13 is incremental): the shear spring joins the node to an anchor (stick
+point) on the face, kept per boundary node in slot_face / slot_anchor (B, S) as the face id
+and the anchor's parameter xi_0 along it. Eq 13's increments d tau = -k_s d(slip) summed over
+a sticking period equal -k_s times the node's displacement from its anchor, so storing the
+anchor gives the same law and, being position-based, conserves energy exactly while
+sticking (an increment-by-velocity update does not, once the node's projection moves). If
+the new contact face shares a node with the last one (the node slid across a vertex), the
+anchor's position is carried over and projected on the new face; otherwise the contact
+starts unstretched. After the step only slot 0 holds the contact, and a separated node has
+all its slots cleared (separation resets history).
+Face ids change when the face list is rebuilt: translate the slots with
+``fragdem.contact.faces.remap_shear_history``.
+
+Tributary length: l_i counts the node's faces by how squarely they face the touched face
+(``facing_length``), so a corner pressed with one leg on a flat counts that leg only, and
+splitting a node in contact does not change the contact force or energy.
+
+Known limitations of node-to-face with tributary lengths (tests/unit/test_contact_pairs.py):
+- inside a reflex (concave, > 180 deg) corner of the *target* body, a node can project
+  outside both faces' [0, 1] ranges and feel nothing until it reaches one of them;
+- separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fragdem.kernels.options import JIT_FLAGS
+
+
+PROJECTION_TOLERANCE = 1e-3
+"""A node may project this fraction of a face length beyond its ends and still touch it:
+coincident nodes at the ends of a contact (a crack or a block edge) otherwise drop in and out
+of the pass that tests them against the other body as round-off moves them by ~1e-9 L."""
+
+# inline="always" on helpers that take arrays: a real call would incref/decref every array.
+@njit(inline="always", **JIT_FLAGS)
+def _shares_node(faces, f, g):
+    return (faces[f, 0] == faces[g, 0] or faces[f, 0] == faces[g, 1]
+            or faces[f, 1] == faces[g, 0] or faces[f, 1] == faces[g, 1])
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _previous_anchor(x, faces, f, xi, slot_face, slot_anchor, k):
+    """Anchor (stick point) of boundary node k on face f, as a parameter along f.
+
+    The slot holds the anchor of the last contact: on the same face it is taken as it is; on
+    a face sharing a node with it (the node slid across a vertex) the anchor's position is
+    carried over and projected on f; otherwise the contact is new and the anchor is the
+    node's own projection xi (no shear)."""
+    n_slots = slot_face.shape[1]
+    for s in range(n_slots):
+        if slot_face[k, s] == f:
+            return slot_anchor[k, s]
+    a = faces[f, 0]
+    b = faces[f, 1]
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
+    length_sq = dx * dx + dy * dy
+    for s in range(n_slots):
+        g = slot_face[k, s]
+        if 0 <= g < faces.shape[0] and _shares_node(faces, f, g):
+            eta = slot_anchor[k, s]
+            px = (1.0 - eta) * x[faces[g, 0], 0] + eta * x[faces[g, 1], 0]
+            py = (1.0 - eta) * x[faces[g, 0], 1] + eta * x[faces[g, 1], 1]
+            return ((px - x[a, 0]) * dx + (py - x[a, 1]) * dy) / length_sq
+    return xi
+
+
+@njit(inline="always", **JIT_FLAGS)
+def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
+    """Tributary length [m] of boundary node k against a surface of outward normal (nx, ny):
+    sum over the node's faces g of L_g / 2 max(0, -n_g . n), L_g the reference length and n_g
+    the current outward normal. Faces turned away from the surface (a crack face beside a
+    node pressed on a flat, the other leg of a corner) do not count, so when a node splits
+    the tributary lengths of its copies add up to the parent's and no contact energy jumps."""
+    total = 0.0
+    for p in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[p]
+        dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
+        dy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
+        length = math.sqrt(dx * dx + dy * dy)
+        if length > 0.0:
+            facing = -(dy * nx - dx * ny) / length
+            if facing > 0.0:
+                total += 0.5 * face_length[g] * facing
+    return total
+
+
+@njit(**JIT_FLAGS)
+def face_contact(x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
+                 normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
+                 slot_face, slot_anchor, contact_force):
+    """Contact forces between bodies, one node-to-face pass per boundary node (serial).
+
+    x: (n, 2) float64 positions [m] at t_n; v: (n, 2) float64 velocities [m/s] at t_n - dt/2
+    faces: (F, 2) int64 node ids a -> b; boundary_nodes: (B,) int64
+    node_face_ptr (B + 1,), node_face_ids: int64 CSR of each boundary node's faces
+        (fragdem.contact.faces.node_face_incidence); face_length: (F,) float64 reference
+        face lengths [m]. The node's tributary length l_i is its ``facing_length``.
+    ptr: (B + 1,) int64, face_ids: (>= ptr[B],) int64 candidates from ``build_candidates``
+    normal_stiffness k_n, shear_stiffness k_s [Pa/m]; friction mu_f [-]; adhesion c_f [Pa]:
+        the interface values; each pass uses half of k_n, k_s and c_f (module docstring)
+    depth_limit: [m] deepest penetration taken as contact; dt: [s] time step
+    slot_face: (B, S) int64 in/out face id of the shear history (-1 = empty)
+    slot_anchor: (B, S) float64 in/out anchor (stick point) of the shear spring, as the
+        parameter xi_0 along the slot's face (may leave [0, 1] after sliding over a vertex)
+    contact_force: (n, 2) float64, ACCUMULATED (+=) at every contacting node i and at the
+        nodes a, b of its face [N/m]; never overwritten, never zeroed here: the caller zeroes
+        it once per step before the first contact kernel.
+
+    Returns (stored_energy [J/m], dissipated [J/m]): the elastic energy of all contact springs
+    after this step, sum l_i ((k_n/2) g^2 / 2 + tau^2 / (2 k_s/2)), and the frictional work of
+    this step, sum l_i |tau| |plastic slip|.
+
+    Serial on purpose: the reactions scatter to face nodes shared by several contacts, and a
+    fixed loop order makes the sums bitwise reproducible.
+    """
+    kn = 0.5 * normal_stiffness
+    ks = 0.5 * shear_stiffness
+    cf = 0.5 * adhesion
+    n_slots = slot_face.shape[1]
+    stored = 0.0
+    dissipated = 0.0
+    for k in range(boundary_nodes.shape[0]):
+        i = boundary_nodes[k]
+        best = -1
+        best_depth = np.inf
+        best_xi = 0.0
+        tx = 0.0
+        ty = 0.0
+        for p in range(ptr[k], ptr[k + 1]):
+            f = face_ids[p]
+            a = faces[f, 0]
+            b = faces[f, 1]
+            if a == i or b == i:
+                continue
+            dx = x[b, 0] - x[a, 0]
+            dy = x[b, 1] - x[a, 1]
+            rx = x[i, 0] - x[a, 0]
+            ry = x[i, 1] - x[a, 1]
+            # g L and xi L^2 first: most candidates are rejected before any sqrt or division.
+            # The "not (...)" forms make NaNs fail every test, i.e. count as no contact.
+            cross = rx * dy - ry * dx           # = g L, g = (x_i - x_a) . n, n = (t_y, -t_x)
+            if not cross < 0.0:
+                continue
+            dot = rx * dx + ry * dy             # = xi L^2
+            length_sq = dx * dx + dy * dy
+            if not (-PROJECTION_TOLERANCE * length_sq <= dot <= (1.0 + PROJECTION_TOLERANCE) * length_sq):
+                continue
+            length = math.sqrt(length_sq)
+            depth = -cross / length
+            if not depth < depth_limit:
+                continue
+            xi = min(1.0, max(0.0, dot / length_sq))
+            ux = dx / length
+            uy = dy / length
+            if depth < best_depth or (depth == best_depth and f < best):
+                best = f
+                best_depth = depth
+                best_xi = xi
+                tx = ux
+                ty = uy
+        if best < 0:
+            for s in range(n_slots):      # separation resets the shear history
+                slot_face[k, s] = -1
+                slot_anchor[k, s] = 0.0
+            continue
+
+        a = faces[best, 0]
+        b = faces[best, 1]
+        xi = best_xi
+        nx = ty
+        ny = -tx
+        length = facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny)
+        sigma_n = kn * best_depth
+        # elastic tangential spring between the node and its anchor (stick point) on the face:
+        # s = (xi - xi_0) L; a position-based spring conserves energy exactly while sticking
+        face_len = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
+        anchor = _previous_anchor(x, faces, best, xi, slot_face, slot_anchor, k)
+        tau = 0.0
+        if ks > 0.0:
+            stretch = (xi - anchor) * face_len
+            tau = -ks * stretch
+            cap = cf + friction * sigma_n
+            if abs(tau) > cap:
+                # slip: the anchor follows the node until |tau| = cap; the slip dissipates
+                tau = cap if tau > 0.0 else -cap
+                new_stretch = -tau / ks
+                dissipated += cap * abs(stretch - new_stretch) * length
+                anchor = xi - new_stretch / face_len
+        slot_face[k, 0] = best
+        slot_anchor[k, 0] = anchor
+        for s in range(1, n_slots):
+            slot_face[k, s] = -1
+            slot_anchor[k, s] = 0.0
+
+        # normal reaction with the node's projection xi, tangential with the anchor's: each
+        # is the gradient of its spring energy with respect to the face nodes
+        normal_x = length * sigma_n * nx
+        normal_y = length * sigma_n * ny
+        shear_x = length * tau * tx
+        shear_y = length * tau * ty
+        contact_force[i, 0] += normal_x + shear_x
+        contact_force[i, 1] += normal_y + shear_y
+        contact_force[a, 0] -= (1.0 - xi) * normal_x + (1.0 - anchor) * shear_x
+        contact_force[a, 1] -= (1.0 - xi) * normal_y + (1.0 - anchor) * shear_y
+        contact_force[b, 0] -= xi * normal_x + anchor * shear_x
+        contact_force[b, 1] -= xi * normal_y + anchor * shear_y
+        stored += 0.5 * length * kn * best_depth * best_depth
+        if ks > 0.0:
+            stored += 0.5 * length * tau * tau / ks
+    return stored, dissipated
+
+
+def empty_shear_history(n_boundary: int, n_slots: int = 2):
+    """Fresh (slot_face (B, S) int64 = -1, slot_anchor (B, S) float64 = 0) arrays."""
+    return np.full((n_boundary, n_slots), -1, np.int64), np.zeros((n_boundary, n_slots))

@@ -1,0 +1,627 @@
+"""Unit tests of contact between bodies: broad phase (fragdem.contact.grid), narrow phase
+(fragdem.contact.pairs) and face helpers (fragdem.contact.faces).
+
+References: DESIGN.md sections 1 ("Fragment interaction", paper eqs 12-14) and 3 (Contact);
+docs/contracts.md "Contact between bodies".
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+import pytest
+
+from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
+                                   faces_from_local_edges, node_face_incidence, remap_shear_history)
+from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
+from fragdem.contact.pairs import empty_shear_history, face_contact, facing_length
+from fragdem.mesh import layer_mesh
+
+KN, KS = 1.0e10, 4.0e9          # Pa/m
+MU, CF = 0.5, 2.0e5             # -, Pa
+
+
+# --- mesh builders ---------------------------------------------------------------------------
+
+def block(x0, y0, length, height, nx, ny):
+    """Structured block of right triangles (CCW): nodes (N, 2), triangles (m, 3) int64."""
+    xs = x0 + length * np.arange(nx + 1) / nx
+    ys = y0 + height * np.arange(ny + 1) / ny
+    gx, gy = np.meshgrid(xs, ys)
+    nodes = np.column_stack([gx.ravel(), gy.ravel()])
+    tris = []
+    for j in range(ny):
+        for i in range(nx):
+            p = j * (nx + 1) + i
+            q = p + nx + 1
+            tris += [[p, p + 1, q + 1], [p, q + 1, q]]
+    return nodes, np.array(tris, dtype=np.int64)
+
+
+def merge(*parts):
+    """Concatenate (nodes, triangles) parts into one mesh; returns nodes, triangles, offsets."""
+    nodes, tris, offsets, n = [], [], [], 0
+    for p, t in parts:
+        nodes.append(p)
+        tris.append(t + n)
+        offsets.append(n)
+        n += p.shape[0]
+    return np.vstack(nodes), np.vstack(tris), offsets
+
+
+def boundary_faces(triangles):
+    """Boundary edges as faces a -> b (body on the left) with their element: (F, 2), (F,)."""
+    m = triangles.shape[0]
+    directed = np.stack([triangles, np.roll(triangles, -1, axis=1)], axis=2).reshape(-1, 2)
+    element = np.repeat(np.arange(m, dtype=np.int64), 3)
+    lo = directed.min(axis=1)
+    hi = directed.max(axis=1)
+    key = lo * (directed.max() + 1) + hi
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    keep = counts[inverse] == 1
+    return directed[keep], element[keep]
+
+
+def shattered(mesh_nodes, triangles, expand=0.0):
+    """Every element its own body (all edges cracked); each element scaled about its centroid
+    by (1 + expand) so neighbours overlap. Returns x, triangles, faces, face_element."""
+    m = triangles.shape[0]
+    corners = mesh_nodes[triangles]                       # (m, 3, 2)
+    centroid = corners.mean(axis=1, keepdims=True)
+    x = (centroid + (1.0 + expand) * (corners - centroid)).reshape(-1, 2)
+    tri = np.arange(3 * m, dtype=np.int64).reshape(m, 3)
+    face_element = np.repeat(np.arange(m, dtype=np.int64), 3)
+    faces = faces_from_local_edges(tri, face_element, np.tile(np.arange(3), m))
+    return x, tri, faces, face_element
+
+
+def contact_nodes(faces, reference_length, n_nodes):
+    """Boundary nodes and their node -> faces CSR, as face_contact takes them:
+    (boundary_nodes (B,), node_face_ptr (B + 1,), node_face_ids (2F,))."""
+    nodes, _ = boundary_nodes_and_tributary(faces, reference_length, n_nodes)
+    return (nodes,) + node_face_incidence(faces, nodes)
+
+
+def shear_traction(x, faces, boundary_nodes, slot_face, slot_anchor, k, shear_stiffness):
+    """Shear traction tau [Pa] of boundary node k's contact (slot 0) from its anchor, as
+    pairs.py defines it: tau = -(k_s / 2) (xi - xi_0) L on the slot's face (elastic state)."""
+    a, b = faces[slot_face[k, 0]]
+    d = x[b] - x[a]
+    length = np.hypot(d[0], d[1])
+    xi = np.dot(x[boundary_nodes[k]] - x[a], d) / (length * length)
+    return -0.5 * shear_stiffness * (xi - slot_anchor[k, 0]) * length
+
+
+def pair_set(ptr, face_ids, boundary_nodes):
+    return {(int(boundary_nodes[k]), int(f)) for k in range(len(ptr) - 1)
+            for f in face_ids[ptr[k]:ptr[k + 1]]}
+
+
+def assert_same_as_brute_force(x, faces, face_element, triangles, cutoff):
+    nodes = np.unique(faces)
+    ptr, _, _ = build_candidates(x, faces, face_element, triangles, nodes, cutoff, 0)
+    ptr, ids, overflow = build_candidates(x, faces, face_element, triangles, nodes, cutoff, int(ptr[-1]))
+    assert not overflow
+    ref_ptr, ref_ids = brute_force_candidates(x, faces, face_element, triangles, nodes, cutoff)
+    assert pair_set(ptr, ids, nodes) == pair_set(ref_ptr, ref_ids, nodes)
+    # same order too: sorted by face id per node
+    np.testing.assert_array_equal(ptr, ref_ptr)
+    np.testing.assert_array_equal(ids[:ptr[-1]], ref_ids)
+    return ptr[-1]
+
+
+# --- broad phase -------------------------------------------------------------------------------
+
+def random_soup(rng, n_triangles, width, size):
+    """Random small CCW triangles (each one body with 3 faces) plus a jittered shared-node strip."""
+    centres = rng.uniform(0.0, width, size=(n_triangles, 1, 2))
+    angles = rng.uniform(0, 2 * np.pi, size=(n_triangles, 1)) + np.array([0.0, 2.1, 4.2])
+    radii = size * rng.uniform(0.3, 0.8, size=(n_triangles, 3))
+    iso = (centres + radii[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=2)).reshape(-1, 2)
+    iso_tri = np.arange(3 * n_triangles, dtype=np.int64).reshape(-1, 3)
+    strip_nodes, strip_tri = block(0.0, -2 * size, width, size, int(width / size), 1)
+    strip_nodes = strip_nodes + rng.normal(0.0, 0.1 * size, strip_nodes.shape)
+    x, tri, _ = merge((iso, iso_tri), (strip_nodes, strip_tri))
+    faces, face_element = boundary_faces(tri)
+    return x, tri, faces, face_element
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("cutoff_factor", [0.0, 0.05, 0.3, 1.0, 2.5])
+def test_broad_phase_matches_brute_force_on_segment_soup(seed, cutoff_factor):
+    """Reference: DESIGN.md section 3 (broad phase verified against brute force)."""
+    rng = np.random.default_rng(seed)
+    size = 0.1
+    x, tri, faces, face_element = random_soup(rng, 300, 2.0, size)
+    n = assert_same_as_brute_force(x, faces, face_element, tri, cutoff_factor * size)
+    if cutoff_factor >= 0.3:
+        assert n > 0
+
+
+@pytest.mark.parametrize("gap", [0.0, 1e-4, 0.01, 0.04])
+@pytest.mark.parametrize("cutoff", [0.005, 0.02, 0.05, 0.2])
+def test_broad_phase_matches_brute_force_on_opening_crack(gap, cutoff):
+    """Reference: DESIGN.md section 3; two blocks facing each other across a crack of width
+    `gap` (0 = coincident faces), different node spacings."""
+    lower = block(0.0, -0.3, 1.0, 0.3, 13, 3)
+    upper = block(0.0, gap, 1.0, 0.3, 17, 4)
+    x, tri, _ = merge(lower, upper)
+    faces, face_element = boundary_faces(tri)
+    n = assert_same_as_brute_force(x, faces, face_element, tri, cutoff)
+    assert n > 0 or cutoff < gap
+
+
+@pytest.mark.parametrize("cutoff", [0.0, 0.01, 0.05, 0.3])
+def test_broad_phase_matches_brute_force_on_shattered_mesh(cutoff):
+    """Reference: DESIGN.md section 2-3: every edge cracked, crack faces coincident (zero gap)."""
+    mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
+    x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
+    assert_same_as_brute_force(x, faces, face_element, tri, cutoff)
+
+
+def test_overflow_flag_and_capacity_doubling():
+    """Reference: jax-md partition.py (fixed capacity + overflow flag); contracts.md (rebuild bigger)."""
+    mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
+    x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
+    nodes = np.unique(faces)
+    cutoff = 0.05
+    ptr, _, overflow = build_candidates(x, faces, face_element, tri, nodes, cutoff, 10**6)
+    needed = int(ptr[-1])
+    ptr_small, _, overflow = build_candidates(x, faces, face_element, tri, nodes, cutoff, needed - 1)
+    assert overflow and ptr_small[-1] == needed
+    ptr2, ids2, overflow = build_candidates(x, faces, face_element, tri, nodes, cutoff, 2 * (needed - 1))
+    assert not overflow
+    ref_ptr, ref_ids = brute_force_candidates(x, faces, face_element, tri, nodes, cutoff)
+    np.testing.assert_array_equal(ids2[:ptr2[-1]], ref_ids)
+
+    clist = CandidateList(cutoff, capacity=3)
+    clist.build(x, faces, face_element, tri, nodes)
+    assert clist.n_overflows == 1 and clist.capacity >= needed
+    assert clist.capacity == 3 * 2 ** int(np.ceil(np.log2(needed / 3)))
+    np.testing.assert_array_equal(clist.face_ids[:clist.n_candidates], ref_ids)
+
+
+def test_verlet_rebuild_rule_triggers_at_half_skin():
+    """Reference: Verlet list rule (rebuild when a node moved more than skin/2), DESIGN.md section 3."""
+    x, tri = block(0.0, 0.0, 1.0, 0.2, 10, 2)
+    faces, face_element = boundary_faces(tri)
+    nodes = np.unique(faces)
+    skin = 0.02
+    clist = CandidateList(cutoff=0.05 + skin)
+    assert clist.needs_rebuild(x, skin)
+    clist.build(x, faces, face_element, tri, nodes)
+    assert not clist.needs_rebuild(x, skin)
+    y = x.copy()
+    y[nodes[3]] += [0.49 * skin * 0.6, 0.49 * skin * 0.8]
+    assert not clist.needs_rebuild(y, skin)
+    y[nodes[3]] = x[nodes[3]] + [0.51 * skin * 0.6, 0.51 * skin * 0.8]
+    assert clist.needs_rebuild(y, skin)
+    y[nodes[3]] = np.nan
+    assert clist.needs_rebuild(y, skin)
+    clist.invalidate()
+    assert clist.needs_rebuild(x, skin)
+
+
+def test_stale_verlet_list_gives_the_same_contact_forces():
+    """Reference: Verlet skin argument (grid.py docstring): with cutoff = depth_limit + skin and
+    no node moved more than skin/2, the narrow phase on the old list equals a fresh build."""
+    mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
+    x0, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.0)
+    lengths = face_lengths(x0, faces)
+    nodes, nf_ptr, nf_ids = contact_nodes(faces, lengths, x0.shape[0])
+    depth, skin = 0.5 * lengths.min(), 0.3 * lengths.min()
+    clist = CandidateList(depth + skin)
+    clist.build(x0, faces, face_element, tri, nodes)
+    rng = np.random.default_rng(5)
+    step = rng.normal(size=x0.shape)
+    step *= 0.49 * skin / np.linalg.norm(step, axis=1).max()
+    x = x0 + step
+    assert not clist.needs_rebuild(x, skin)
+    fresh = CandidateList(depth + skin)
+    fresh.build(x, faces, face_element, tri, nodes)
+    results = []
+    for c in (clist, fresh):
+        force = np.zeros_like(x)
+        slots = empty_shear_history(len(nodes))
+        energy = face_contact(x, np.zeros_like(x), faces, nodes, nf_ptr, nf_ids, lengths, c.ptr,
+                              c.face_ids, KN, KS, MU, CF, depth, 1e-6, *slots, force)
+        results.append((force, energy, slots))
+    assert results[0][1][0] > 0.0
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert results[0][1] == results[1][1]
+    np.testing.assert_array_equal(results[0][2][0], results[1][2][0])
+
+
+def test_broad_phase_independent_of_thread_count():
+    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count)."""
+    mesh = layer_mesh(2.0, 0.5, 0.05, "crossed")
+    x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
+    nodes = np.unique(faces)
+    before = numba.get_num_threads()
+    out = []
+    try:
+        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+            numba.set_num_threads(threads)
+            ptr, ids, _ = build_candidates(x, faces, face_element, tri, nodes, 0.03, 20 * len(nodes))
+            out.append((ptr, ids[:ptr[-1]]))
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1], out[1][1])
+
+
+def test_broad_phase_scales_linearly():
+    """Reference: DESIGN.md section 3 (O(N) broad phase). Loose bound, times are printed:
+    bench/bench_contact.py is the place to look at figures."""
+    times = []
+    sizes = []
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)      # a busy shared machine makes thread wake-ups the noise
+    try:
+        _time_builds(times, sizes)
+    finally:
+        numba.set_num_threads(before)
+    ratio = times[1] / times[0]
+    print(f"\nbroad phase (1 thread): {sizes[0]} faces {times[0] * 1e3:.2f} ms, {sizes[1]} faces "
+          f"{times[1] * 1e3:.2f} ms, size ratio {sizes[1] / sizes[0]:.1f}, time ratio {ratio:.1f}")
+    assert ratio < 30.0 * (sizes[1] / sizes[0]) / 10.0
+
+
+def _time_builds(times, sizes):
+    for h in (0.1, 0.1 / np.sqrt(10.0)):
+        mesh = layer_mesh(4.0, 1.0, h, "crossed")
+        x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
+        nodes = np.unique(faces)
+        cutoff = 0.3 * h
+        build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))  # compile/warm
+        best = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))
+            best = min(best, time.perf_counter() - t0)
+        times.append(best)
+        sizes.append(len(faces))
+
+
+# --- narrow phase: analytical closure and shear ------------------------------------------------
+
+class Interface:
+    """Two stacked rows of faces: the top faces of a lower block [0, L] x [-H, 0] and the bottom
+    faces of an upper block [shift, shift + L_u] x [0, H] (L_u = L unless upper_length is
+    given), nodes coincident at y = 0 (a closed crack). Only these two rows are contact faces
+    (``use_faces`` sets others), so each row's tributary lengths sum to its length."""
+
+    def __init__(self, n_lower, n_upper, shift=0.0, length=1.0, height=0.25, ny=2, upper_length=None):
+        upper_length = length if upper_length is None else upper_length
+        lower = block(0.0, -height, length, height, n_lower, ny)
+        upper = block(shift, 0.0, upper_length, height, n_upper, ny)
+        self.x0, self.tri, (_, off) = merge(lower, upper)
+        self.upper = np.arange(off, self.x0.shape[0])
+        self.length = length
+        self.overlap = min(length, shift + upper_length) - max(0.0, shift)
+        faces, face_element = boundary_faces(self.tri)
+        on_interface = np.all(self.x0[faces][:, :, 1] == 0.0, axis=1)
+        self.use_faces(faces[on_interface], face_element[on_interface])
+        lengths = face_lengths(self.x0, self.faces)
+        self.depth_limit = 0.5 * lengths.min()
+        self.skin = 0.25 * lengths.min()
+        self.x = self.x0.copy()
+        self.v = np.zeros_like(self.x0)
+        self.ks = KS
+        self.clist = None
+
+    def use_faces(self, faces, face_element):
+        """Take these faces as the contact faces: boundary nodes, node -> faces CSR, reference
+        lengths and a fresh shear history."""
+        self.faces, self.face_element = faces, face_element
+        self.face_length = face_lengths(self.x0, faces)
+        self.nodes, self.nf_ptr, self.nf_ids = contact_nodes(faces, self.face_length, self.x0.shape[0])
+        self.slot_face, self.slot_anchor = empty_shear_history(len(self.nodes))
+        self.clist = None
+
+    def tau(self, k):
+        """Shear traction [Pa] of boundary node k's contact, from its anchor."""
+        return shear_traction(self.x, self.faces, self.nodes, self.slot_face, self.slot_anchor, k, self.ks)
+
+    def press(self, d):
+        """Move the upper block down by d (penetration d > 0)."""
+        self.x[self.upper] = self.x0[self.upper] - [0.0, d]
+
+    def step(self, dt=1e-6):
+        """One contact evaluation on a Verlet list (rebuilt by the skin/2 rule); returns
+        (force on the upper block (2,) [N/m], stored, dissipated)."""
+        if self.clist is None:
+            self.clist = CandidateList(self.depth_limit + self.skin)
+        if self.clist.needs_rebuild(self.x, self.skin):
+            self.clist.build(self.x, self.faces, self.face_element, self.tri, self.nodes)
+        ptr, ids = self.clist.ptr, self.clist.face_ids
+        force = np.zeros_like(self.x)
+        stored, dissipated = face_contact(self.x, self.v, self.faces, self.nodes, self.nf_ptr, self.nf_ids,
+                                          self.face_length, ptr, ids, KN, self.ks, MU, CF, self.depth_limit,
+                                          dt, self.slot_face, self.slot_anchor, force)
+        self.force = force
+        return force[self.upper].sum(axis=0), stored, dissipated
+
+
+def test_closure_of_aligned_faces_is_sigma_over_kn():
+    """Reference: paper eq 14 / DESIGN.md section 1: two faces pressed together see k_n, so the
+    force per unit length at closure d is k_n d (both passes), stored energy k_n d^2 L / 2."""
+    c = Interface(10, 10)
+    d = 1e-4
+    c.press(d)
+    (fx, fy), stored, dissipated = c.step()
+    np.testing.assert_allclose(fy, KN * d * c.length, rtol=1e-12)
+    assert abs(fx) <= 1e-12 * fy
+    np.testing.assert_allclose(stored, 0.5 * KN * d * d * c.length, rtol=1e-12)
+    assert dissipated == 0.0
+    # action = reaction: the lower block gets the opposite force
+    np.testing.assert_allclose(c.force.sum(axis=0), 0.0, atol=1e-9 * fy)
+
+
+def test_closure_of_non_matching_faces():
+    """Reference: DESIGN.md section 1 ("whatever the contact algorithm does"): offset meshes with
+    different node spacing still close by sigma_n / k_n, to the tributary-length approximation
+    (2 %), over the overlap length."""
+    d = 1e-4
+    for n_lower, n_upper, shift in [(10, 13, 0.0), (37, 50, 0.0), (37, 50, 0.1234), (50, 37, 0.2071)]:
+        c = Interface(n_lower, n_upper, shift=shift)
+        c.press(d)
+        (fx, fy), stored, _ = c.step()
+        overlap = c.length - shift
+        np.testing.assert_allclose(fy, KN * d * overlap, rtol=0.02)
+        np.testing.assert_allclose(stored, 0.5 * KN * d * d * overlap, rtol=0.02)
+        assert abs(fx) < 1e-9 * fy
+        if shift == 0.0:    # uniform penetration over the whole face: the tributary sum is exact
+            np.testing.assert_allclose(fy, KN * d * overlap, rtol=1e-12)
+
+
+def test_block_corners_count_only_their_facing_leg():
+    """Reference: pairs.py docstring (tributary length, ``facing_length``): with every boundary
+    face of two aligned blocks in contact, each of the 4 interface corner nodes counts only its
+    leg on the interface (its side face is perpendicular to the touched face), so the force is
+    exactly k_n d L (it was k_n d (L + H / ny) when corners counted half their side face)."""
+    c = Interface(10, 10)
+    c.use_faces(*boundary_faces(c.tri))
+    d = 1e-4
+    c.press(d)
+    (fx, fy), stored, _ = c.step()
+    np.testing.assert_allclose(fy, KN * d * c.length, rtol=1e-12)
+    np.testing.assert_allclose(stored, 0.5 * KN * d * d * c.length, rtol=1e-12)
+    assert abs(fx) <= 1e-12 * fy
+
+
+def test_separation_has_zero_stiffness():
+    """Reference: paper eq 14 (zero stiffness in separation); coincident crack faces g = 0 carry nothing."""
+    c = Interface(10, 13)
+    for d in (0.0, -1e-4):
+        c.press(d)
+        (fx, fy), stored, _ = c.step()
+        assert fx == 0.0 and fy == 0.0 and stored == 0.0
+        assert np.all(c.slot_face == -1)
+
+
+def test_shear_loading_cap_dissipation_unloading_and_reset():
+    """Reference: paper eqs 12-13 / DESIGN.md section 1: incremental shear, slope k_s (both
+    passes), Coulomb-adhesion cap c_f + mu_f sigma_n, dissipation cap * plastic slip * length,
+    elastic unloading, history reset on separation.
+
+    The shear spring is position-based (anchor), so the upper block slides rigidly by ds per
+    step. It is shorter than the lower one and its ends sit mid-face (lower nodes every 1/8,
+    upper nodes at odd multiples of 1/32), so no node enters or leaves the contact while it
+    slides: both passes count exactly the overlap L = 0.75 and sigma_n is held. Dyadic
+    coordinates keep the slip exact in floating point."""
+    c = Interface(8, 12, shift=5.0 / 32.0, upper_length=0.75)
+    d = 1e-4
+    sigma_n = KN * d
+    cap = CF + MU * sigma_n
+    dt = 1e-6
+    ds = 2.0 ** -20                 # slip per step [m]
+    L = c.overlap
+
+    def slide(s):
+        c.x[c.upper] = c.x0[c.upper] + [s, -d]
+
+    slide(0.0)                      # first contact: unstretched
+    (fx, fy), stored, dissipated = c.step(dt)
+    assert fx == 0.0 and dissipated == 0.0
+    np.testing.assert_allclose(fy, sigma_n * L, rtol=1e-12)
+    elastic_steps = int(cap / (KS * ds))
+    total_dissipated = 0.0
+    for n in range(1, elastic_steps + 1):
+        slide(n * ds)
+        (fx, fy), stored, dissipated = c.step(dt)
+        np.testing.assert_allclose(fx, -KS * n * ds * L, rtol=1e-12)
+        np.testing.assert_allclose(fy, sigma_n * L, rtol=1e-12)
+        assert dissipated == 0.0
+    extra = 20
+    for n in range(elastic_steps + 1, elastic_steps + extra + 1):
+        slide(n * ds)
+        (fx, fy), stored, dissipated = c.step(dt)
+        total_dissipated += dissipated
+        np.testing.assert_allclose(fx, -cap * L, rtol=1e-12)
+    slip = (elastic_steps + extra) * ds
+    np.testing.assert_allclose(total_dissipated, cap * (slip - cap / KS) * L, rtol=1e-10)
+    # stored = normal + shear springs of both passes: L (k_n d^2 / 2 + cap^2 / (2 k_s))
+    np.testing.assert_allclose(stored, L * (0.5 * KN * d * d + 0.5 * cap * cap / KS), rtol=1e-12)
+
+    # unloading reverses elastically with slope k_s
+    for m in range(1, 6):
+        slide((elastic_steps + extra - m) * ds)
+        (fx, fy), _, dissipated = c.step(dt)
+        np.testing.assert_allclose(fx, (-cap + KS * m * ds) * L, rtol=1e-12)
+        assert dissipated == 0.0
+
+    # separation resets history; re-contact starts from tau = 0
+    c.press(-d)
+    (fx, fy), stored, _ = c.step(dt)
+    assert fx == 0.0 and fy == 0.0 and stored == 0.0
+    assert np.all(c.slot_face == -1) and np.all(c.slot_anchor == 0.0)
+    slide(0.0)
+    (fx, fy), _, _ = c.step(dt)
+    assert fx == 0.0
+    slide(-ds)
+    (fx, fy), _, _ = c.step(dt)
+    np.testing.assert_allclose(fx, KS * ds * L, rtol=1e-12)
+
+
+def test_shear_history_carried_across_vertices_when_sliding():
+    """Reference: contracts.md (persistent per-pair shear history): a node sliding from one face to
+    the next (sharing a vertex) keeps its anchor's position, so tau keeps rising with slope
+    k_s / 2 per pass (tau read from the anchor: -(k_s / 2) (xi - xi_0) L)."""
+    c = Interface(20, 20, length=2.0)
+    c.ks = 1.0e6                     # soft in shear so the slip stays elastic over several faces
+    d = 1e-3
+    c.press(d)
+    dt = 1e-6
+    ds = 0.013                       # large steps so nodes cross several faces (spacing 0.1)
+    upper = set(c.upper.tolist())
+    lower_top = [k for k, i in enumerate(c.nodes) if i not in upper and c.x0[i, 1] == 0.0
+                 and 0.8 < c.x0[i, 0] < 1.2]
+    faces_seen = {k: set() for k in lower_top}
+    for n in range(0, 21):
+        c.x[c.upper] = c.x0[c.upper] + [n * ds, -d]
+        c.step(dt)
+        for k in lower_top:
+            faces_seen[k].add(int(c.slot_face[k, 0]))
+            # lower node against the upper block's bottom face (t = +x): slip -ds per step
+            np.testing.assert_allclose(c.tau(k), 0.5 * c.ks * n * ds, rtol=1e-12, atol=0.0)
+    assert all(len(s) >= 3 for s in faces_seen.values())
+
+
+def test_contact_adds_to_contact_force():
+    """Reference: contracts.md / pairs.py docstring: face_contact accumulates into contact_force."""
+    c = Interface(10, 13)
+    c.press(1e-4)
+    c.step()
+    once = c.force.copy()
+    ptr, ids, _ = build_candidates(c.x, c.faces, c.face_element, c.tri, c.nodes,
+                                   c.depth_limit + c.skin, 64 * len(c.nodes))
+    force = np.full_like(c.x, 3.0)
+    slots = empty_shear_history(len(c.nodes))
+    face_contact(c.x, c.v, c.faces, c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
+                 c.depth_limit, 1e-6, *slots, force)
+    np.testing.assert_allclose(force - 3.0, once, rtol=1e-12, atol=1e-9)
+
+
+def test_narrow_phase_is_deterministic():
+    """Reference: DESIGN.md section 4 (reproducible runs): same inputs -> bitwise same outputs."""
+    mesh = layer_mesh(1.0, 0.4, 0.05, "crossed")
+    x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.02)
+    lengths = face_lengths(x, faces)
+    nodes, nf_ptr, nf_ids = contact_nodes(faces, lengths, x.shape[0])
+    v = 100.0 * np.random.default_rng(3).normal(size=x.shape)
+    depth = 0.5 * lengths.min()
+    dt = 1e-5
+    out = []
+    for _ in range(2):
+        ptr, ids, _ = build_candidates(x, faces, face_element, tri, nodes, 1.5 * depth, 32 * len(nodes))
+        slots = empty_shear_history(len(nodes))
+        force = np.zeros_like(x)
+        # the shear spring is position-based: the nodes move by v dt between the calls
+        results = [face_contact(x + j * dt * v, v, faces, nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
+                                MU, CF, depth, dt, *slots, force)
+                   for j in range(3)]
+        out.append((ptr, ids[:ptr[-1]], force, slots, results))
+    a, b = out
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+    np.testing.assert_array_equal(a[3][0], b[3][0])
+    np.testing.assert_array_equal(a[3][1], b[3][1])
+    assert a[4] == b[4]
+    assert a[4][0][0] > 0.0 and a[4][2][1] > 0.0     # contacts active, friction slipping
+    np.testing.assert_allclose(a[2].sum(axis=0), 0.0, atol=1e-9 * np.abs(a[2]).max())
+
+
+# --- face helpers ------------------------------------------------------------------------------
+
+def test_boundary_nodes_and_tributary_sum_to_perimeter():
+    """Reference: contracts.md (tributary length = half the summed reference lengths of the faces)."""
+    x, tri = block(0.0, 0.0, 2.0, 0.5, 8, 2)
+    faces, _ = boundary_faces(tri)
+    lengths = face_lengths(x, faces)
+    nodes, trib = boundary_nodes_and_tributary(faces, lengths, x.shape[0])
+    np.testing.assert_array_equal(nodes, np.unique(faces))
+    np.testing.assert_allclose(trib.sum(), 2 * (2.0 + 0.5), rtol=1e-14)
+    corner = np.nonzero(nodes == 0)[0][0]
+    np.testing.assert_allclose(trib[corner], 0.5 * (0.25 + 0.25), rtol=1e-14)
+
+
+def test_remap_shear_history_follows_face_keys():
+    """Reference: pairs.py docstring (history keyed by face id; ids change when faces are rebuilt)."""
+    old_nodes = np.array([2, 5, 7])
+    old_keys = np.array([10, 20, 30, 40])
+    slot_face = np.array([[1, -1], [3, 0], [2, -1]])
+    slot_tau = np.array([[1.0, 0.0], [2.0, 3.0], [4.0, 0.0]])
+    new_nodes = np.array([2, 6, 7, 9])
+    new_keys = np.array([40, 15, 20, 10, 33])      # key 30 (old face 2) is gone
+    f, t = remap_shear_history(old_nodes, old_keys, slot_face, slot_tau, new_nodes, new_keys)
+    np.testing.assert_array_equal(f, [[2, -1], [-1, -1], [-1, -1], [-1, -1]])
+    np.testing.assert_array_equal(t, [[1.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+
+
+def test_node_face_incidence_lists_each_nodes_faces():
+    """Reference: faces.py docstring (CSR boundary node -> its faces, rows in boundary_nodes
+    order, face ids ascending): checked against a direct search, on a block boundary, a fully
+    cracked mesh and a bow-tie node shared by two bodies (4 faces)."""
+    x, tri = block(0.0, 0.0, 2.0, 0.5, 8, 2)
+    block_faces, _ = boundary_faces(tri)
+    mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
+    _, _, shattered_faces, _ = shattered(mesh.nodes, mesh.triangles)
+    bow_tie = np.array([[0, 1], [1, 2], [2, 0], [0, 3], [3, 4], [4, 0]], dtype=np.int64)
+    for faces in (block_faces, shattered_faces, bow_tie):
+        nodes = np.unique(faces)
+        ptr, ids = node_face_incidence(faces, nodes)
+        assert ptr.dtype == np.int64 and ids.dtype == np.int64
+        assert ptr.shape == (len(nodes) + 1,) and ptr[0] == 0 and ptr[-1] == 2 * len(faces)
+        for k, i in enumerate(nodes):
+            expected = np.nonzero((faces == i).any(axis=1))[0]
+            np.testing.assert_array_equal(ids[ptr[k]:ptr[k + 1]], expected)
+    ptr, ids = node_face_incidence(bow_tie, np.unique(bow_tie))
+    np.testing.assert_array_equal(ids[ptr[0]:ptr[1]], [0, 2, 3, 5])
+
+
+def test_facing_length_counts_only_the_faces_that_face_the_surface():
+    """Reference: pairs.py ``facing_length`` docstring: l = sum_g L_g / 2 max(0, -n_g . n) with
+    reference lengths L_g. A node with a flat face (outward normal -y) and a perpendicular
+    crack face (outward normal -x), pressed on a flat (outward normal +y), counts half the flat
+    face only; face_contact then gives it exactly (k_n / 2) d L_flat / 2."""
+    # node 0 at the origin; flat face 0 -> 1 along +x (body above), crack face 2 -> 0 down the
+    # y axis (body at x > 0); the target: a lower body's top face 4 -> 3 at y = d, so node 0
+    # is d deep
+    d = 1e-4
+    x = np.array([[0.0, 0.0], [0.2, 0.0], [0.0, 0.3], [-0.25, d], [0.25, d]])
+    faces = np.array([[0, 1], [2, 0], [4, 3]], dtype=np.int64)
+    reference = np.array([0.2, 0.3, 0.5])
+    nodes = np.array([0, 1, 2], dtype=np.int64)       # the pressed body's boundary nodes
+    ptr, ids = node_face_incidence(faces[:2], nodes)
+    np.testing.assert_array_equal(ptr, [0, 2, 3, 4])
+    np.testing.assert_array_equal(ids, [0, 1, 0, 1])
+    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, 1.0) == 0.5 * 0.2
+    # the reference length counts, not the current one
+    stretched = x.copy()
+    stretched[1, 0] = 0.21
+    assert facing_length(stretched, faces, ptr, ids, reference, 0, 0.0, 1.0) == 0.5 * 0.2
+    # weighting by -n_g . n: a surface tilted towards the crack face sees both, away only the flat
+    theta = 0.3
+    np.testing.assert_allclose(
+        facing_length(x, faces, ptr, ids, reference, 0, np.sin(theta), np.cos(theta)),
+        0.5 * 0.2 * np.cos(theta) + 0.5 * 0.3 * np.sin(theta), rtol=1e-15)
+    np.testing.assert_allclose(
+        facing_length(x, faces, ptr, ids, reference, 0, -np.sin(theta), np.cos(theta)),
+        0.5 * 0.2 * np.cos(theta), rtol=1e-15)
+    # a surface facing the other way (normal -y) sees no face of the node
+    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, -1.0) == 0.0
+
+    # through face_contact: node 0 against face 2 (its only candidate; nodes 1, 2 have none)
+    force = np.zeros_like(x)
+    slots = empty_shear_history(len(nodes))
+    stored, dissipated = face_contact(x, np.zeros_like(x), faces, nodes, ptr, ids, reference,
+                                      np.array([0, 1, 1, 1]), np.array([2]), KN, KS, MU, CF, 0.01,
+                                      1e-6, *slots, force)
+    np.testing.assert_allclose(force[0], [0.0, 0.5 * KN * d * 0.5 * 0.2], rtol=1e-12)
+    np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * force[0, 1])
+    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * 0.5 * 0.2, rtol=1e-12)
+    assert dissipated == 0.0

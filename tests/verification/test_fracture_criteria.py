@@ -1,0 +1,192 @@
+"""Fracture initiation in uniform stress states (DESIGN.md section 7).
+
+References: the tensile criterion of eq 10 (first crack when s_max = sigma_T(A), plane normal
+to the load, eq 11) and the compressive Mohr-Coulomb criterion of eq 7 with its conjugate
+planes at (pi/4 - phi/2) to the most compressive direction (eq 9). A plate (1 m x 2 m, base
+on rollers, free sides) is pulled or pushed at its top slowly enough to stay quasi-static
+(light mass damping), so the stress is uniaxial, uniform and known from the top force.
+"""
+
+import dataclasses
+
+import meshio
+import numpy as np
+import pytest
+
+from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT
+from fragdem.model import Indenter
+from fragdem.solver import Solver
+from fragdem.kernels.step import IND_SPEED
+from fragdem.state import INDENTER_FY
+from tests.conftest import load_model
+
+PLATE = """\
+[meta]
+seed = {seed}
+[geometry]
+length = "1 m"
+thickness = "2 m"
+[mesh]
+kind = "{mesh}"
+size = "{size} m"
+[material]
+density = "2000 kg/m^3"
+youngs_modulus = "3500 MPa"
+poissons_ratio = 0.35
+cohesion = "1.5 MPa"
+friction_angle = "30 deg"
+[fracture]
+scheme = "brittle"
+tensile_strength = {{ law = "constant", value = "0.5 MPa" }}
+compressive_strength = {{ law = "constant", value = "{sigma_c} MPa" }}
+[boundary]
+base = "roller"
+sides = "free"
+[damping]
+mass_proportional = "200 1/s"
+[solver]
+end_time = "0.2 s"
+"""
+
+WIDTH, HEIGHT = 1.0, 2.0
+CRACKS_PER_SEED = 10
+
+
+def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5):
+    """Plate whose top nodes move at ``speed`` downwards (negative: pulled up)."""
+    _, model = load_model(PLATE.format(seed=seed, mesh=mesh, size=size, sigma_c=sigma_c), tmp_path)
+    dof_kind = model.dof_kind.copy()
+    dof_kind[model.mesh.groups["top"], 1] = DRIVEN
+    # pin one base node horizontally so the plate cannot drift sideways
+    dof_kind[model.mesh.groups["base"][0], 0] = 1
+    indenter = Indenter(centre_x=0.5, width=WIDTH, height=0.1, bottom_y=HEIGHT, speed=speed, bonded=True,
+                        stop_travel=np.inf)
+    return dataclasses.replace(model, dof_kind=dof_kind, indenter=indenter)
+
+
+def march_to_first_crack(solver, max_steps):
+    """Step until a step reports failing elements; return the top force of that step [N/m]."""
+    for _ in range(max_steps):
+        solver._advance(1)
+        if solver.pending_failures:
+            force = -solver.state.scalars[INDENTER_FY]
+            solver._insert_failures()
+            return force
+    raise AssertionError("no crack within the run")
+
+
+def cracked_edge_angles(solver):
+    """Angles in [0, pi) of the cracked edges (reference configuration) and their modes."""
+    topo = solver.topology
+    cracked = np.flatnonzero(topo.edge_state != INTACT)
+    ends = solver.model.reference_nodes[topo.edges[cracked]]
+    d = ends[:, 1] - ends[:, 0]
+    return np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), topo.edge_state[cracked], topo.edge_misfit[cracked]
+
+
+def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
+    """First crack when the top force reaches sigma_T * width (2%); its ideal plane is normal
+    to the load (within 1 deg) and the cracked edge is, of the element's uncracked interior
+    edges, the one closest to that plane: its tilt from horizontal is the recorded misfit."""
+    # sigma_c well above 3 sigma_T, so that shear (which ties with tension in uniaxial tension
+    # when sigma_c = K_p sigma_T, as in the paper's laws) stays out of the way
+    model = driven_plate(tmp_path, speed=-0.005, mesh="unstructured", size=0.05, sigma_c=15.0)
+    solver = Solver(model)
+    force = None
+    for _ in range(model.n_steps):
+        solver._advance(1)
+        if solver.pending_failures:
+            force = -solver.state.scalars[INDENTER_FY]
+            break
+    predicted = 0.5e6 * WIDTH
+    print(f"first crack at {force:.5g} N/m, predicted {predicted:.5g} N/m")
+    assert force == pytest.approx(-predicted, rel=0.02)
+    failing = np.flatnonzero(solver.mode != 0)
+    ideal = solver.plane_angle[failing].copy()
+    assert np.all(solver.mode[failing] == CRACK_TENSILE)
+    assert np.degrees(np.minimum(ideal, np.pi - ideal)).max() < 1.0
+    topo = solver.topology
+    candidates_before = [topo.element_edges[e][(topo.edge_state[topo.element_edges[e]] == INTACT)
+                                               & (topo.edge_elements[topo.element_edges[e], 1] >= 0)]
+                         for e in failing]
+    solver._insert_failures()
+    angles, modes, misfit = cracked_edge_angles(solver)
+    assert np.all(modes == CRACK_TENSILE)
+    assert np.allclose(np.minimum(angles, np.pi - angles), misfit, atol=np.radians(1.0))
+    # no available edge of the first failing element was better aligned than the chosen one
+    ends = model.reference_nodes[topo.edges[candidates_before[0]]]
+    d = ends[:, 1] - ends[:, 0]
+    tilt = np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi)
+    assert misfit.min() <= np.minimum(tilt, np.pi - tilt).min() + np.radians(1.0)
+
+
+def test_compression_first_crack_at_compressive_strength(tmp_path):
+    """Uniaxial compression: the first (shear) crack when the top force reaches sigma_c * width
+    (eq 7 with sigma_3 = 0), within 2%."""
+    model = driven_plate(tmp_path, speed=0.015, mesh="unstructured", size=0.05)
+    solver = Solver(model)
+    force = march_to_first_crack(solver, model.n_steps)
+    print(f"first crack at {force:.5g} N/m, predicted {1.5e6 * WIDTH:.5g} N/m")
+    assert force == pytest.approx(1.5e6 * WIDTH, rel=0.02)
+    assert np.all(solver.topology.edge_state[solver.topology.edge_state != INTACT] == CRACK_SHEAR)
+
+
+def equilateral_lattice_deck(tmp_path, seed, spacing=0.1):
+    """A plate meshed with equilateral triangles, edges at 0, 60 and 120 deg: every element
+    has edges along both conjugate shear planes of phi = 30 deg (30 deg from the vertical)."""
+    from scipy.spatial import Delaunay
+
+    h = spacing * np.sqrt(3.0) / 2
+    rows = int(round(HEIGHT / h))
+    cols = int(round(WIDTH / spacing))
+    points = np.array([[i * spacing + (j % 2) * spacing / 2, j * h] for j in range(rows + 1)
+                       for i in range(cols + 1)])
+    triangles = Delaunay(points).simplices
+    meshio.write(tmp_path / "lattice.vtu",
+                 meshio.Mesh(np.column_stack([points, np.zeros(len(points))]), [("triangle", triangles)]))
+    text = PLATE.format(seed=seed, mesh="file", size=spacing, sigma_c=1.5).replace(
+        'kind = "file"\nsize = "0.1 m"', 'kind = "file"\nfile = "lattice.vtu"')
+    _, model = load_model(text, tmp_path)
+    return model, rows * h
+
+
+def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
+    """Shear cracks at pi/4 - phi/2 = 30 deg to the loading axis, averaged over 20 seeds
+    (within 5 deg), both conjugate signs drawn about equally.
+
+    The cracked edges are checked on an equilateral mesh whose edges lie along both conjugate
+    planes, so a free element can follow the drawn plane exactly (eq 9 itself, in an exactly
+    uniform stress, is checked in tests/unit/test_criteria.py)."""
+    expected = 30.0
+    deviations, signs, ideal = [], [], []
+    for seed in range(20):
+        lattice, top = equilateral_lattice_deck(tmp_path, seed)
+        dof_kind = lattice.dof_kind.copy()
+        dof_kind[lattice.mesh.groups["top"], 1] = DRIVEN
+        dof_kind[lattice.mesh.groups["base"][0], 0] = 1
+        model = dataclasses.replace(lattice, dof_kind=dof_kind, indenter=Indenter(
+            centre_x=0.5, width=WIDTH, height=0.1, bottom_y=top, speed=0.015, bonded=True, stop_travel=np.inf))
+        solver = Solver(model)
+        for _ in range(model.n_steps):
+            solver._advance(1)
+            if solver.pending_failures:
+                break
+        failing = np.flatnonzero(solver.mode != 0)
+        assert np.all(solver.mode[failing] == CRACK_SHEAR)
+        ideal.append(np.degrees(solver.plane_angle[failing]) - 90.0)
+        solver._insert_failures()
+        angles, modes, misfit = cracked_edge_angles(solver)
+        from_axis = np.degrees(angles) - 90.0          # signed angle from the vertical load axis
+        deviations.append(np.abs(from_axis))
+        signs.append(np.sign(ideal[-1]))
+    ideal = np.concatenate(ideal)
+    deviations = np.concatenate(deviations)
+    signs = np.concatenate(signs)
+    print(f"eq 9 planes: mean |angle| {np.abs(ideal).mean():.2f} deg; cracked edges: mean angle from the "
+          f"load axis {deviations.mean():.2f} deg (expected {expected:.2f}) over {deviations.size} cracks; "
+          f"{np.mean(signs > 0):.2f} of the planes positive")
+    assert np.abs(ideal).mean() == pytest.approx(expected, abs=5.0)
+    assert deviations.mean() == pytest.approx(expected, abs=5.0)
+    # both signs about equally: binomial, 4 standard deviations
+    n = signs.size
+    assert abs(np.sum(signs > 0) - n / 2) < 4 * np.sqrt(n / 4)
