@@ -21,7 +21,7 @@ import time
 import numba
 import numpy as np
 
-from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
+from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.pairs import empty_shear_history, face_contact
@@ -84,7 +84,7 @@ def main() -> None:
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, v, faces, nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
+            return face_contact(x, v, faces, *face_neighbours(faces), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
                                 1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_anchor, force)
 
         t_narrow = median_time(narrow, args.repeats)

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fragdem.contact.faces import boundary_nodes_and_tributary, node_face_incidence, remap_shear_history
+from fragdem.contact.faces import (boundary_nodes_and_tributary, face_neighbours, node_face_incidence,
+                                   remap_shear_history)
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.fracture.fragments import fragment_labels
@@ -169,6 +170,11 @@ class Solver:
                                                           boundary, keys)
         s.boundary_nodes, s.tributary, s.face_id = boundary, tributary, keys
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
+        s.face_prev, s.face_next = face_neighbours(faces)
+        # the rigid indenter presses on the outer surface: crack faces (which run into the
+        # body from a split surface node) add nothing to a node's tributary length for it
+        outer = topo.edge_elements[topo.element_edges[face_element, face_local_edge], 1] < 0
+        s.indenter_face_length = np.where(outer, reference_length, 0.0)
         # faces take part in contact as soon as there is a crack (its faces start coincident
         # and must not interpenetrate) or more than one body
         self.face_contact_on = bool(self.n_fragments > 1 or self.crack_count > 0)
@@ -222,7 +228,7 @@ class Solver:
             n_steps, s.step, m.dt, s.x[:n], s.v[:n], self.topology.triangles, m.grad_n, m.area, m.lam, m.mu,
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
-            s.face_length, self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_tau, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            s.face_prev, s.face_next, s.face_length, s.indenter_face_length, self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_tau, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crackable, self.mode, self.ratio,
             self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],

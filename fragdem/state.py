@@ -58,6 +58,9 @@ class State:
     node_face_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))    # (B+1,) CSR
     node_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))    # faces of each
     face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))                # (F,) reference [m]
+    indenter_face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))       # (F,) outer faces only
+    face_prev: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) loop neighbours
+    face_next: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     indenter_shear: np.ndarray = field(default_factory=lambda: np.zeros(0))             # (B,) [Pa]
     slot_face: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS), np.int64))
     slot_tau: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS)))

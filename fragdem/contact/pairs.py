@@ -125,13 +125,15 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 
 @njit(**JIT_FLAGS)
-def face_contact(x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
+def face_contact(x, v, faces, face_prev, face_next, boundary_nodes, node_face_ptr, node_face_ids, face_length,
+                 ptr, face_ids,
                  normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
                  slot_face, slot_anchor, contact_force):
     """Contact forces between bodies, one node-to-face pass per boundary node (serial).
 
     x: (n, 2) float64 positions [m] at t_n; v: (n, 2) float64 velocities [m/s] at t_n - dt/2
-    faces: (F, 2) int64 node ids a -> b; boundary_nodes: (B,) int64
+    faces: (F, 2) int64 node ids a -> b; face_prev, face_next: (F,) int64 the face ending at a
+        and the face starting at b on the same boundary loop (-1 if none); boundary_nodes: (B,)
     node_face_ptr (B + 1,), node_face_ids: int64 CSR of each boundary node's faces
         (fragdem.contact.faces.node_face_incidence); face_length: (F,) float64 reference
         face lengths [m]. The node's tributary length l_i is its ``facing_length``.
@@ -164,8 +166,8 @@ def face_contact(x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face
         best = -1
         best_depth = np.inf
         best_xi = 0.0
-        tx = 0.0
-        ty = 0.0
+        best_nx = 0.0
+        best_ny = 0.0
         for p in range(ptr[k], ptr[k + 1]):
             f = face_ids[p]
             a = faces[f, 0]
@@ -183,21 +185,41 @@ def face_contact(x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face
                 continue
             dot = rx * dx + ry * dy             # = xi L^2
             length_sq = dx * dx + dy * dy
-            if not (-PROJECTION_TOLERANCE * length_sq <= dot <= (1.0 + PROJECTION_TOLERANCE) * length_sq):
-                continue
             length = math.sqrt(length_sq)
-            depth = -cross / length
+            if -PROJECTION_TOLERANCE * length_sq <= dot <= (1.0 + PROJECTION_TOLERANCE) * length_sq:
+                depth = -cross / length
+                xi = min(1.0, max(0.0, dot / length_sq))
+                nx = dy / length
+                ny = -dx / length
+            else:
+                # beyond an end: inside a reflex corner of the target (behind the neighbouring
+                # face too) the nearest boundary point is the shared vertex; its distance is
+                # continuous with |g| at the end of either face, so no contact energy jumps
+                vertex = b if dot > 0.0 else a
+                neighbour = face_next[f] if dot > 0.0 else face_prev[f]
+                if neighbour < 0 or faces[neighbour, 0] == i or faces[neighbour, 1] == i:
+                    continue
+                na = faces[neighbour, 0]
+                nb = faces[neighbour, 1]
+                if not ((x[i, 0] - x[na, 0]) * (x[nb, 1] - x[na, 1])
+                        - (x[i, 1] - x[na, 1]) * (x[nb, 0] - x[na, 0])) < 0.0:
+                    continue
+                vx = x[vertex, 0] - x[i, 0]
+                vy = x[vertex, 1] - x[i, 1]
+                depth = math.sqrt(vx * vx + vy * vy)
+                if not depth > 0.0:
+                    continue
+                xi = 1.0 if dot > 0.0 else 0.0
+                nx = vx / depth
+                ny = vy / depth
             if not depth < depth_limit:
                 continue
-            xi = min(1.0, max(0.0, dot / length_sq))
-            ux = dx / length
-            uy = dy / length
             if depth < best_depth or (depth == best_depth and f < best):
                 best = f
                 best_depth = depth
                 best_xi = xi
-                tx = ux
-                ty = uy
+                best_nx = nx
+                best_ny = ny
         if best < 0:
             for s in range(n_slots):      # separation resets the shear history
                 slot_face[k, s] = -1
@@ -207,8 +229,11 @@ def face_contact(x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face
         a = faces[best, 0]
         b = faces[best, 1]
         xi = best_xi
-        nx = ty
-        ny = -tx
+        # outward normal of the touched surface, and the tangent of the shear spring
+        nx = best_nx
+        ny = best_ny
+        tx = -ny
+        ty = nx
         length = facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny)
         sigma_n = kn * best_depth
         # elastic tangential spring between the node and its anchor (stick point) on the face:

@@ -54,7 +54,9 @@ def _moved_beyond(x, nodes, build_x, limit):
 def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
             gravity_y, mass,
             node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
-            boundary_nodes, node_face_ptr, node_face_ids, faces, face_length, face_contact_on,
+            boundary_nodes, node_face_ptr, node_face_ids, faces, face_prev, face_next, face_length,
+            indenter_face_length,
+            face_contact_on,
             indenter_shear, candidate_ptr, candidate_face,
             slot_face, slot_tau, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
@@ -91,14 +93,14 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             box[2] = indenter[IND_BOTTOM] - travel
             box[3] = box[2] + indenter[IND_HEIGHT]
             fx, fy, stored_indenter, dissipated = indenter_contact(
-                x, v, boundary_nodes, node_face_ptr, node_face_ids, faces, face_length, box, 0.0,
+                x, v, boundary_nodes, node_face_ptr, node_face_ids, faces, indenter_face_length, box, 0.0,
                 -speed_prev, normal_stiffness,
                 shear_stiffness, friction, adhesion, dt, indenter_shear, contact_force)
             stored += stored_indenter
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
             stored_faces, dissipated = face_contact(
-                x, v, faces, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
+                x, v, faces, face_prev, face_next, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
                 candidate_face, normal_stiffness,
                 shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_tau, contact_force)
             stored += stored_faces
