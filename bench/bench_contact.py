@@ -84,7 +84,7 @@ def main() -> None:
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, v, faces, *face_neighbours(faces), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
+            return face_contact(x, v, faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
                                 1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_anchor, force)
 
         t_narrow = median_time(narrow, args.repeats)

@@ -26,8 +26,9 @@ POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W 
 INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
 N_SCALARS = 9
 
-SHEAR_SLOTS = 2
-"""Shear-history slots per boundary node for node-to-face contact."""
+SHEAR_SLOTS = 4
+"""Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
+contact: a node where several fragments meet touches several of them at once."""
 
 
 @dataclass

@@ -108,9 +108,8 @@ def _previous_anchor(x, faces, f, xi, slot_face, slot_anchor, k):
 def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
     """Tributary length [m] of boundary node k against a surface of outward normal (nx, ny):
     sum over the node's faces g of L_g / 2 max(0, -n_g . n), L_g the reference length and n_g
-    the current outward normal. Faces turned away from the surface (a crack face beside a
-    node pressed on a flat, the other leg of a corner) do not count, so when a node splits
-    the tributary lengths of its copies add up to the parent's and no contact energy jumps."""
+    the current outward normal. Faces turned away from the surface (the other leg of a
+    corner) do not count."""
     total = 0.0
     for p in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[p]
@@ -124,16 +123,54 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
     return total
 
 
+LYING_ON = 0.05
+"""A face of the node counts fully in its tributary length while its far end is within this
+fraction of its length of the touched surface's line ..."""
+LIFTED_OFF = 0.25
+"""... and not at all beyond this fraction (linear in between)."""
+
+
+@njit(inline="always", **JIT_FLAGS)
+def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, ax, ay, nx, ny):
+    """Tributary length [m] of boundary node k (node id i) against the surface through
+    (ax, ay) with outward normal (nx, ny): as ``facing_length``, but a face counts only as far
+    as it lies along the surface, judged by the distance of its far end from the surface
+    line (full below LYING_ON L_g, none above LIFTED_OFF L_g, linear in between). A crack face
+    that runs into the body from a split node therefore adds nothing, so when a node in
+    contact splits, its copies share the parent's length and no contact energy jumps."""
+    total = 0.0
+    for p in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[p]
+        j = faces[g, 1] if faces[g, 0] == i else faces[g, 0]
+        dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
+        dy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
+        length = math.sqrt(dx * dx + dy * dy)
+        if not length > 0.0:
+            continue
+        facing = -(dy * nx - dx * ny) / length
+        if not facing > 0.0:
+            continue
+        lift = abs((x[j, 0] - ax) * nx + (x[j, 1] - ay) * ny) / length
+        if lift >= LIFTED_OFF:
+            continue
+        weight = 1.0 if lift <= LYING_ON else (LIFTED_OFF - lift) / (LIFTED_OFF - LYING_ON)
+        total += 0.5 * face_length[g] * facing * weight
+    return total
+
+
 @njit(**JIT_FLAGS)
-def face_contact(x, v, faces, face_prev, face_next, boundary_nodes, node_face_ptr, node_face_ids, face_length,
-                 ptr, face_ids,
+def face_contact(x, v, faces, face_prev, face_next, face_body, boundary_nodes, node_face_ptr, node_face_ids,
+                 face_length, ptr, face_ids,
                  normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
                  slot_face, slot_anchor, contact_force):
     """Contact forces between bodies, one node-to-face pass per boundary node (serial).
 
     x: (n, 2) float64 positions [m] at t_n; v: (n, 2) float64 velocities [m/s] at t_n - dt/2
     faces: (F, 2) int64 node ids a -> b; face_prev, face_next: (F,) int64 the face ending at a
-        and the face starting at b on the same boundary loop (-1 if none); boundary_nodes: (B,)
+        and the face starting at b on the same boundary loop (-1 if none); face_body: (F,) int64
+        the body (fragment) each face bounds: a node takes at most one contact per body, and as
+        many bodies at once as it has slots (a node where fragments meet feels each of them,
+        so the contact energy does not jump as the shallowest one changes); boundary_nodes: (B,)
     node_face_ptr (B + 1,), node_face_ids: int64 CSR of each boundary node's faces
         (fragdem.contact.faces.node_face_incidence); face_length: (F,) float64 reference
         face lengths [m]. The node's tributary length l_i is its ``facing_length``.
@@ -161,13 +198,20 @@ def face_contact(x, v, faces, face_prev, face_next, boundary_nodes, node_face_pt
     n_slots = slot_face.shape[1]
     stored = 0.0
     dissipated = 0.0
+    # scratch for the contacts of one node (one per touched body), allocated once
+    c_face = np.empty(n_slots, np.int64)
+    c_body = np.empty(n_slots, np.int64)
+    c_depth = np.empty(n_slots)
+    c_xi = np.empty(n_slots)
+    c_nx = np.empty(n_slots)
+    c_ny = np.empty(n_slots)
+    c_anchor = np.empty(n_slots)
     for k in range(boundary_nodes.shape[0]):
         i = boundary_nodes[k]
-        best = -1
-        best_depth = np.inf
-        best_xi = 0.0
-        best_nx = 0.0
-        best_ny = 0.0
+        for c in range(n_slots):
+            c_face[c] = -1
+            c_depth[c] = np.inf
+            c_body[c] = -1
         for p in range(ptr[k], ptr[k + 1]):
             f = face_ids[p]
             a = faces[f, 0]
@@ -214,65 +258,99 @@ def face_contact(x, v, faces, face_prev, face_next, boundary_nodes, node_face_pt
                 ny = vy / depth
             if not depth < depth_limit:
                 continue
-            if depth < best_depth or (depth == best_depth and f < best):
-                best = f
-                best_depth = depth
-                best_xi = xi
-                best_nx = nx
-                best_ny = ny
-        if best < 0:
-            for s in range(n_slots):      # separation resets the shear history
-                slot_face[k, s] = -1
-                slot_anchor[k, s] = 0.0
+            body = face_body[f]
+            # keep the shallowest contact per body, for up to n_slots bodies
+            slot = -1
+            for c in range(n_slots):
+                if c_body[c] == body:
+                    slot = c
+                    break
+            if slot < 0:
+                deepest = 0
+                for c in range(n_slots):
+                    if c_face[c] < 0:
+                        deepest = c
+                        break
+                    if c_depth[c] > c_depth[deepest]:
+                        deepest = c
+                slot = deepest
+            if c_face[slot] < 0 or depth < c_depth[slot] or (depth == c_depth[slot] and f < c_face[slot]):
+                c_face[slot] = f
+                c_depth[slot] = depth
+                c_xi[slot] = xi
+                c_nx[slot] = nx
+                c_ny[slot] = ny
+                c_body[slot] = body
+        # anchors of all contacts are read before any slot is rewritten
+        touching = False
+        for c in range(n_slots):
+            if c_face[c] >= 0:
+                touching = True
+                c_anchor[c] = _previous_anchor(x, faces, c_face[c], c_xi[c], slot_face, slot_anchor, k)
+        for c in range(n_slots):
+            slot_face[k, c] = -1            # separation resets the shear history
+            slot_anchor[k, c] = 0.0
+        if not touching:
             continue
-
-        a = faces[best, 0]
-        b = faces[best, 1]
-        xi = best_xi
-        # outward normal of the touched surface, and the tangent of the shear spring
-        nx = best_nx
-        ny = best_ny
-        tx = -ny
-        ty = nx
-        length = facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny)
-        sigma_n = kn * best_depth
-        # elastic tangential spring between the node and its anchor (stick point) on the face:
-        # s = (xi - xi_0) L; a position-based spring conserves energy exactly while sticking
-        face_len = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
-        anchor = _previous_anchor(x, faces, best, xi, slot_face, slot_anchor, k)
-        tau = 0.0
-        if ks > 0.0:
-            stretch = (xi - anchor) * face_len
-            tau = -ks * stretch
-            cap = cf + friction * sigma_n
-            if abs(tau) > cap:
-                # slip: the anchor follows the node until |tau| = cap; the slip dissipates
-                tau = cap if tau > 0.0 else -cap
-                new_stretch = -tau / ks
-                dissipated += cap * abs(stretch - new_stretch) * length
-                anchor = xi - new_stretch / face_len
-        slot_face[k, 0] = best
-        slot_anchor[k, 0] = anchor
-        for s in range(1, n_slots):
-            slot_face[k, s] = -1
-            slot_anchor[k, s] = 0.0
-
-        # normal reaction with the node's projection xi, tangential with the anchor's: each
-        # is the gradient of its spring energy with respect to the face nodes
-        normal_x = length * sigma_n * nx
-        normal_y = length * sigma_n * ny
-        shear_x = length * tau * tx
-        shear_y = length * tau * ty
-        contact_force[i, 0] += normal_x + shear_x
-        contact_force[i, 1] += normal_y + shear_y
-        contact_force[a, 0] -= (1.0 - xi) * normal_x + (1.0 - anchor) * shear_x
-        contact_force[a, 1] -= (1.0 - xi) * normal_y + (1.0 - anchor) * shear_y
-        contact_force[b, 0] -= xi * normal_x + anchor * shear_x
-        contact_force[b, 1] -= xi * normal_y + anchor * shear_y
-        stored += 0.5 * length * kn * best_depth * best_depth
-        if ks > 0.0:
-            stored += 0.5 * length * tau * tau / ks
+        for c in range(n_slots):
+            if c_face[c] < 0:
+                continue
+            e_stored, e_dissipated, anchor = _apply_contact(
+                x, faces, node_face_ptr, node_face_ids, face_length, k, i, c_face[c], c_depth[c],
+                c_xi[c], c_nx[c], c_ny[c], c_anchor[c], kn, ks, cf, friction, contact_force)
+            stored += e_stored
+            dissipated += e_dissipated
+            slot_face[k, c] = c_face[c]
+            slot_anchor[k, c] = anchor
     return stored, dissipated
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, best, best_depth, xi,
+                   best_nx, best_ny, anchor, kn, ks, cf, friction, contact_force):
+    """Forces of one node-to-face contact; returns (stored energy, dissipation, new anchor)."""
+    stored = 0.0
+    dissipated = 0.0
+    a = faces[best, 0]
+    b = faces[best, 1]
+    # outward normal of the touched surface, and the tangent of the shear spring
+    nx = best_nx
+    ny = best_ny
+    tx = -ny
+    ty = nx
+    length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
+                            x[i, 0] + best_depth * nx, x[i, 1] + best_depth * ny, nx, ny)
+    sigma_n = kn * best_depth
+    # elastic tangential spring between the node and its anchor (stick point) on the face:
+    # s = (xi - xi_0) L; a position-based spring conserves energy exactly while sticking
+    face_len = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
+    tau = 0.0
+    if ks > 0.0:
+        stretch = (xi - anchor) * face_len
+        tau = -ks * stretch
+        cap = cf + friction * sigma_n
+        if abs(tau) > cap:
+            # slip: the anchor follows the node until |tau| = cap; the slip dissipates
+            tau = cap if tau > 0.0 else -cap
+            new_stretch = -tau / ks
+            dissipated += cap * abs(stretch - new_stretch) * length
+            anchor = xi - new_stretch / face_len
+    # normal reaction with the node's projection xi, tangential with the anchor's: each
+    # is the gradient of its spring energy with respect to the face nodes
+    normal_x = length * sigma_n * nx
+    normal_y = length * sigma_n * ny
+    shear_x = length * tau * tx
+    shear_y = length * tau * ty
+    contact_force[i, 0] += normal_x + shear_x
+    contact_force[i, 1] += normal_y + shear_y
+    contact_force[a, 0] -= (1.0 - xi) * normal_x + (1.0 - anchor) * shear_x
+    contact_force[a, 1] -= (1.0 - xi) * normal_y + (1.0 - anchor) * shear_y
+    contact_force[b, 0] -= xi * normal_x + anchor * shear_x
+    contact_force[b, 1] -= xi * normal_y + anchor * shear_y
+    stored += 0.5 * length * kn * best_depth * best_depth
+    if ks > 0.0:
+        stored += 0.5 * length * tau * tau / ks
+    return stored, dissipated, anchor
 
 
 def empty_shear_history(n_boundary: int, n_slots: int = 2):

@@ -54,7 +54,7 @@ def _moved_beyond(x, nodes, build_x, limit):
 def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
             gravity_y, mass,
             node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
-            boundary_nodes, node_face_ptr, node_face_ids, faces, face_prev, face_next, face_length,
+            boundary_nodes, node_face_ptr, node_face_ids, faces, face_prev, face_next, face_body, face_length,
             indenter_face_length,
             face_contact_on,
             indenter_shear, candidate_ptr, candidate_face,
@@ -100,7 +100,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
             stored_faces, dissipated = face_contact(
-                x, v, faces, face_prev, face_next, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
+                x, v, faces, face_prev, face_next, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
                 candidate_face, normal_stiffness,
                 shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_tau, contact_force)
             stored += stored_faces

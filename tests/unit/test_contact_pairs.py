@@ -225,7 +225,7 @@ def test_stale_verlet_list_gives_the_same_contact_forces():
     for c in (clist, fresh):
         force = np.zeros_like(x)
         slots = empty_shear_history(len(nodes))
-        energy = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), nodes, nf_ptr, nf_ids, lengths, c.ptr,
+        energy = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, c.ptr,
                               c.face_ids, KN, KS, MU, CF, depth, 1e-6, *slots, force)
         results.append((force, energy, slots))
     assert results[0][1][0] > 0.0
@@ -338,7 +338,7 @@ class Interface:
             self.clist.build(self.x, self.faces, self.face_element, self.tri, self.nodes)
         ptr, ids = self.clist.ptr, self.clist.face_ids
         force = np.zeros_like(self.x)
-        stored, dissipated = face_contact(self.x, self.v, self.faces, *face_neighbours(self.faces), self.nodes, self.nf_ptr, self.nf_ids,
+        stored, dissipated = face_contact(self.x, self.v, self.faces, *face_neighbours(self.faces), np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr, self.nf_ids,
                                           self.face_length, ptr, ids, KN, self.ks, MU, CF, self.depth_limit,
                                           dt, self.slot_face, self.slot_anchor, force)
         self.force = force
@@ -500,7 +500,7 @@ def test_contact_adds_to_contact_force():
                                    c.depth_limit + c.skin, 64 * len(c.nodes))
     force = np.full_like(c.x, 3.0)
     slots = empty_shear_history(len(c.nodes))
-    face_contact(c.x, c.v, c.faces, *face_neighbours(c.faces), c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
+    face_contact(c.x, c.v, c.faces, *face_neighbours(c.faces), np.zeros(len(c.faces), np.int64), c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
                  c.depth_limit, 1e-6, *slots, force)
     np.testing.assert_allclose(force - 3.0, once, rtol=1e-12, atol=1e-9)
 
@@ -520,7 +520,7 @@ def test_narrow_phase_is_deterministic():
         slots = empty_shear_history(len(nodes))
         force = np.zeros_like(x)
         # the shear spring is position-based: the nodes move by v dt between the calls
-        results = [face_contact(x + j * dt * v, v, faces, *face_neighbours(faces), nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
+        results = [face_contact(x + j * dt * v, v, faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
                                 MU, CF, depth, dt, *slots, force)
                    for j in range(3)]
         out.append((ptr, ids[:ptr[-1]], force, slots, results))
@@ -618,7 +618,7 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
     # through face_contact: node 0 against face 2 (its only candidate; nodes 1, 2 have none)
     force = np.zeros_like(x)
     slots = empty_shear_history(len(nodes))
-    stored, dissipated = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), nodes, ptr, ids, reference,
+    stored, dissipated = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, ptr, ids, reference,
                                       np.array([0, 1, 1, 1]), np.array([2]), KN, KS, MU, CF, 0.01,
                                       1e-6, *slots, force)
     np.testing.assert_allclose(force[0], [0.0, 0.5 * KN * d * 0.5 * 0.2], rtol=1e-12)

@@ -1,0 +1,44 @@
+"""Energy balance once a region is broken into many fragments (issue: fragmentation).
+
+Reference: conservation of energy (DESIGN.md section 7; the fragmentation issue asks a
+brittle run to close its balance within 2%). A compressed plate has a 0.5 m x 0.5 m patch
+cracked along every interior edge (81 single-element fragments) and is then loaded on.
+Known failure, kept as an open target: node-to-face penalty contact between many small
+fragments creates energy (it grows exponentially, also without friction and at a quarter
+of the time step), so the brittle Fig. 3 case stops on its energy check at about 5.5 ms.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fragdem.fracture.size_laws import StrengthLaw
+from fragdem.fracture.split import insert_cracks_into
+from fragdem.kernels.enumerations import CRACK_SHEAR
+from fragdem.solver import Solver
+from tests.verification.test_fracture_criteria import driven_plate
+
+
+@pytest.mark.xfail(strict=True, reason="contact between many small fragments creates energy (open)")
+def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
+    model = driven_plate(tmp_path, speed=0.05, mesh="crossed", size=0.1, sigma_c=1e6)
+    model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12))
+    solver = Solver(model)
+    solver._advance(300)
+    state = solver.state
+    centroids = model.reference_nodes[model.triangles].mean(axis=1)
+    patch = np.flatnonzero((np.abs(centroids[:, 1] - 1.0) < 0.25)
+                           & (np.abs(centroids[:, 0] - 0.5) < 0.25)).astype(np.int64)
+    for _ in range(6):
+        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
+            insert_cracks_into(solver.topology, patch, np.full(patch.size, CRACK_SHEAR, np.int8),
+                               np.full(patch.size, angle), 0.0, state.x, state.v, state.reference_x,
+                               state.mass, state.dof_kind, model.area, model.density)
+    state.n_nodes = solver.topology.n_nodes
+    solver._relabel()
+    solver._rebuild_lists()
+    assert solver.n_fragments > 50
+    snap = solver.snapshot_at(state.step + 1000)
+    print(f"{solver.n_fragments} fragments, relative energy error {snap.relative_energy_error:.3g}")
+    assert snap.relative_energy_error < 0.02
