@@ -99,3 +99,25 @@ def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
     if scheme == "brittle":
         summary = json.loads((a / "summary.json").read_text())
         assert summary["final"]["cracks_shear"] + summary["final"]["cracks_tensile"] > 0
+
+
+def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_path):
+    """A brittle run writes cracks/*.vtu, fragments.csv and the fracture cell data, and
+    `fragdem render --field fragment` draws the fragments with the cracks."""
+    out = tmp_path / "brittle"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
+                                 "--set", "mesh.size=0.25", *BRITTLE])
+    assert result.exit_code == 0, result.output
+    frame = meshio.read(sorted((out / "frames").glob("*.vtu"))[-1])
+    assert {"fragment", "fragment_area", "state", "tensile_strength", "compressive_strength"} <= set(frame.cell_data)
+    cracks = meshio.read(sorted((out / "cracks").glob("*.vtu"))[-1])
+    assert cracks.cells_dict["line"].shape[0] > 0
+    assert set(cracks.cell_data) >= {"mode", "time", "misfit"}
+    header = (out / "fragments.csv").read_text().splitlines()[0].split(",")
+    assert header[:5] == ["frame", "time", "fragment", "area", "size"]
+    history = (out / "history.csv").read_text().splitlines()
+    assert "cracks_shear" in history[0] and "fragments" in history[0]
+    png = tmp_path / "fragments.png"
+    rendered = runner.invoke(app, ["render", str(out), "--field", "fragment", "--out", str(png)])
+    assert rendered.exit_code == 0, rendered.output
+    assert png.stat().st_size > 10_000
