@@ -1,9 +1,10 @@
 """Deck -> arrays. This module is the single consumer of the Deck object.
 
 Everything the time loop needs is resolved here, before the loop: mesh, reference geometry,
-lumped masses, node-to-element incidence for the force gather, degree-of-freedom kinds from
-the boundary conditions, contact candidates, indenter geometry, and the time step with the
-limit that governs it. Only numpy is used, so ``fragdem validate`` needs no compilation.
+lumped masses, degree-of-freedom kinds from the boundary conditions, indenter geometry,
+strength laws, and the time step with the limit that governs it. Only numpy is used, so
+``fragdem validate`` needs no compilation. (The topology-dependent lists - node incidence,
+contact faces and candidates - change as the body cracks and live in the solver.)
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ import numpy as np
 
 from fragdem.fracture.size_laws import StrengthLaw
 from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
-from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh
+from fragdem.contact.faces import boundary_nodes_and_tributary
+from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh, unique_edges
+from fragdem.mesh.quality import MeshQuality
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits
 
 MAX_STEPS = 200_000_000
@@ -65,12 +68,8 @@ class Model:
     area: np.ndarray                # (m,) float64 reference areas [m^2]
     grad_n: np.ndarray              # (m, 3, 2) float64 reference shape-function gradients [1/m]
     mass: np.ndarray                # (n,) float64 lumped mass [kg per m thickness]
-    node_elem_ptr: np.ndarray       # (n+1,) int64 CSR offsets of node -> element incidence
-    node_elem_id: np.ndarray        # (3m,) int64 element ids
-    node_elem_corner: np.ndarray    # (3m,) int64 local corner index
     dof_kind: np.ndarray            # (n, 2) int8 FREE / FIXED / DRIVEN
-    contact_nodes: np.ndarray       # (k,) int64 boundary nodes that may touch the indenter
-    tributary_length: np.ndarray    # (k,) float64 [m]
+    quality: MeshQuality            # element shape measures of the mesh
     density: float
     youngs_modulus: float
     poissons_ratio: float
@@ -145,7 +144,8 @@ def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
     spec = deck.mesh
     if spec.kind == "file":
         return read_mesh(spec.file), f"file {spec.file}"
-    return (layer_mesh(deck.geometry.length, deck.geometry.thickness, spec.size, spec.kind),
+    return (layer_mesh(deck.geometry.length, deck.geometry.thickness, spec.size, spec.kind,
+                       min_angle_deg=math.degrees(spec.min_angle)),
             f"{spec.kind}, size {spec.size:g} m")
 
 
@@ -163,12 +163,12 @@ def _dof_kinds(mesh: Mesh, base: str, sides: str) -> np.ndarray:
     return kind
 
 
-def _tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary nodes and half the summed lengths of their boundary edges [m] (for the
+    indenter's contact time-step limit)."""
     edges = boundary_edges(triangles)
     lengths = np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1)
-    per_node = np.bincount(edges.ravel(), weights=np.repeat(0.5 * lengths, 2), minlength=nodes.shape[0])
-    boundary_nodes = np.unique(edges)
-    return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
+    return boundary_nodes_and_tributary(edges, lengths, nodes.shape[0])
 
 
 def strength_law(spec) -> StrengthLaw | None:
@@ -196,18 +196,37 @@ def _fracture_settings(deck) -> dict:
             "compressive_strength": compressive, "friction_angle": phi}
 
 
-def count_bodies(triangles: np.ndarray, n_nodes: int) -> int:
-    """Connected components of a triangle mesh (through shared nodes): min-label propagation
-    with pointer jumping, numpy only."""
-    label = np.arange(n_nodes)
+def body_labels(triangles: np.ndarray) -> np.ndarray:
+    """Body (connected through shared edges, as fragments are) of each element, (m,) int64:
+    min-label propagation with pointer jumping, numpy only."""
+    _, element_edges = unique_edges(triangles)
+    flat = element_edges.ravel()
+    order = np.argsort(flat, kind="stable")
+    sorted_edges = flat[order]
+    shared = np.flatnonzero(sorted_edges[1:] == sorted_edges[:-1])
+    first, second = order[shared] // 3, order[shared + 1] // 3     # element pairs across edges
+    label = np.arange(triangles.shape[0])
     while True:
-        smallest = label[triangles].min(axis=1)
+        smaller = np.minimum(label[first], label[second])
         updated = label.copy()
-        np.minimum.at(updated, triangles.ravel(), np.repeat(smallest, 3))
+        np.minimum.at(updated, first, smaller)
+        np.minimum.at(updated, second, smaller)
         updated = updated[updated]
         if np.array_equal(updated, label):
-            return int(np.unique(label).size)
+            return label
         label = updated
+
+
+def _vertex_only_joints(triangles: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Nodes shared by elements of different bodies (bodies touching at a single vertex)."""
+    flat_nodes = triangles.ravel()
+    flat_labels = np.repeat(labels, 3)
+    n = int(flat_nodes.max()) + 1
+    low = np.full(n, np.iinfo(np.int64).max)
+    high = np.full(n, -1)
+    np.minimum.at(low, flat_nodes, flat_labels)
+    np.maximum.at(high, flat_nodes, flat_labels)
+    return np.flatnonzero(low != high)
 
 
 def build_model(deck, deck_path: Path | None = None) -> Model:
@@ -223,15 +242,12 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     lam = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
     mu = e_mod / (2.0 * (1.0 + nu))
     mass = np.bincount(triangles.ravel(), weights=np.repeat(density * area / 3.0, 3), minlength=nodes.shape[0])
-    ptr, elem_id, corner = node_element_incidence(triangles, nodes.shape[0])
     dof_kind = _dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
-    xmin, ymin = nodes.min(axis=0)
+    xmin = nodes[:, 0].min()
     xmax, ymax = nodes.max(axis=0)
     errors: list[str] = []
 
     indenter = None
-    contact_nodes = np.zeros(0, dtype=np.int64)
-    tributary = np.zeros(0)
     contact_omega_sq = 0.0
     spec = deck.indenter
     if spec is not None:
@@ -249,10 +265,16 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
                 errors.append("indenter: no mesh node lies under the bonded indenter; refine mesh.size")
             dof_kind[under, :] = DRIVEN
         else:
-            contact_nodes, tributary = _tributary_lengths(nodes, triangles)
+            contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
 
-    if deck.fracture.scheme == "brittle" or count_bodies(triangles, nodes.shape[0]) > 1:
+    bodies = body_labels(triangles)
+    joints = _vertex_only_joints(triangles, bodies)
+    if joints.size:
+        errors.append(f"mesh: node(s) {', '.join(str(i) for i in joints[:8])}"
+                      f"{' ...' if joints.size > 8 else ''} join bodies at a single vertex (no shared "
+                      f"edge); give each body its own nodes there or connect them along an edge")
+    if deck.fracture.scheme == "brittle" or np.unique(bodies).size > 1:
         # bodies in contact (fragments, or several meshed bodies): once fragmented, a node may
         # be one element's corner (mass rho A / 3) pressed by faces over up to one edge length;
         # the two passes together give a spring k_n l between two such corners, whose relative
@@ -297,8 +319,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     return Model(
         title=deck.meta.title, seed=deck.meta.seed, mesh=mesh, mesh_description=mesh_description,
         reference_nodes=nodes, triangles=triangles, area=area, grad_n=grad_n, mass=mass,
-        node_elem_ptr=ptr, node_elem_id=elem_id, node_elem_corner=corner, dof_kind=dof_kind,
-        contact_nodes=contact_nodes, tributary_length=tributary,
+        dof_kind=dof_kind, quality=quality,
         density=density, youngs_modulus=e_mod, poissons_ratio=nu, lam=lam, mu=mu,
         alpha=deck.damping.mass_proportional, beta=deck.damping.stiffness_proportional,
         gravity=(deck.solver.gravity * math.sin(deck.solver.gravity_tilt),
@@ -313,7 +334,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
 
 def describe(model: Model) -> str:
     """Short human-readable summary printed by ``fragdem validate``."""
-    quality = mesh_quality(model.mesh)
+    quality = model.quality
     limits = ", ".join(f"{name} {value:.3e} s" for name, value in model.dt_limits.items())
     lines = [
         f"Title:      {model.title or '(untitled)'}  (seed {model.seed})",

@@ -1,7 +1,8 @@
 """``fragdem run``: march a Model through time and write the run directory.
 
 Layout (DESIGN.md section 5): deck.resolved.toml, series.pvd + frames/*.vtu,
-indenter.pvd + indenter/*.vtu, history.csv, summary.json. A run that stops on a failed check
+indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
+summary.json. A run that stops on a failed check
 still writes summary.json with ``"status": "failed"`` and the reason.
 """
 
@@ -16,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from fragdem import __version__
-from fragdem.mesh import mesh_quality
 from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.fragments import FragmentWriter
@@ -106,7 +106,8 @@ class _Frames:
             (run_dir / "indenter").mkdir(exist_ok=True)
             self.indenter_series = PvdSeries(run_dir / "indenter.pvd")
 
-    def write(self, snap) -> None:
+    def write(self, snap, fragments: dict) -> None:
+        """Frame, crack and indenter files of ``snap``; ``fragments`` the fragment table."""
         index = len(self.series.entries)
         name = f"frames/frame_{index:04d}.vtu"
         point_data, cell_data = frame_fields(self.model, snap)
@@ -119,9 +120,7 @@ class _Frames:
                   cell_data={"mode": cracks["mode"], "time": cracks["time"], "misfit": cracks["misfit"]},
                   field_data=field_data)
         self.crack_series.add(snap.time, crack_name)
-        self.fragments.write(index, snap.time, fragment_properties(
-            snap.fragment, snap.n_fragments, snap.triangles, snap.x, snap.velocity, snap.mass,
-            self.model.area))
+        self.fragments.write(index, snap.time, fragments)
         if self.indenter_series is not None:
             ind_name = f"indenter/indenter_{index:04d}.vtu"
             polygon = self.model.indenter.polygon(snap.indenter_travel)
@@ -188,13 +187,15 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
                 if step in history_steps:
                     history.write(_history_row(snap))
                 if step in frame_steps:
-                    frames.write(snap)
+                    frames.write(snap, fragment_properties(
+                        snap.fragment, snap.n_fragments, snap.triangles, snap.x, snap.velocity, snap.mass,
+                        model.area))
+                max_error = max(max_error, snap.relative_energy_error)
                 reason = _check(model, snap)
                 if reason is not None:
                     status = "failed"
                     message = f"{reason} at step {step} (t = {snap.time:.6g} s)"
                     break
-                max_error = max(max_error, snap.relative_energy_error)
                 elapsed = time.perf_counter() - loop_start
                 progress.update(task, completed=step, sim_time=snap.time,
                                 rate=solver.state.step / elapsed if elapsed > 0 else 0.0)
@@ -204,7 +205,7 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
         history.close()
         frames.fragments.close()
     loop_time = time.perf_counter() - loop_start
-    quality = mesh_quality(model.mesh)
+    quality = model.quality
     steps_done = 0 if last is None else last.step
     summary = {
         "fragdem_version": __version__, "title": model.title, "seed": model.seed,

@@ -25,13 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fragdem.contact.faces import (boundary_nodes_and_tributary, face_neighbours, node_face_incidence,
-                                   remap_shear_history)
+from fragdem.contact.faces import face_neighbours, node_face_incidence, remap_shear_history
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
-from fragdem.fracture.fragments import fragment_labels
-from fragdem.fracture.split import insert_cracks_into
-from fragdem.fracture.topology import build_topology, contact_faces, face_nodes
+from fragdem.fracture.fragments import fragment_areas, fragment_labels
+from fragdem.fracture.split import insert_cracks_into, processing_order
+from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
 from fragdem.kernels.elements import strain_energy
 from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT
 from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, FR_KP, FR_SEED,
@@ -100,7 +99,6 @@ class Solver:
         self.mode = np.zeros(m, dtype=np.int8)
         self.ratio = np.zeros(m)
         self.plane_angle = np.zeros(m)
-        self.touched = np.zeros(m, dtype=np.bool_)
         self.pending_failures = False
         self.candidates = CandidateList(cutoff=model.contact_depth_limit + model.contact_skin)
         if model.fragmenting:
@@ -136,13 +134,12 @@ class Solver:
         """Fragments, their strengths and which elements can still crack."""
         topo, model = self.topology, self.model
         self.fragment, self.n_fragments = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
-        self.fragment_area = np.bincount(self.fragment, weights=model.area, minlength=self.n_fragments)
+        self.fragment_area = fragment_areas(self.fragment, model.area, self.n_fragments)
         if model.fragmenting:
             element_area = self.fragment_area[self.fragment]
             self.tensile_strength[:] = model.tensile_strength(element_area)
             self.compressive_strength[:] = model.compressive_strength(element_area)
-            open_interior = (topo.edge_state == INTACT) & (topo.edge_elements[:, 1] >= 0)
-            self.crackable[:] = open_interior[topo.element_edges].any(axis=1)
+            self.crackable[:] = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
 
     def _rebuild_lists(self) -> None:
         """Node incidence, contact faces, boundary nodes and contact histories after a change."""
@@ -153,7 +150,7 @@ class Solver:
         face_element, face_local_edge = contact_faces(topo)
         faces = face_nodes(topo, face_element, face_local_edge)
         reference_length = np.linalg.norm(s.reference_x[faces[:, 1]] - s.reference_x[faces[:, 0]], axis=1)
-        boundary, tributary = boundary_nodes_and_tributary(faces, reference_length, n)
+        boundary = np.unique(faces).astype(np.int64)
         s.node_face_ptr, s.node_face_ids = node_face_incidence(faces, boundary)
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge
@@ -164,11 +161,12 @@ class Solver:
             indenter_shear[where[keep]] = s.indenter_shear[keep]
         s.indenter_shear = indenter_shear
         if s.slot_face.shape[0] == 0:
-            s.slot_face, s.slot_tau = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
+            s.slot_face, s.slot_anchor = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
         else:
-            s.slot_face, s.slot_tau = remap_shear_history(s.boundary_nodes, s.face_id, s.slot_face, s.slot_tau,
+            s.slot_face, s.slot_anchor = remap_shear_history(s.boundary_nodes, s.face_id, s.slot_face, s.slot_anchor,
                                                           boundary, keys)
-        s.boundary_nodes, s.tributary, s.face_id = boundary, tributary, keys
+        s.boundary_nodes, s.face_id = boundary, keys
+        s.face_body = self.fragment[face_element]
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
         s.face_prev, s.face_next = face_neighbours(faces)
         # the rigid indenter presses on the outer surface: crack faces (which run into the
@@ -193,7 +191,7 @@ class Solver:
         failing = np.flatnonzero(self.mode != 0)
         if failing.size == 0:
             return
-        order = failing[np.lexsort((failing, -self.ratio[failing]))]
+        order = failing[processing_order(failing, self.ratio[failing])]
         s, model = self.state, self.model
         inserted = insert_cracks_into(
             self.topology, order.astype(np.int64), self.mode[order], self.plane_angle[order],
@@ -228,8 +226,8 @@ class Solver:
             n_steps, s.step, m.dt, s.x[:n], s.v[:n], self.topology.triangles, m.grad_n, m.area, m.lam, m.mu,
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
-            s.face_prev, s.face_next, self.fragment[s.face_element], s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_tau, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            s.face_prev, s.face_next, s.face_body, s.face_length, s.indenter_face_length,
+            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_anchor, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crackable, self.mode, self.ratio,
             self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],

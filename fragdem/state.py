@@ -55,16 +55,16 @@ class State:
     face_element: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))     # (F,)
     face_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))          # (F,) 3 e + k, stable
     boundary_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # (B,)
-    tributary: np.ndarray = field(default_factory=lambda: np.zeros(0))                  # (B,) [m]
     node_face_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))    # (B+1,) CSR
     node_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))    # faces of each
     face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))                # (F,) reference [m]
     indenter_face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))       # (F,) outer faces only
+    face_body: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) fragment
     face_prev: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) loop neighbours
     face_next: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     indenter_shear: np.ndarray = field(default_factory=lambda: np.zeros(0))             # (B,) [Pa]
     slot_face: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS), np.int64))
-    slot_tau: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS)))
+    slot_anchor: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS)))
     step: int = 0
 
     @classmethod

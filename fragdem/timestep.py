@@ -8,9 +8,11 @@ Numpy only: ``fragdem validate`` reports the step without compiling any kernel.
   fraction of critical damping at omega_max. omega_max is bounded from above by the largest
   element eigenfrequency of M_e^-1 K_e with the element's lumped mass (element eigenvalue
   inequality), so the bound is rigorous for the assembled mesh.
-- ``contact``: the same formula with omega^2 = omega_max^2 + max_i k_n l_i / m_i, i over
-  boundary nodes with tributary length l_i and mass m_i: a node pressed by a penalty spring
-  sees both stiffnesses.
+- ``contact``: the same formula with omega^2 = omega_max^2 + omega_c^2. Against the rigid
+  indenter omega_c^2 = max_i k_n l_i / m_i over boundary nodes (tributary length l_i, mass
+  m_i); between bodies (fragmenting schemes, meshes of several bodies) the worst case of two
+  element corners of mass rho A / 3 joined over one edge length, 2 k_n l_max / m_corner
+  (fragdem.model). A node pressed by a penalty spring sees both stiffnesses.
 """
 
 from __future__ import annotations

@@ -1,1 +1,1 @@
-"""Contact: penalty interaction of boundary nodes with the rigid indenter (and, later, between fragments)."""
+"""Contact: penalty interaction of boundary nodes with the rigid indenter and between bodies (fragments)."""

@@ -30,7 +30,9 @@ def face_lengths(x, faces) -> np.ndarray:
 
 
 def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
-    """Unique nodes of the faces and their tributary lengths.
+    """Unique nodes of the faces and their plain tributary lengths (half the summed face
+    lengths; the model uses them for the indenter's time-step limit, the contact kernels use
+    ``facing_length`` / ``contact_length`` instead).
 
     faces: (F, 2) int64; reference_face_length: (F,) float64 [m] (lengths in the reference
     configuration, so the contact area of a node does not change as the body deforms);
@@ -46,7 +48,7 @@ def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
     return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
 
 
-def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_tau,
+def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_anchor,
                         new_boundary_nodes, new_face_keys):
     """Carry shear history across a change of the face set (e.g. after crack insertion).
 
@@ -55,8 +57,9 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_tau,
     its key 3 * element + local edge; node ids of existing nodes do not change on splitting.
 
     old_boundary_nodes (B0,), new_boundary_nodes (B1,) int64; old_face_keys (F0,),
-    new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_tau (B0, S) float64.
-    Returns (slot_face (B1, S) int64, slot_tau (B1, S) float64): the old entries of nodes still
+    new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_anchor (B0, S) float64
+    (the shear springs' anchor parameters along their faces, fragdem.contact.pairs).
+    Returns (slot_face (B1, S) int64, slot_anchor (B1, S) float64): the old entries of nodes still
     on the boundary whose face still exists, -1 / 0 elsewhere (new nodes start without history).
     """
     old_nodes = np.asarray(old_boundary_nodes, dtype=np.int64)
@@ -65,9 +68,9 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_tau,
     new_keys = np.asarray(new_face_keys, dtype=np.int64)
     n_slots = slot_face.shape[1]
     out_face = np.full((new_nodes.shape[0], n_slots), -1, np.int64)
-    out_tau = np.zeros((new_nodes.shape[0], n_slots))
+    out_anchor = np.zeros((new_nodes.shape[0], n_slots))
     if old_nodes.size == 0 or new_nodes.size == 0:
-        return out_face, out_tau
+        return out_face, out_anchor
 
     # new boundary row -> old boundary row (or -1)
     order = np.argsort(old_nodes, kind="stable")
@@ -89,8 +92,8 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_tau,
     valid = faces >= 0
     mapped = np.where(valid, old_to_new[np.where(valid, faces, 0)], -1)
     out_face[rows] = mapped
-    out_tau[rows] = np.where(mapped >= 0, slot_tau[src], 0.0)
-    return out_face, out_tau
+    out_anchor[rows] = np.where(mapped >= 0, slot_anchor[src], 0.0)
+    return out_face, out_anchor
 
 
 def node_face_incidence(faces, boundary_nodes):

@@ -35,7 +35,8 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
     indenter_vx, indenter_vy: indenter velocity [m/s]
     shear_traction: (k,) float64 in/out shear traction history tau [Pa]
-    contact_force: (n, 2) float64 out, written only at contact_nodes [N/m]
+    contact_force: (n, 2) float64, ACCUMULATED (+=) at the touching nodes [N/m]; the caller
+        zeroes it once per step
     Returns (fx, fy, stored_energy, friction_dissipation): total force of the indenter on the
     layer [N/m], elastic energy stored in the contact springs [J/m] and the frictional
     dissipation of this step [J/m].
@@ -49,8 +50,6 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
         i = contact_nodes[k]
         px = x[i, 0]
         py = x[i, 1]
-        contact_force[i, 0] = 0.0
-        contact_force[i, 1] = 0.0
         if not (xmin < px < xmax and ymin < py < ymax):
             shear_traction[k] = 0.0
             continue
@@ -83,8 +82,8 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
         shear_traction[k] = tau
         fx = length * (sigma_n * nx + tau * tx)
         fy = length * (sigma_n * ny + tau * ty)
-        contact_force[i, 0] = fx
-        contact_force[i, 1] = fy
+        contact_force[i, 0] += fx
+        contact_force[i, 1] += fy
         fx_total += fx
         fy_total += fy
         stored += 0.5 * length * sigma_n * p

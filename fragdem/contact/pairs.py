@@ -8,14 +8,20 @@ n = (t_y, -t_x) (triangles are CCW, the body lies on the left of a -> b):
                                     PROJECTION_TOLERANCE; clipped to [0, 1])
     g  = (x_i - x_a) . n            gap [m], active if -depth_limit < g < 0 (penetration)
 
-The node takes the active face with the smallest |g| (ties: lower face id). Then
+Beyond the end of a face, inside a reflex corner of the target (behind the neighbouring
+face too), the nearest boundary point is the shared vertex: g is minus the distance to it
+and n points from the node to it, which is continuous with the face value at the end.
+The node keeps the shallowest such contact per touched body (face_body), for up to S bodies
+at once (S = slot_face.shape[1]; a node where fragments meet feels each of them). Then, for
+each contact
 
     sigma_n = (k_n / 2) (-g)                                 normal traction [Pa]; 0 if g >= 0
     s       = (xi - xi_0) L                                  stretch of the shear spring [m]
     tau     = -(k_s / 2) s,  |tau| <= c_f / 2 + mu_f sigma_n (Coulomb-adhesion; on slip the
               anchor xi_0 follows the node so that |tau| = cap)
-    F_i     = l_i (sigma_n n + tau t)    on node i [N/m], l_i its tributary length facing f
-    F_a     = -(1 - xi) F_i,  F_b = -xi F_i                  reactions on the face nodes
+    F_i     = l_i (sigma_n n + tau t)    on node i [N/m], l_i its ``contact_length``
+    reactions on the face nodes: normal part with weights (1 - xi, xi), shear part with the
+    anchor's (1 - xi_0, xi_0), each the gradient of its spring energy
 
 Why half stiffness: both bodies' boundary nodes are tested (every node against the faces of
 the other body), so two flat faces pressed together are held by two springs in parallel,
@@ -40,19 +46,21 @@ anchor gives the same law and, being position-based, conserves energy exactly wh
 sticking (an increment-by-velocity update does not, once the node's projection moves). If
 the new contact face shares a node with the last one (the node slid across a vertex), the
 anchor's position is carried over and projected on the new face; otherwise the contact
-starts unstretched. After the step only slot 0 holds the contact, and a separated node has
-all its slots cleared (separation resets history).
+starts unstretched. After the step the slots hold this step's contacts, and a separated
+node has all its slots cleared (separation resets history).
 Face ids change when the face list is rebuilt: translate the slots with
 ``fragdem.contact.faces.remap_shear_history``.
 
-Tributary length: l_i counts the node's faces by how squarely they face the touched face
-(``facing_length``), so a corner pressed with one leg on a flat counts that leg only, and
-splitting a node in contact does not change the contact force or energy.
+Tributary length: l_i (``contact_length``) counts the node's faces by how squarely they face
+the touched face and how closely they lie along it, so a corner pressed with one leg on a
+flat counts that leg only, and a crack face running into the body from a split node counts
+nothing (the copies of a split node share the parent's length).
 
-Known limitations of node-to-face with tributary lengths (tests/unit/test_contact_pairs.py):
-- inside a reflex (concave, > 180 deg) corner of the *target* body, a node can project
-  outside both faces' [0, 1] ranges and feel nothing until it reaches one of them;
-- separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force.
+Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
+- separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
+- many small fragments in contact create energy (an open problem: the energy grows without
+  bound in a fully fragmented patch, also without friction and at a quarter of the step;
+  tests/verification/test_fragment_energy.py).
 """
 
 from __future__ import annotations
@@ -308,7 +316,10 @@ def face_contact(x, v, faces, face_prev, face_next, face_body, boundary_nodes, n
 @njit(inline="always", **JIT_FLAGS)
 def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, best, best_depth, xi,
                    best_nx, best_ny, anchor, kn, ks, cf, friction, contact_force):
-    """Forces of one node-to-face contact; returns (stored energy, dissipation, new anchor)."""
+    """Forces of one node-to-face contact of node i (boundary row k) on face ``best`` at
+    depth ``best_depth`` [m], projection ``xi``, surface normal (best_nx, best_ny) and shear
+    anchor ``anchor``; adds them to contact_force and returns (stored energy, dissipation,
+    new anchor) [J/m]."""
     stored = 0.0
     dissipated = 0.0
     a = faces[best, 0]
@@ -353,6 +364,6 @@ def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, be
     return stored, dissipated, anchor
 
 
-def empty_shear_history(n_boundary: int, n_slots: int = 2):
+def empty_shear_history(n_boundary: int, n_slots: int = 4):
     """Fresh (slot_face (B, S) int64 = -1, slot_anchor (B, S) float64 = 0) arrays."""
     return np.full((n_boundary, n_slots), -1, np.int64), np.zeros((n_boundary, n_slots))

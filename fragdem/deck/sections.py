@@ -263,7 +263,7 @@ class SolverSection(BaseModel):
     end_time: Quantity("s", gt=0) = Field(description="Simulated time at which the run ends.")
     time_step: TimeStep = Field(
         "auto",
-        description='"auto" (the stable step of eqs 21, 26, 27 and the contact limit, times safety) '
+        description='"auto" (the stable step of eqs 26, 27 and the contact limit, times safety) '
         "or a fixed time step.",
     )
     safety: float = Field(0.8, gt=0, le=1, description="Factor in (0, 1] applied to the automatic time step.")

@@ -14,6 +14,7 @@ moved more than half the Verlet skin since the contact candidates were built.
 import numpy as np
 from numba import njit
 
+from fragdem.contact.grid import moved_more_than
 from fragdem.contact.indenter import indenter_contact
 from fragdem.contact.pairs import face_contact
 from fragdem.kernels.criteria import evaluate_criteria
@@ -39,18 +40,6 @@ CONTACT_REBUILD = 2
 
 
 @njit(**JIT_FLAGS)
-def _moved_beyond(x, nodes, build_x, limit):
-    limit_sq = limit * limit
-    for k in range(nodes.shape[0]):
-        i = nodes[k]
-        dx = x[i, 0] - build_x[k, 0]
-        dy = x[i, 1] - build_x[k, 1]
-        if dx * dx + dy * dy > limit_sq:
-            return True
-    return False
-
-
-@njit(**JIT_FLAGS)
 def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
             gravity_y, mass,
             node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
@@ -58,7 +47,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             indenter_face_length,
             face_contact_on,
             indenter_shear, candidate_ptr, candidate_face,
-            slot_face, slot_tau, build_x, skin, depth_limit,
+            slot_face, slot_anchor, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crackable, mode, ratio, plane_angle,
             stress, elem_force, node_force, contact_force, reaction, elem_damping, node_damping, scalars):
@@ -102,7 +91,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             stored_faces, dissipated = face_contact(
                 x, v, faces, face_prev, face_next, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
                 candidate_face, normal_stiffness,
-                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_tau, contact_force)
+                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_anchor, contact_force)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
         scalars[CONTACT_ENERGY] = stored
@@ -130,6 +119,6 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
                                         plane_angle)
             if failing > 0:
                 return step + 1, ELEMENTS_FAILED
-        if face_contact_on and _moved_beyond(x, boundary_nodes, build_x, 0.5 * skin):
+        if face_contact_on and moved_more_than(x, boundary_nodes, build_x, 0.5 * skin):
             return step + 1, CONTACT_REBUILD
     return n_steps, RAN_ALL_STEPS
