@@ -49,7 +49,9 @@ def test_damped_dynamic_punch_matches_static_solve(tmp_path):
     _, model = load_model(SMALL_DECK, tmp_path, punch_overrides(0.25))
     reference = static_force(model)
     assert reference > 0
-    assert dynamic_force(model) == pytest.approx(reference, rel=0.01)
+    force = dynamic_force(model)
+    print(f"dynamic {force:.6g} N/m, static {reference:.6g} N/m, ratio {force / reference:.5f}")
+    assert force == pytest.approx(reference, rel=0.01)
 
 
 def test_punch_force_converges_with_mesh_refinement(tmp_path):
