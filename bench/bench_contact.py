@@ -26,6 +26,7 @@ from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.pairs import empty_shear_history, face_contact
 from fragdem.mesh import layer_mesh
+from fragdem.model import node_element_incidence
 
 SIZES = (0.1, 0.05, 0.025, 0.0125)    # mesh sizes [m] on 4 m x 1 m
 
@@ -67,6 +68,7 @@ def main() -> None:
         lengths = face_lengths(x, faces)
         nodes, _ = boundary_nodes_and_tributary(faces, lengths, x.shape[0])
         node_face_ptr, node_face_ids = node_face_incidence(faces, nodes)
+        node_elem_ptr, node_elem_id, _ = node_element_incidence(tri, x.shape[0])
         depth_limit = 0.5 * lengths.min()
         skin = 0.3 * lengths.min()
         cutoff = depth_limit + skin
@@ -84,7 +86,7 @@ def main() -> None:
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, v, faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
+            return face_contact(x, v, faces, tri, node_elem_ptr, node_elem_id, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
                                 1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_anchor, force)
 
         t_narrow = median_time(narrow, args.repeats)

@@ -8,6 +8,9 @@ n = (t_y, -t_x) (triangles are CCW, the body lies on the left of a -> b):
                                     PROJECTION_TOLERANCE; clipped to [0, 1])
     g  = (x_i - x_a) . n            gap [m], active if -depth_limit < g < 0 (penetration)
 
+A node touches a face only if it lies inside the target body, in an element at one of the
+face's ends: behind the line and within the span is not enough near an acute corner, and
+such phantom contacts made the contact energy jump (tests/verification/test_fragment_energy.py).
 Beyond the end of a face, inside a reflex corner of the target (behind the neighbouring
 face too), the nearest boundary point is the shared vertex: g is minus the distance to it
 and n points from the node to it, which is continuous with the face value at the end.
@@ -58,9 +61,8 @@ nothing (the copies of a split node share the parent's length).
 
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
-- many small fragments in contact create energy (an open problem: the energy grows without
-  bound in a fully fragmented patch, also without friction and at a quarter of the step;
-  tests/verification/test_fragment_energy.py).
+- the cascade of cracks under the indenter still creates energy in contact (about 0.2 J a
+  step against 1000 J; the brittle Fig. 3 case stops on its energy check at about 6 ms).
 """
 
 from __future__ import annotations
@@ -79,6 +81,26 @@ coincident nodes at the ends of a contact (a crack or a block edge) otherwise dr
 of the pass that tests them against the other body as round-off moves them by ~1e-9 L."""
 
 # inline="always" on helpers that take arrays: a real call would incref/decref every array.
+@njit(inline="always", **JIT_FLAGS)
+def _left_of(x, p, q, i):
+    """Node i lies on the left of (or on) the directed line p -> q (inside a CCW element)."""
+    return ((x[q, 0] - x[p, 0]) * (x[i, 1] - x[p, 1]) - (x[q, 1] - x[p, 1]) * (x[i, 0] - x[p, 0])) >= 0.0
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
+    """Node i lies inside (or on) one of the elements that hold node ``vertex``."""
+    for q in range(node_elem_ptr[vertex], node_elem_ptr[vertex + 1]):
+        e = node_elem_id[q]
+        t0 = triangles[e, 0]
+        t1 = triangles[e, 1]
+        t2 = triangles[e, 2]
+        if t0 == i or t1 == i or t2 == i:
+            continue
+        if _left_of(x, t0, t1, i) and _left_of(x, t1, t2, i) and _left_of(x, t2, t0, i):
+            return True
+    return False
+
 @njit(inline="always", **JIT_FLAGS)
 def _shares_node(faces, f, g):
     return (faces[f, 0] == faces[g, 0] or faces[f, 0] == faces[g, 1]
@@ -167,14 +189,16 @@ def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, ax
 
 
 @njit(**JIT_FLAGS)
-def face_contact(x, v, faces, face_prev, face_next, face_body, boundary_nodes, node_face_ptr, node_face_ids,
-                 face_length, ptr, face_ids,
+def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
+                 boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
                  normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
                  slot_face, slot_anchor, contact_force):
     """Contact forces between bodies, one node-to-face pass per boundary node (serial).
 
     x: (n, 2) float64 positions [m] at t_n; v: (n, 2) float64 velocities [m/s] at t_n - dt/2
-    faces: (F, 2) int64 node ids a -> b; face_prev, face_next: (F,) int64 the face ending at a
+    faces: (F, 2) int64 node ids a -> b; triangles (m, 3) int64 current corner node ids and
+        node_elem_ptr (n + 1,), node_elem_id int64 the node -> element incidence (to test that
+        a node is inside the target); face_prev, face_next: (F,) int64 the face ending at a
         and the face starting at b on the same boundary loop (-1 if none); face_body: (F,) int64
         the body (fragment) each face bounds: a node takes at most one contact per body, and as
         many bodies at once as it has slots (a node where fragments meet feels each of them,
@@ -239,6 +263,12 @@ def face_contact(x, v, faces, face_prev, face_next, face_body, boundary_nodes, n
             length_sq = dx * dx + dy * dy
             length = math.sqrt(length_sq)
             if -PROJECTION_TOLERANCE * length_sq <= dot <= (1.0 + PROJECTION_TOLERANCE) * length_sq:
+                # behind the face's line and within its span is not enough near an acute corner
+                # of the target: the node must lie inside the target, in an element at one of
+                # the face's ends (a node just behind a face lies in one, even below a vertex)
+                if not (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, a, i)
+                        or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, b, i)):
+                    continue
                 depth = -cross / length
                 xi = min(1.0, max(0.0, dot / length_sq))
                 nx = dy / length
@@ -255,6 +285,8 @@ def face_contact(x, v, faces, face_prev, face_next, face_body, boundary_nodes, n
                 nb = faces[neighbour, 1]
                 if not ((x[i, 0] - x[na, 0]) * (x[nb, 1] - x[na, 1])
                         - (x[i, 1] - x[na, 1]) * (x[nb, 0] - x[na, 0])) < 0.0:
+                    continue
+                if not _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
                     continue
                 vx = x[vertex, 0] - x[i, 0]
                 vy = x[vertex, 1] - x[i, 1]

@@ -89,7 +89,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
             stored_faces, dissipated = face_contact(
-                x, v, faces, face_prev, face_next, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
+                x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
+                boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
                 candidate_face, normal_stiffness,
                 shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_anchor, contact_force)
             stored += stored_faces

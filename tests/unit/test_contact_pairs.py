@@ -18,6 +18,7 @@ from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
 from fragdem.contact.pairs import empty_shear_history, face_contact, facing_length
 from fragdem.mesh import layer_mesh
+from fragdem.model import node_element_incidence
 
 KN, KS = 1.0e10, 4.0e9          # Pa/m
 MU, CF = 0.5, 2.0e5             # -, Pa
@@ -82,6 +83,13 @@ def contact_nodes(faces, reference_length, n_nodes):
     (boundary_nodes (B,), node_face_ptr (B + 1,), node_face_ids (2F,))."""
     nodes, _ = boundary_nodes_and_tributary(faces, reference_length, n_nodes)
     return (nodes,) + node_face_incidence(faces, nodes)
+
+
+def elements(triangles, n_nodes):
+    """Element data face_contact takes to test that a node is inside the target: the current
+    triangles (m, 3) and the node -> elements CSR (node_elem_ptr, node_elem_id)."""
+    node_elem_ptr, node_elem_id, _ = node_element_incidence(triangles, n_nodes)
+    return triangles, node_elem_ptr, node_elem_id
 
 
 def shear_traction(x, faces, boundary_nodes, slot_face, slot_anchor, k, shear_stiffness):
@@ -225,7 +233,7 @@ def test_stale_verlet_list_gives_the_same_contact_forces():
     for c in (clist, fresh):
         force = np.zeros_like(x)
         slots = empty_shear_history(len(nodes))
-        energy = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, c.ptr,
+        energy = face_contact(x, np.zeros_like(x), faces, *elements(tri, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, c.ptr,
                               c.face_ids, KN, KS, MU, CF, depth, 1e-6, *slots, force)
         results.append((force, energy, slots))
     assert results[0][1][0] > 0.0
@@ -338,7 +346,7 @@ class Interface:
             self.clist.build(self.x, self.faces, self.face_element, self.tri, self.nodes)
         ptr, ids = self.clist.ptr, self.clist.face_ids
         force = np.zeros_like(self.x)
-        stored, dissipated = face_contact(self.x, self.v, self.faces, *face_neighbours(self.faces), np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr, self.nf_ids,
+        stored, dissipated = face_contact(self.x, self.v, self.faces, *elements(self.tri, self.x.shape[0]), *face_neighbours(self.faces), np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr, self.nf_ids,
                                           self.face_length, ptr, ids, KN, self.ks, MU, CF, self.depth_limit,
                                           dt, self.slot_face, self.slot_anchor, force)
         self.force = force
@@ -500,7 +508,7 @@ def test_contact_adds_to_contact_force():
                                    c.depth_limit + c.skin, 64 * len(c.nodes))
     force = np.full_like(c.x, 3.0)
     slots = empty_shear_history(len(c.nodes))
-    face_contact(c.x, c.v, c.faces, *face_neighbours(c.faces), np.zeros(len(c.faces), np.int64), c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
+    face_contact(c.x, c.v, c.faces, *elements(c.tri, c.x.shape[0]), *face_neighbours(c.faces), np.zeros(len(c.faces), np.int64), c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
                  c.depth_limit, 1e-6, *slots, force)
     np.testing.assert_allclose(force - 3.0, once, rtol=1e-12, atol=1e-9)
 
@@ -520,7 +528,7 @@ def test_narrow_phase_is_deterministic():
         slots = empty_shear_history(len(nodes))
         force = np.zeros_like(x)
         # the shear spring is position-based: the nodes move by v dt between the calls
-        results = [face_contact(x + j * dt * v, v, faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
+        results = [face_contact(x + j * dt * v, v, faces, *elements(tri, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
                                 MU, CF, depth, dt, *slots, force)
                    for j in range(3)]
         out.append((ptr, ids[:ptr[-1]], force, slots, results))
@@ -590,9 +598,11 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
     face only; face_contact then gives it exactly (k_n / 2) d L_flat / 2."""
     # node 0 at the origin; flat face 0 -> 1 along +x (body above), crack face 2 -> 0 down the
     # y axis (body at x > 0); the target: a lower body's top face 4 -> 3 at y = d, so node 0
-    # is d deep
+    # is d deep. Each body is one element (CCW): the pressed one (0, 1, 2), whose edges are
+    # the two faces, and the target (4, 3, 5) below its top face, 5 an inner node
     d = 1e-4
-    x = np.array([[0.0, 0.0], [0.2, 0.0], [0.0, 0.3], [-0.25, d], [0.25, d]])
+    x = np.array([[0.0, 0.0], [0.2, 0.0], [0.0, 0.3], [-0.25, d], [0.25, d], [0.0, -0.25]])
+    triangles = np.array([[0, 1, 2], [4, 3, 5]], dtype=np.int64)
     faces = np.array([[0, 1], [2, 0], [4, 3]], dtype=np.int64)
     reference = np.array([0.2, 0.3, 0.5])
     nodes = np.array([0, 1, 2], dtype=np.int64)       # the pressed body's boundary nodes
@@ -618,10 +628,85 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
     # through face_contact: node 0 against face 2 (its only candidate; nodes 1, 2 have none)
     force = np.zeros_like(x)
     slots = empty_shear_history(len(nodes))
-    stored, dissipated = face_contact(x, np.zeros_like(x), faces, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, ptr, ids, reference,
+    stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(triangles, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, ptr, ids, reference,
                                       np.array([0, 1, 1, 1]), np.array([2]), KN, KS, MU, CF, 0.01,
                                       1e-6, *slots, force)
     np.testing.assert_allclose(force[0], [0.0, 0.5 * KN * d * 0.5 * 0.2], rtol=1e-12)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * force[0, 1])
     np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * 0.5 * 0.2, rtol=1e-12)
+    assert dissipated == 0.0
+
+
+def test_node_outside_an_acute_corner_feels_no_phantom_contact():
+    """Reference: pairs.py ``face_contact`` (a node touches a face only inside an element at one
+    of its ends): the contact potential vanishes outside the target body.
+
+    The target is one element (0, 1, 2) with a 20 deg corner at the origin: bottom face 0 -> 1
+    (outward normal -y) and upper leg 2 -> 0 (outward normal n_leg). A sliver (3, 4, 5) rests
+    on the leg near the corner, outside the target at gap h: face 3 -> 4 along the leg, top
+    face 4 -> 5 horizontal (outward normal +y). Node 4 lies in the bottom face's strip, behind
+    its line and less than depth_limit deep, with a face turned squarely to it; so does the
+    target's corner node 0 under the sliver's top face. Both lie outside the other body, so
+    nothing may touch: without the inside test both were pushed, through the other body.
+    Pressed into the leg by d instead, the sliver feels the leg alone: nodes 3 and 4 each
+    (k_n / 2) d l along n_leg, l = half the 0.2 m face 3 -> 4 (their other faces turn away
+    or lift off the leg)."""
+    alpha = np.radians(20.0)
+    t = np.array([np.cos(alpha), np.sin(alpha)])            # along the leg, out of the corner
+    n_leg = np.array([-np.sin(alpha), np.cos(alpha)])       # the leg's outward normal
+    target = np.array([[0.0, 0.0], [1.0, 0.0], t])
+    triangles = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)
+    faces = np.array([[0, 1], [1, 2], [2, 0], [3, 4], [4, 5], [5, 3]], dtype=np.int64)
+    face_body = np.array([0, 0, 0, 1, 1, 1], dtype=np.int64)
+    face_prev, face_next = face_neighbours(faces)
+    nodes = np.arange(6, dtype=np.int64)
+    # every node is a candidate of every face of the other body
+    face_ids = np.array([3, 4, 5] * 3 + [0, 1, 2] * 3, dtype=np.int64)
+    ptr = np.arange(0, 19, 3, dtype=np.int64)
+
+    def place(h):
+        """Target and sliver: face 3 -> 4 from 0.05 to 0.25 up the leg at distance h outside it
+        (h < 0: pressed in), node 5 0.4 m left of node 4."""
+        lower = 0.05 * t + h * n_leg
+        upper = 0.25 * t + h * n_leg
+        return np.vstack([target, lower, upper, upper - [0.4, 0.0]])
+
+    x0 = place(0.0)
+    reference = face_lengths(x0, faces)
+    depth_limit = 0.5 * reference.min()         # 0.1 m, half the sliver's face on the leg
+    nf_ptr, nf_ids = node_face_incidence(faces, nodes)
+
+    def contact(x):
+        force = np.zeros_like(x)
+        slots = empty_shear_history(len(nodes))
+        stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(triangles, x.shape[0]),
+                                          face_prev, face_next, face_body, nodes, nf_ptr, nf_ids,
+                                          reference, ptr, face_ids, KN, KS, MU, CF, depth_limit, 1e-6,
+                                          *slots, force)
+        return force, stored, dissipated, slots[0]
+
+    for h in (1e-6, 1e-4, 1e-3, 0.01):
+        x = place(h)
+        # node 4 is a phantom candidate of the bottom face 0 -> 1 (in its strip, behind it,
+        # shallow, one of its faces squarely facing it) but outside the target (in front of the leg)
+        assert 0.0 < x[4, 0] < 1.0 and 0.0 < x[4, 1] < depth_limit
+        assert facing_length(x, faces, nf_ptr, nf_ids, reference, 4, 0.0, -1.0) > 0.0
+        assert np.dot(x[4] - x[0], n_leg) > 0.0
+        # and node 0 one of the sliver's top face 4 -> 5, outside the sliver
+        assert x[5, 0] < x[0, 0] < x[4, 0] and 0.0 < x[4, 1] - x[0, 1] < depth_limit
+        force, stored, dissipated, slot_face = contact(x)
+        assert np.all(force == 0.0), (h, force)
+        assert stored == 0.0 and dissipated == 0.0
+        assert np.all(slot_face == -1)
+
+    # control: pressed into the leg by d, the sliver touches the leg (face 2) only
+    d = 1e-4
+    x = place(-d)
+    force, stored, dissipated, slot_face = contact(x)
+    np.testing.assert_array_equal(slot_face[:, 0], [-1, -1, -1, 2, 2, -1])
+    for i in (3, 4):
+        np.testing.assert_allclose(force[i], 0.5 * KN * d * 0.1 * n_leg, rtol=1e-9, atol=1e-9 * KN * d)
+    np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * 0.2 * n_leg, rtol=1e-9)
+    np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-9 * KN * d)
+    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * 0.2, rtol=1e-9)
     assert dissipated == 0.0

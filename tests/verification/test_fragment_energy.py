@@ -3,9 +3,11 @@
 Reference: conservation of energy (DESIGN.md section 7; the fragmentation issue asks a
 brittle run to close its balance within 2%). A compressed plate has a 0.5 m x 0.5 m patch
 cracked along every interior edge (81 single-element fragments) and is then loaded on.
-Known failure, kept as an open target: node-to-face penalty contact between many small
-fragments creates energy (it grows exponentially, also without friction and at a quarter
-of the time step), so the brittle Fig. 3 case stops on its energy check at about 5.5 ms.
+The many coincident nodes and acute corners of such a patch are where node-to-face contact
+is hardest: a node behind a face's line but outside the target (near an acute corner) must
+feel nothing, or the contact energy jumps as it moves and the patch gains energy without
+bound (it did, also without friction and at a quarter of the step, before the contact
+kernel required the node to be inside the target).
 """
 
 import dataclasses
@@ -20,8 +22,8 @@ from fragdem.solver import Solver
 from tests.verification.test_fracture_criteria import driven_plate
 
 
-@pytest.mark.xfail(strict=True, reason="contact between many small fragments creates energy (open)")
 def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
+    """81 single-element fragments under load for 1000 steps: energy balance within 2%."""
     model = driven_plate(tmp_path, speed=0.05, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12))
     solver = Solver(model)
