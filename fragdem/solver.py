@@ -141,8 +141,12 @@ class Solver:
             self.compressive_strength[:] = model.compressive_strength(element_area)
             self.crackable[:] = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
 
-    def _rebuild_lists(self) -> None:
-        """Node incidence, contact faces, boundary nodes and contact histories after a change."""
+    def _rebuild_lists(self, split_parents: np.ndarray | None = None) -> None:
+        """Node incidence, contact faces, boundary nodes and contact histories after a change.
+
+        ``split_parents`` (new,) int64: the parent of each node just created by splitting
+        (ids n_old..n-1); a copy inherits its parent's contact history, since it sits where
+        the parent was and touches what the parent touched."""
         s, topo, model = self.state, self.topology, self.model
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_incidence(topo.triangles, n)
@@ -154,16 +158,31 @@ class Solver:
         s.node_face_ptr, s.node_face_ids = node_face_incidence(faces, boundary)
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge
+        old_nodes, old_shear = s.boundary_nodes, s.indenter_shear
+        old_slot_face, old_slot_anchor = s.slot_face, s.slot_anchor
+        if split_parents is not None and old_nodes.size:
+            # copies of split nodes inherit their parents' rows
+            row = np.searchsorted(old_nodes, split_parents)
+            found = (split_parents >= 0) & (row < old_nodes.size)
+            found[found] = old_nodes[row[found]] == split_parents[found]
+            copies = np.arange(n - split_parents.size, n)[found]
+            old_nodes = np.concatenate([old_nodes, copies])
+            old_shear = np.concatenate([old_shear, old_shear[row[found]]])
+            old_slot_face = np.concatenate([old_slot_face, old_slot_face[row[found]]])
+            old_slot_anchor = np.concatenate([old_slot_anchor, old_slot_anchor[row[found]]])
+            order = np.argsort(old_nodes, kind="stable")
+            old_nodes, old_shear = old_nodes[order], old_shear[order]
+            old_slot_face, old_slot_anchor = old_slot_face[order], old_slot_anchor[order]
         indenter_shear = np.zeros(boundary.shape[0])
-        if s.boundary_nodes.size:
-            where = np.searchsorted(boundary, s.boundary_nodes)
-            keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == s.boundary_nodes)
-            indenter_shear[where[keep]] = s.indenter_shear[keep]
+        if old_nodes.size:
+            where = np.searchsorted(boundary, old_nodes)
+            keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == old_nodes)
+            indenter_shear[where[keep]] = old_shear[keep]
         s.indenter_shear = indenter_shear
-        if s.slot_face.shape[0] == 0:
+        if old_slot_face.shape[0] == 0:
             s.slot_face, s.slot_anchor = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
         else:
-            s.slot_face, s.slot_anchor = remap_shear_history(s.boundary_nodes, s.face_id, s.slot_face, s.slot_anchor,
+            s.slot_face, s.slot_anchor = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_anchor,
                                                           boundary, keys)
         s.boundary_nodes, s.face_id = boundary, keys
         s.face_body = self.fragment[face_element]
@@ -193,13 +212,31 @@ class Solver:
             return
         order = failing[processing_order(failing, self.ratio[failing])]
         s, model = self.state, self.model
+        old_n = s.n_nodes
         inserted = insert_cracks_into(
             self.topology, order.astype(np.int64), self.mode[order], self.plane_angle[order],
             float(s.scalars[TIME]), s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
         if inserted:
             s.n_nodes = self.topology.n_nodes
             self._relabel()
-            self._rebuild_lists()
+            self._rebuild_lists(split_parents=self._split_parents(old_n))
+
+    def _split_parents(self, old_n: int) -> np.ndarray:
+        """(new,) int64 parent of each node created by the last insertion (ids old_n..n-1):
+        the older node with the same original vertex at exactly the same position."""
+        s, origin = self.state, self.topology.node_origin
+        new = np.arange(old_n, s.n_nodes)
+        parents = np.full(new.size, -1, dtype=np.int64)
+        older = np.arange(old_n)
+        by_origin = {}
+        for node in older[np.isin(origin[:old_n], origin[new])]:
+            by_origin.setdefault(int(origin[node]), []).append(int(node))
+        for k, q in enumerate(new):
+            for candidate in by_origin.get(int(origin[q]), ()):
+                if s.x[candidate, 0] == s.x[q, 0] and s.x[candidate, 1] == s.x[q, 1]:
+                    parents[k] = candidate
+                    break
+        return parents
 
     # ---------------------------------------------------------------- time stepping
     def warm_up(self) -> None:
