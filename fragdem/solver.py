@@ -36,7 +36,7 @@ from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INT
 from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, FR_KP, FR_SEED,
                                   FR_SHEAR_OFFSET, IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT,
                                   IND_SPEED, IND_STOP, IND_XMAX, IND_XMIN, N_FRACTURE, N_INDENTER, advance)
-from fragdem.model import node_element_incidence
+from fragdem.kernels.incidence import node_element_csr
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
                            INDENTER_SPEED, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
 
@@ -149,7 +149,7 @@ class Solver:
         the parent was and touches what the parent touched."""
         s, topo, model = self.state, self.topology, self.model
         n = s.n_nodes
-        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_incidence(topo.triangles, n)
+        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
         self.driven_nodes = np.flatnonzero((s.dof_kind[:n] == DRIVEN).any(axis=1)).astype(np.int64)
         face_element, face_local_edge = contact_faces(topo)
         faces = face_nodes(topo, face_element, face_local_edge)
