@@ -272,7 +272,10 @@ def render_frame(
         mesh = read_frame_mesh(entry.path)
         values, association, style = field_values(mesh, field)
         indenter = _read_matching_indenter(run_dir, entry.time, frame_index, len(frames))
-        cracks = _read_matching_series(run_dir / "cracks.pvd", entry.time, frame_index, len(frames))
+        try:
+            cracks = _read_matching_series(run_dir / "cracks.pvd", entry.time, frame_index, len(frames))
+        except RenderError:
+            cracks = None   # a frame without cracks holds no cells: nothing to draw
         if show_edges is None:
             show_edges = mesh.n_cells <= EDGE_CELL_LIMIT
         time_text = format_time(entry.time, [each.time for each in frames])

@@ -40,6 +40,11 @@ def test_run_writes_the_run_directory(small_deck, tmp_path):
     # the resolved deck is itself a valid deck that gives the same model
     again = runner.invoke(app, ["validate", str(out / "deck.resolved.toml")])
     assert again.exit_code == 0, again.output
+    # the run renders (its crack frames hold no cells)
+    png = tmp_path / "vm.png"
+    rendered = runner.invoke(app, ["render", str(out), "--field", "von_mises", "--out", str(png)])
+    assert rendered.exit_code == 0, rendered.output
+    assert png.stat().st_size > 10_000
     # an existing run directory is not overwritten silently
     refused = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
     assert refused.exit_code == 1
