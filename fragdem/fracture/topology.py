@@ -23,6 +23,7 @@ import numpy as np
 
 from fragdem.kernels.enumerations import INTACT
 from fragdem.mesh import unique_edges
+from fragdem.model import node_element_incidence
 
 
 @dataclass
@@ -82,19 +83,6 @@ def _edge_elements(element_edges: np.ndarray, n_edges: int) -> np.ndarray:
     return out
 
 
-def _vertex_incidence(triangles: np.ndarray, n_vertices: int):
-    """CSR vertex -> (element, corner), element ids ascending within each vertex.
-
-    Same construction as ``fragdem.model.node_element_incidence``; repeated here so that the
-    model build can import this module without an import cycle.
-    """
-    flat = triangles.ravel()
-    order = np.argsort(flat, kind="stable")
-    ptr = np.zeros(n_vertices + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum(np.bincount(flat, minlength=n_vertices))
-    return ptr, (order // 3).astype(np.int64), (order % 3).astype(np.int64)
-
-
 def build_topology(triangles: np.ndarray, n_vertices: int) -> Topology:
     """Topology of the intact mesh.
 
@@ -112,7 +100,7 @@ def build_topology(triangles: np.ndarray, n_vertices: int) -> Topology:
         raise ValueError(f"{n_vertices} vertices but only {m} elements: unused vertices in the mesh")
     edges, element_edges = unique_edges(tri)
     n_edges = edges.shape[0]
-    ptr, elem_id, corner = _vertex_incidence(tri, n_vertices)
+    ptr, elem_id, corner = node_element_incidence(tri, n_vertices)
     node_origin = np.full(capacity, -1, dtype=np.int64)
     node_origin[:n_vertices] = np.arange(n_vertices)
     return Topology(
