@@ -20,7 +20,7 @@ from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
 from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh, unique_edges
 from fragdem.mesh.quality import MeshQuality
-from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits
+from fragdem.timestep import max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits
 
 MAX_STEPS = 200_000_000
 """Refuse decks whose step count is beyond any practical run (usually a mistyped unit)."""
@@ -96,6 +96,8 @@ class Model:
     tensile_strength: StrengthLaw | None = None     # sigma_T(A) (eq 10)
     compressive_strength: StrengthLaw | None = None  # sigma_c(A) (eq 7), from eq 8 if not given
     friction_angle: float = 0.0                     # phi [rad] of the shear planes (eqs 7, 9)
+    max_crack_speed: float = math.inf               # [m/s] (fracture.max_crack_speed)
+    crack_delay: np.ndarray | None = None           # (m,) [s] longest edge / max_crack_speed
     contact_depth_limit: float = 0.0                # deepest accepted node-to-face penetration [m]
     contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
     notes: list[str] = field(default_factory=list)
@@ -192,8 +194,12 @@ def _fracture_settings(deck) -> dict:
         # eq 8: uniaxial compressive strength of the Mohr-Coulomb material
         c = deck.material.cohesion
         compressive = StrengthLaw("constant", value=2.0 * c * math.cos(phi) / (1.0 - math.sin(phi)))
+    speed = deck.fracture.max_crack_speed
+    if speed == "auto":
+        speed = rayleigh_wave_speed(deck.material.youngs_modulus, deck.material.poissons_ratio,
+                                    deck.material.density)
     return {"scheme": "brittle", "tensile_strength": strength_law(deck.fracture.tensile_strength),
-            "compressive_strength": compressive, "friction_angle": phi}
+            "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
 
 
 def body_labels(triangles: np.ndarray) -> np.ndarray:
@@ -311,6 +317,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         raise ModelError(errors)
     dt = end_time / n_steps
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
+    longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
+    fracture = _fracture_settings(deck)
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
     history_interval = max(1, n_steps // deck.output.history_points)
 
@@ -329,7 +337,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=0.5 * min_edge,
-        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), **_fracture_settings(deck))
+        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), crack_delay=longest_edge / fracture["max_crack_speed"]
+        if "max_crack_speed" in fracture else None, **fracture)
 
 
 def describe(model: Model) -> str:
@@ -352,7 +361,8 @@ def describe(model: Model) -> str:
     if model.fragmenting:
         lines.append(f"Fracture:   scheme {model.scheme}; sigma_T(A): {model.tensile_strength.describe()}; "
                      f"sigma_c(A): {model.compressive_strength.describe()}; "
-                     f"phi = {math.degrees(model.friction_angle):g} deg; up to {model.node_capacity} nodes")
+                     f"phi = {math.degrees(model.friction_angle):g} deg; cracks run at most "
+                     f"{model.max_crack_speed:.4g} m/s; up to {model.node_capacity} nodes")
     else:
         lines.append(f"Fracture:   scheme {model.scheme} (no fragmentation)")
     lines += [f"Note:       {note}" for note in model.notes]

@@ -95,7 +95,10 @@ class Solver:
         self.topology = build_topology(model.triangles, model.n_nodes)
         self.tensile_strength = np.full(m, np.nan)
         self.compressive_strength = np.full(m, np.nan)
-        self.crackable = np.zeros(m, dtype=np.bool_)
+        # earliest time each element may crack: inf without an uncracked interior edge, and
+        # after a crack in it or a neighbour, not before the crack could have run across it
+        self.crack_after = np.full(m, np.inf)
+        self.locked_until = np.zeros(m)
         self.mode = np.zeros(m, dtype=np.int8)
         self.ratio = np.zeros(m)
         self.plane_angle = np.zeros(m)
@@ -139,7 +142,8 @@ class Solver:
             element_area = self.fragment_area[self.fragment]
             self.tensile_strength[:] = model.tensile_strength(element_area)
             self.compressive_strength[:] = model.compressive_strength(element_area)
-            self.crackable[:] = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
+            crackable = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
+            self.crack_after[:] = np.where(crackable, self.locked_until, np.inf)
 
     def _rebuild_lists(self, split_parents: np.ndarray | None = None) -> None:
         """Node incidence, contact faces, boundary nodes and contact histories after a change.
@@ -211,12 +215,22 @@ class Solver:
         if failing.size == 0:
             return
         order = failing[processing_order(failing, self.ratio[failing])]
-        s, model = self.state, self.model
+        s, model, topo = self.state, self.model, self.topology
         old_n = s.n_nodes
+        was_intact = topo.edge_state == INTACT
+        now = float(s.scalars[TIME])
         inserted = insert_cracks_into(
-            self.topology, order.astype(np.int64), self.mode[order], self.plane_angle[order],
-            float(s.scalars[TIME]), s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
+            topo, order.astype(np.int64), self.mode[order], self.plane_angle[order],
+            now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
         if inserted:
+            # the elements on both sides of each new crack and their neighbours wait until a
+            # crack running at max_crack_speed could have crossed them (fracture.max_crack_speed)
+            new_edges = np.flatnonzero(was_intact & (topo.edge_state != INTACT))
+            sides = topo.edge_elements[new_edges].ravel()
+            sides = sides[sides >= 0]
+            around = topo.edge_elements[topo.element_edges[sides].ravel()].ravel()
+            touched = np.unique(np.concatenate([sides, around[around >= 0]]))
+            self.locked_until[touched] = np.maximum(self.locked_until[touched], now + model.crack_delay[touched])
             s.n_nodes = self.topology.n_nodes
             self._relabel()
             self._rebuild_lists(split_parents=self._split_parents(old_n))
@@ -266,7 +280,7 @@ class Solver:
             s.face_prev, s.face_next, s.face_body, s.face_length, s.indenter_face_length,
             self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_anchor, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
-            self.tensile_strength, self.compressive_strength, self.crackable, self.mode, self.ratio,
+            self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
             s.reaction[:n], s.elem_damping, s.node_damping[:n], s.scalars)
 

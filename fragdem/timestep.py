@@ -17,6 +17,8 @@ Numpy only: ``fragdem validate`` reports the step without compiling any kernel.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -24,6 +26,14 @@ def p_wave_speed(youngs_modulus: float, poissons_ratio: float, density: float) -
     """Plane-strain P-wave speed c_p = sqrt(E (1-nu) / (rho (1+nu) (1-2nu))) [m/s]."""
     nu = poissons_ratio
     return float(np.sqrt(youngs_modulus * (1.0 - nu) / (density * (1.0 + nu) * (1.0 - 2.0 * nu))))
+
+
+def rayleigh_wave_speed(youngs_modulus: float, poissons_ratio: float, density: float) -> float:
+    """Rayleigh wave speed c_R [m/s] by Viktorov's approximation
+    c_R = c_s (0.862 + 1.14 nu) / (1 + nu), c_s = sqrt(mu / rho) (within 0.5% for 0 <= nu <= 0.5)."""
+    nu = poissons_ratio
+    c_s = math.sqrt(youngs_modulus / (2.0 * (1.0 + nu) * density))
+    return c_s * (0.862 + 1.14 * nu) / (1.0 + nu)
 
 
 def max_element_frequency(grad_n: np.ndarray, area: np.ndarray, lam: float, mu: float,

@@ -19,7 +19,7 @@ at once (S = slot_face.shape[1]; a node where fragments meet feels each of them)
 each contact
 
     sigma_n = (k_n / 2) (-g)                                 normal traction [Pa]; 0 if g >= 0
-    s       = (xi - xi_0) L                                  stretch of the shear spring [m]
+    s       = (xi - xi_0) L                                  stretch of the shear spring [m] (xi unclipped)
     tau     = -(k_s / 2) s,  |tau| <= c_f / 2 + mu_f sigma_n (Coulomb-adhesion; on slip the
               anchor xi_0 follows the node so that |tau| = cap)
     F_i     = l_i (sigma_n n + tau t)    on node i [N/m], l_i its ``contact_length``
@@ -55,9 +55,12 @@ Face ids change when the face list is rebuilt: translate the slots with
 ``fragdem.contact.faces.remap_shear_history``.
 
 Tributary length: l_i (``contact_length``) counts the node's faces by how squarely they face
-the touched face and how closely they lie along it, so a corner pressed with one leg on a
-flat counts that leg only, and a crack face running into the body from a split node counts
-nothing (the copies of a split node share the parent's length).
+the touched surface and by the part of their half that is in contact (the penetration falls
+along a face that rises away from the surface), so two flat faces count fully, a crack face
+running into the body from a split node counts almost nothing (the copies of a split node
+share the parent's length) and a corner poking into a face is a wedge whose length grows
+with its depth. Where the node sits in a corner of the target and the shallowest of two faces
+meeting there switches, l is blended between the two by depth, so it does not jump.
 
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
@@ -107,14 +110,32 @@ def _shares_node(faces, f, g):
             or faces[f, 1] == faces[g, 0] or faces[f, 1] == faces[g, 1])
 
 
+CARRY_ANCHOR_COS = 0.97
+"""A shear anchor is carried from one face to the next across their shared vertex only if
+their directions differ by less than about 14 deg (cosine above this)."""
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _nearly_collinear(x, faces, f, g):
+    """Faces f and g point the same way within CARRY_ANCHOR_COS (current positions)."""
+    fx = x[faces[f, 1], 0] - x[faces[f, 0], 0]
+    fy = x[faces[f, 1], 1] - x[faces[f, 0], 1]
+    gx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
+    gy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
+    norms = math.sqrt((fx * fx + fy * fy) * (gx * gx + gy * gy))
+    return norms > 0.0 and fx * gx + fy * gy > CARRY_ANCHOR_COS * norms
+
+
 @njit(inline="always", **JIT_FLAGS)
 def _previous_anchor(x, faces, f, xi, slot_face, slot_anchor, k):
     """Anchor (stick point) of boundary node k on face f, as a parameter along f.
 
     The slot holds the anchor of the last contact: on the same face it is taken as it is; on
-    a face sharing a node with it (the node slid across a vertex) the anchor's position is
-    carried over and projected on f; otherwise the contact is new and the anchor is the
-    node's own projection xi (no shear)."""
+    a face sharing a node with it and nearly in line with it (the node slid across a vertex of
+    a flat-ish surface, CARRY_ANCHOR_COS) the anchor's position is carried over and projected
+    on f; otherwise the contact is new and the anchor is the node's own projection xi (no
+    shear). Across a sharp corner the stretch along the old face says nothing about the one
+    along the new: projecting it made the shear spring jump, and the jump counted as slip."""
     n_slots = slot_face.shape[1]
     for s in range(n_slots):
         if slot_face[k, s] == f:
@@ -126,7 +147,7 @@ def _previous_anchor(x, faces, f, xi, slot_face, slot_anchor, k):
     length_sq = dx * dx + dy * dy
     for s in range(n_slots):
         g = slot_face[k, s]
-        if 0 <= g < faces.shape[0] and _shares_node(faces, f, g):
+        if 0 <= g < faces.shape[0] and _shares_node(faces, f, g) and _nearly_collinear(x, faces, f, g):
             eta = slot_anchor[k, s]
             px = (1.0 - eta) * x[faces[g, 0], 0] + eta * x[faces[g, 1], 0]
             py = (1.0 - eta) * x[faces[g, 0], 1] + eta * x[faces[g, 1], 1]
@@ -153,24 +174,37 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
     return total
 
 
-LYING_ON = 0.05
-"""A face of the node counts fully in its tributary length while its far end is within this
-fraction of its length of the touched surface's line ..."""
-LIFTED_OFF = 0.25
-"""... and not at all beyond this fraction (linear in between)."""
+BLEND_FROM = 0.5
+"""Depth ratio (shallowest / runner-up, two faces meeting at a vertex of the target) above
+which the tributary length is blended between the two faces: linearly from none at this
+ratio to half each at 1, where the shallowest face switches."""
 
 
 @njit(inline="always", **JIT_FLAGS)
-def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, ax, ay, nx, ny):
-    """Tributary length [m] of boundary node k (node id i) against the surface through
-    (ax, ay) with outward normal (nx, ny): as ``facing_length``, but a face counts only as far
-    as it lies along the surface, judged by the distance of its far end from the surface
-    line (full below LYING_ON L_g, none above LIFTED_OFF L_g, linear in between). A crack face
-    that runs into the body from a split node therefore adds nothing, so when a node in
-    contact splits, its copies share the parent's length and no contact energy jumps."""
+def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny):
+    """Tributary length of boundary node k (node id i) pressed ``depth`` [m] into a surface
+    of outward normal (nx, ny): returns (l, l_energy) [m] with
+
+        l        = sum_g (L_g / 2) c_g w_g(p),      c_g = max(0, -n_g . n)   (facing)
+        w_g(p)   = min(1, 2 p / r_g),               r_g = (x_j - x_i) . n    (rise of the far end j)
+        l_energy = sum_g (L_g / 2) c_g Phi_g(p) / (p^2 / 2),   Phi_g(p) = int_0^p q w_g(q) dq
+
+    over the node's faces g = (i, j), L_g their reference lengths. Why w: along face g the
+    penetration falls linearly from p at i to p - r_g at j, so the part of g's half that is in
+    contact is min(1, 2 p / r_g) of it (all of it if the face lies along the surface or dips
+    further in, r_g <= 2 p). Hence
+    - a face lying on the surface counts fully (two flat faces: l = L / 2 per face);
+    - a crack face running into the body from a split node counts ~2 p / r of its half (a few
+      1e-3), so when a pressed node splits its copies share the parent's length;
+    - a corner poking into a face is a wedge: l grows with p, the force goes as p^2, never zero.
+    The contact force is k l p along n, the gradient in p of the potential k (p^2 / 2) l_energy
+    (Phi_g(p) = 2 p^3 / (3 r) for p <= r / 2, r^2 / 12 + (p^2 - r^2 / 4) / 2 above), so the
+    stored energy reported is the one the force field conserves."""
     total = 0.0
-    for p in range(node_face_ptr[k], node_face_ptr[k + 1]):
-        g = node_face_ids[p]
+    energy = 0.0
+    p = depth
+    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[q]
         j = faces[g, 1] if faces[g, 0] == i else faces[g, 0]
         dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
         dy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
@@ -180,12 +214,22 @@ def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, ax
         facing = -(dy * nx - dx * ny) / length
         if not facing > 0.0:
             continue
-        lift = abs((x[j, 0] - ax) * nx + (x[j, 1] - ay) * ny) / length
-        if lift >= LIFTED_OFF:
-            continue
-        weight = 1.0 if lift <= LYING_ON else (LIFTED_OFF - lift) / (LIFTED_OFF - LYING_ON)
-        total += 0.5 * face_length[g] * facing * weight
-    return total
+        half = 0.5 * face_length[g] * facing
+        rise = (x[j, 0] - x[i, 0]) * nx + (x[j, 1] - x[i, 1]) * ny
+        if rise <= 2.0 * p:
+            total += half
+            if rise > 0.0:
+                energy += half * (rise * rise / 12.0 + 0.5 * (p * p - 0.25 * rise * rise))
+            else:
+                energy += half * 0.5 * p * p
+        else:
+            total += half * 2.0 * p / rise
+            energy += half * 2.0 * p * p * p / (3.0 * rise)
+    if p > 0.0:
+        energy /= 0.5 * p * p
+    else:
+        energy = total
+    return total, energy
 
 
 @njit(**JIT_FLAGS)
@@ -235,15 +279,25 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c_body = np.empty(n_slots, np.int64)
     c_depth = np.empty(n_slots)
     c_xi = np.empty(n_slots)
+    c_xs = np.empty(n_slots)   # unclipped projection, for the shear spring
     c_nx = np.empty(n_slots)
     c_ny = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
+    # the runner-up face of the same body: when it shares a vertex with the shallowest one the
+    # tributary length is blended between the two (see _apply_contact), so it does not jump
+    # when the node crosses the bisector of a corner of the target and the shallowest switches
+    c2_face = np.empty(n_slots, np.int64)
+    c2_depth = np.empty(n_slots)
+    c2_nx = np.empty(n_slots)
+    c2_ny = np.empty(n_slots)
     for k in range(boundary_nodes.shape[0]):
         i = boundary_nodes[k]
         for c in range(n_slots):
             c_face[c] = -1
             c_depth[c] = np.inf
             c_body[c] = -1
+            c2_face[c] = -1
+            c2_depth[c] = np.inf
         for p in range(ptr[k], ptr[k + 1]):
             f = face_ids[p]
             a = faces[f, 0]
@@ -270,7 +324,12 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                         or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, b, i)):
                     continue
                 depth = -cross / length
-                xi = min(1.0, max(0.0, dot / length_sq))
+                # the normal reaction uses the clipped projection (weights in [0, 1]); the
+                # shear stretch the unclipped one, which is continuous when the node passes
+                # a vertex and its contact moves to the next face (clipping made the stretch
+                # jump there, and the jump was counted as frictional slip)
+                xs = dot / length_sq
+                xi = min(1.0, max(0.0, xs))
                 nx = dy / length
                 ny = -dx / length
             else:
@@ -294,6 +353,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 if not depth > 0.0:
                     continue
                 xi = 1.0 if dot > 0.0 else 0.0
+                xs = xi
                 nx = vx / depth
                 ny = vy / depth
             if not depth < depth_limit:
@@ -314,19 +374,36 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     if c_depth[c] > c_depth[deepest]:
                         deepest = c
                 slot = deepest
+                if c_face[slot] >= 0 and not depth < c_depth[slot]:
+                    continue            # all slots hold other bodies' shallower contacts
+                c_face[slot] = -1       # the slot changes body: forget what it held
+                c_depth[slot] = np.inf
+                c2_face[slot] = -1
+                c2_depth[slot] = np.inf
             if c_face[slot] < 0 or depth < c_depth[slot] or (depth == c_depth[slot] and f < c_face[slot]):
+                if c_face[slot] >= 0:
+                    c2_face[slot] = c_face[slot]
+                    c2_depth[slot] = c_depth[slot]
+                    c2_nx[slot] = c_nx[slot]
+                    c2_ny[slot] = c_ny[slot]
                 c_face[slot] = f
                 c_depth[slot] = depth
                 c_xi[slot] = xi
+                c_xs[slot] = xs
                 c_nx[slot] = nx
                 c_ny[slot] = ny
                 c_body[slot] = body
+            elif depth < c2_depth[slot] or (depth == c2_depth[slot] and f < c2_face[slot]):
+                c2_face[slot] = f
+                c2_depth[slot] = depth
+                c2_nx[slot] = nx
+                c2_ny[slot] = ny
         # anchors of all contacts are read before any slot is rewritten
         touching = False
         for c in range(n_slots):
             if c_face[c] >= 0:
                 touching = True
-                c_anchor[c] = _previous_anchor(x, faces, c_face[c], c_xi[c], slot_face, slot_anchor, k)
+                c_anchor[c] = _previous_anchor(x, faces, c_face[c], c_xs[c], slot_face, slot_anchor, k)
         for c in range(n_slots):
             slot_face[k, c] = -1            # separation resets the shear history
             slot_anchor[k, c] = 0.0
@@ -335,9 +412,22 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
         for c in range(n_slots):
             if c_face[c] < 0:
                 continue
+            # tributary length, blended with the runner-up face at a shared vertex (weight
+            # BLEND_WEIGHT(d1 / d2), a half where the two depths are equal and the shallowest
+            # switches, none below d1 / d2 = BLEND_FROM), so l does not jump at the switch
+            length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
+                                                   k, i, c_depth[c], c_nx[c], c_ny[c])
+            second = c2_face[c]
+            if second >= 0 and second != c_face[c] and _shares_node(faces, c_face[c], second):
+                length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
+                                                         k, i, c_depth[c], c2_nx[c], c2_ny[c])
+                if c2_depth[c] > 0.0:
+                    w2 = 0.5 * max(0.0, (c_depth[c] / c2_depth[c] - BLEND_FROM) / (1.0 - BLEND_FROM))
+                    length = (1.0 - w2) * length + w2 * length2
+                    energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
             e_stored, e_dissipated, anchor = _apply_contact(
-                x, faces, node_face_ptr, node_face_ids, face_length, k, i, c_face[c], c_depth[c],
-                c_xi[c], c_nx[c], c_ny[c], c_anchor[c], kn, ks, cf, friction, contact_force)
+                x, faces, k, i, c_face[c], c_depth[c], c_xi[c], c_xs[c], c_nx[c], c_ny[c], c_anchor[c],
+                length, energy_length, kn, ks, cf, friction, contact_force)
             stored += e_stored
             dissipated += e_dissipated
             slot_face[k, c] = c_face[c]
@@ -346,12 +436,13 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, best, best_depth, xi,
-                   best_nx, best_ny, anchor, kn, ks, cf, friction, contact_force):
+def _apply_contact(x, faces, k, i, best, best_depth, xi, xs, best_nx, best_ny, anchor, length, energy_length,
+                   kn, ks, cf, friction, contact_force):
     """Forces of one node-to-face contact of node i (boundary row k) on face ``best`` at
-    depth ``best_depth`` [m], projection ``xi``, surface normal (best_nx, best_ny) and shear
-    anchor ``anchor``; adds them to contact_force and returns (stored energy, dissipation,
-    new anchor) [J/m]."""
+    depth ``best_depth`` [m], projection ``xi`` (clipped to [0, 1]; ``xs`` unclipped), surface normal (best_nx, best_ny), shear
+    anchor ``anchor`` and tributary lengths (``contact_length``: ``length`` for the forces,
+    ``energy_length`` for the normal spring's potential); adds the forces to contact_force and
+    returns (stored energy, dissipation, new anchor) [J/m]."""
     stored = 0.0
     dissipated = 0.0
     a = faces[best, 0]
@@ -361,15 +452,13 @@ def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, be
     ny = best_ny
     tx = -ny
     ty = nx
-    length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
-                            x[i, 0] + best_depth * nx, x[i, 1] + best_depth * ny, nx, ny)
     sigma_n = kn * best_depth
     # elastic tangential spring between the node and its anchor (stick point) on the face:
     # s = (xi - xi_0) L; a position-based spring conserves energy exactly while sticking
     face_len = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
     tau = 0.0
     if ks > 0.0:
-        stretch = (xi - anchor) * face_len
+        stretch = (xs - anchor) * face_len
         tau = -ks * stretch
         cap = cf + friction * sigma_n
         if abs(tau) > cap:
@@ -377,7 +466,7 @@ def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, be
             tau = cap if tau > 0.0 else -cap
             new_stretch = -tau / ks
             dissipated += cap * abs(stretch - new_stretch) * length
-            anchor = xi - new_stretch / face_len
+            anchor = xs - new_stretch / face_len
     # normal reaction with the node's projection xi, tangential with the anchor's: each
     # is the gradient of its spring energy with respect to the face nodes
     normal_x = length * sigma_n * nx
@@ -390,7 +479,7 @@ def _apply_contact(x, faces, node_face_ptr, node_face_ids, face_length, k, i, be
     contact_force[a, 1] -= (1.0 - xi) * normal_y + (1.0 - anchor) * shear_y
     contact_force[b, 0] -= xi * normal_x + anchor * shear_x
     contact_force[b, 1] -= xi * normal_y + anchor * shear_y
-    stored += 0.5 * length * kn * best_depth * best_depth
+    stored += 0.5 * energy_length * kn * best_depth * best_depth
     if ks > 0.0:
         stored += 0.5 * length * tau * tau / ks
     return stored, dissipated, anchor

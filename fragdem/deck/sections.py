@@ -38,6 +38,26 @@ def _time_step(value: Any) -> Any:
     return seconds
 
 
+def _crack_speed(value: Any) -> Any:
+    """"auto", or a positive speed converted to m/s."""
+    if value == "auto":
+        return value
+    try:
+        speed = parse_quantity(value, "m/s")
+    except PydanticCustomError as error:
+        raise value_error(f'{error.message()}; or write "auto"') from None
+    if speed <= 0:
+        raise value_error('must be "auto" or a positive speed, e.g. "500 m/s"')
+    return speed
+
+
+CrackSpeed = Annotated[
+    Union[Literal["auto"], float],
+    BeforeValidator(_crack_speed, json_schema_input_type=Union[Literal["auto"], float, str]),
+    QuantityInfo("m/s", (("gt", 0.0),)),
+]
+
+
 TimeStep = Annotated[
     Union[Literal["auto"], float],
     BeforeValidator(_time_step, json_schema_input_type=Union[Literal["auto"], float, str]),
@@ -182,6 +202,13 @@ class FractureSection(BaseModel):
     compressive_strength: Optional[SizeLaw] = Field(
         None,
         description="Compressive strength sigma_c(A) of criterion eq 7 (from c and phi by eq 8 if omitted).",
+    )
+    max_crack_speed: CrackSpeed = Field(
+        "auto",
+        description='Fastest a crack may run [m/s]: an element that cracked, and its neighbours, may not '
+        'crack again until a crack running at this speed would have crossed it (longest edge / speed), '
+        'so the stress can redistribute. "auto" is the Rayleigh wave speed, the limit of a running '
+        'crack (Freund 1990).',
     )
 
     @field_validator("scheme")

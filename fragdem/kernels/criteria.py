@@ -41,13 +41,14 @@ def random_sign(seed, element, step):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def evaluate_criteria(stress, tensile_strength, compressive_strength, crackable, kp, shear_offset,
+def evaluate_criteria(stress, tensile_strength, compressive_strength, crack_after, time, kp, shear_offset,
                       use_tension, use_shear, seed, step, mode, ratio, plane_angle):
     """Evaluate the active criteria for every crackable element.
 
     stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; tensile_strength, compressive_strength: (m,)
-    float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; crackable: (m,) bool, the
-    element still has an uncracked interior edge; kp: tan^2(pi/4 + phi/2); shear_offset:
+    float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; crack_after: (m,) float64
+    the earliest time [s] the element may crack (inf once it has no uncracked interior edge;
+    later than now just after it or a neighbour cracked); time: [s] of the stress; kp: tan^2(pi/4 + phi/2); shear_offset:
     pi/4 - phi/2 [rad]; use_tension, use_shear: bool; seed, step: int.
     mode: (m,) int8 out (NO_FAILURE / FAIL_TENSILE / FAIL_SHEAR); ratio: (m,) float64 out,
     overstress ratio (>= 1 when failing); plane_angle: (m,) float64 out [rad].
@@ -58,7 +59,7 @@ def evaluate_criteria(stress, tensile_strength, compressive_strength, crackable,
     for e in prange(m):
         mode[e] = NO_FAILURE
         ratio[e] = 0.0
-        if not crackable[e]:
+        if not time >= crack_after[e]:
             continue
         sxx = stress[e, 0]
         syy = stress[e, 1]

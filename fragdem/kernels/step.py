@@ -49,7 +49,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             indenter_shear, candidate_ptr, candidate_face,
             slot_face, slot_anchor, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
-            fracture, tensile_strength, compressive_strength, crackable, mode, ratio, plane_angle,
+            fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
             stress, elem_force, node_force, contact_force, reaction, elem_damping, node_damping, scalars):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
@@ -114,7 +114,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         scalars[TRAVEL] = travel + speed * dt
         scalars[TIME] += dt
         if fragmenting:
-            failing = evaluate_criteria(stress, tensile_strength, compressive_strength, crackable,
+            failing = evaluate_criteria(stress, tensile_strength, compressive_strength, crack_after, scalars[TIME] - dt,
                                         fracture[FR_KP], fracture[FR_SHEAR_OFFSET], True, True,
                                         np.int64(fracture[FR_SEED]), first_step + step, mode, ratio,
                                         plane_angle)

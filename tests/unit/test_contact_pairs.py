@@ -649,8 +649,8 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     target's corner node 0 under the sliver's top face. Both lie outside the other body, so
     nothing may touch: without the inside test both were pushed, through the other body.
     Pressed into the leg by d instead, the sliver feels the leg alone: nodes 3 and 4 each
-    (k_n / 2) d l along n_leg, l = half the 0.2 m face 3 -> 4 (their other faces turn away
-    or lift off the leg)."""
+    (k_n / 2) d l along n_leg, l = half the 0.2 m face 3 -> 4, plus for node 3 the small part
+    of its other face still in contact as that face rises off the leg (node 4's turns away)."""
     alpha = np.radians(20.0)
     t = np.array([np.cos(alpha), np.sin(alpha)])            # along the leg, out of the corner
     n_leg = np.array([-np.sin(alpha), np.cos(alpha)])       # the leg's outward normal
@@ -704,9 +704,25 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     x = place(-d)
     force, stored, dissipated, slot_face = contact(x)
     np.testing.assert_array_equal(slot_face[:, 0], [-1, -1, -1, 2, 2, -1])
+
+    def wedge_part(i, j, a, b):
+        """Tributary of node i's face a -> b (other end j) that rises off the leg: its half
+        times facing times 2 d / rise (pairs.py ``contact_length``), and its potential share."""
+        tangent = (x[b] - x[a]) / np.linalg.norm(x[b] - x[a])
+        facing = -np.dot([tangent[1], -tangent[0]], n_leg)
+        rise = np.dot(x[j] - x[i], n_leg)
+        assert facing > 0.0 and rise > 2.0 * d
+        half = 0.5 * reference[5] * facing
+        return half * 2.0 * d / rise, half * (2.0 * d ** 3 / (3.0 * rise)) / (0.5 * d * d)
+
+    # node 3: all of its half of face 3 -> 4, and the sliver of its face 5 -> 3 still in
+    # contact where that face rises off the leg; node 4's other face (4 -> 5) turns away
+    wedge, wedge_energy = wedge_part(3, 5, 5, 3)
+    assert 0.0 < wedge < 1e-2 * 0.1         # 2 d / rise: about a thousandth of a face
+    lengths = {3: 0.1 + wedge, 4: 0.1}
     for i in (3, 4):
-        np.testing.assert_allclose(force[i], 0.5 * KN * d * 0.1 * n_leg, rtol=1e-9, atol=1e-9 * KN * d)
-    np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * 0.2 * n_leg, rtol=1e-9)
+        np.testing.assert_allclose(force[i], 0.5 * KN * d * lengths[i] * n_leg, rtol=1e-9, atol=1e-9 * KN * d)
+    np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * (0.2 + wedge) * n_leg, rtol=1e-9)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-9 * KN * d)
-    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * 0.2, rtol=1e-9)
+    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * (0.2 + wedge_energy), rtol=1e-9)
     assert dissipated == 0.0

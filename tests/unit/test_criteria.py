@@ -18,7 +18,7 @@ def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0):
     stress = np.atleast_2d(np.asarray(stress, dtype=float))
     m = stress.shape[0]
     mode, ratio, angle = np.zeros(m, np.int8), np.zeros(m), np.zeros(m)
-    n = evaluate_criteria(stress, np.full(m, sigma_t), np.full(m, sigma_c), np.ones(m, bool), KP, OFFSET,
+    n = evaluate_criteria(stress, np.full(m, sigma_t), np.full(m, sigma_c), np.zeros(m), 0.0, KP, OFFSET,
                           True, True, seed, step, mode, ratio, angle)
     return n, mode, ratio, angle
 
@@ -58,10 +58,15 @@ def test_eq8_default_compressive_strength():
     from fragdem.model import _fracture_settings
     from types import SimpleNamespace as NS
 
-    deck = NS(fracture=NS(scheme="brittle", compressive_strength=None,
+    deck = NS(fracture=NS(scheme="brittle", compressive_strength=None, max_crack_speed="auto",
                           tensile_strength=NS(law="constant", value=0.5e6)),
-              material=NS(friction_angle=PHI, cohesion=1.5e6))
-    law = _fracture_settings(deck)["compressive_strength"]
+              material=NS(friction_angle=PHI, cohesion=1.5e6, youngs_modulus=3500e6, poissons_ratio=0.35,
+                          density=2000.0))
+    settings = _fracture_settings(deck)
+    law = settings["compressive_strength"]
+    # "auto" crack speed: the Rayleigh wave speed, c_s (0.862 + 1.14 nu) / (1 + nu) (Viktorov)
+    c_s = math.sqrt(3500e6 / (2 * 1.35 * 2000.0))
+    assert settings["max_crack_speed"] == pytest.approx(c_s * (0.862 + 1.14 * 0.35) / 1.35, rel=1e-12)
     assert law(np.array([1.0]))[0] == pytest.approx(2 * 1.5e6 * math.cos(PHI) / (1 - math.sin(PHI)))
 
 
@@ -86,3 +91,17 @@ def test_size_laws_match_their_formulas():
     d = np.sqrt(4 * areas / np.pi)
     assert np.allclose(by_size(areas), np.interp(d, [0.0, 2.0], [4e6, 2e6]))
     assert np.allclose(StrengthLaw("constant", value=7.0)(areas), 7.0)
+
+
+def test_an_element_waits_until_its_crack_after_time():
+    """Reference: criteria.py ``evaluate_criteria`` (crack_after): an element whose stress fails
+    the criterion is not reported before its crack_after time, and never when that is inf."""
+    stress = np.array([[1.0e6, 0.0, 0.0, 0.0]] * 3)       # twice sigma_T in tension
+    mode, ratio, angle = np.zeros(3, np.int8), np.zeros(3), np.zeros(3)
+    crack_after = np.array([0.0, 2e-3, np.inf])
+    for time, expected in ((1e-3, [FAIL_TENSILE, NO_FAILURE, NO_FAILURE]),
+                           (2e-3, [FAIL_TENSILE, FAIL_TENSILE, NO_FAILURE])):
+        n = evaluate_criteria(stress, np.full(3, 0.5e6), np.full(3, 1.5e6), crack_after, time, KP, OFFSET,
+                              True, True, 1, 0, mode, ratio, angle)
+        assert n == sum(1 for m in expected if m != NO_FAILURE)
+        np.testing.assert_array_equal(mode, expected)

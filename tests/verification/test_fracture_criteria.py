@@ -17,7 +17,7 @@ from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INT
 from fragdem.model import Indenter
 from fragdem.solver import Solver
 from fragdem.kernels.step import IND_SPEED
-from fragdem.state import INDENTER_FY
+from fragdem.state import INDENTER_FY, TIME
 from tests.conftest import load_model
 
 PLATE = """\
@@ -190,3 +190,30 @@ def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
     # both signs about equally: binomial, 4 standard deviations
     n = signs.size
     assert abs(np.sum(signs > 0) - n / 2) < 4 * np.sqrt(n / 4)
+
+
+def test_cracked_element_and_neighbours_wait_for_the_crack_to_cross_them(tmp_path):
+    """Reference: DESIGN.md section 2 (stress must redistribute before a neighbour cracks) and
+    the deck's fracture.max_crack_speed: after the first crack, the two elements beside it and
+    their edge neighbours may not crack before t + (longest edge) / c_R, c_R the Rayleigh
+    speed (Viktorov), so no crack runs faster than c_R; every other element may crack at once."""
+    model = driven_plate(tmp_path, speed=-0.5)
+    solver = Solver(model)
+    march_to_first_crack(solver, 20000)
+    t = float(solver.state.scalars[TIME])
+    topo = solver.topology
+    cracked = np.flatnonzero(topo.edge_state != INTACT)
+    sides = topo.edge_elements[cracked].ravel()
+    sides = sides[sides >= 0]
+    around = topo.edge_elements[topo.element_edges[sides].ravel()].ravel()
+    waiting = np.unique(np.concatenate([sides, around[around >= 0]]))
+    nu, e_mod, rho = model.poissons_ratio, model.youngs_modulus, model.density
+    c_r = np.sqrt(e_mod / (2 * (1 + nu) * rho)) * (0.862 + 1.14 * nu) / (1 + nu)
+    assert model.max_crack_speed == pytest.approx(c_r, rel=1e-12)
+    longest = np.max(np.linalg.norm(model.reference_nodes[model.triangles]
+                                    - model.reference_nodes[np.roll(model.triangles, -1, axis=1)], axis=2), axis=1)
+    crackable = np.isfinite(solver.crack_after)
+    np.testing.assert_allclose(solver.crack_after[waiting][crackable[waiting]],
+                               t + longest[waiting][crackable[waiting]] / c_r, rtol=1e-12)
+    others = np.setdiff1d(np.arange(model.n_elements), waiting)
+    assert np.all(solver.crack_after[others] == 0.0)

@@ -93,6 +93,7 @@ def block_velocity(solver, block_nodes, steps):
         m = snap.mass[block_nodes]
         times.append(snap.time)
         velocities.append(np.sum(m * snap.velocity[block_nodes, 0]) / m.sum())
+    block_velocity.last_snapshot = snap
     return np.array(times), np.array(velocities)
 
 
@@ -102,16 +103,24 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
     The suddenly applied gravity sets the block rocking on its penalty springs, which makes
     the friction force oscillate; light stiffness damping (beta = 1e-5 s, no resistance to
     rigid sliding) calms the element modes, and the velocity is fitted after the first
-    quarter of the run. (The fitted value still moves by a few percent with the window.)"""
+    tenth of the run, from 30 samples so that the rocking averages out. (A fit to 15 samples
+    from the first quarter moved by a few percent with the window.)"""
     model, block_nodes, _, _ = two_body_model(tmp_path, tilt=35.0, end_time=0.08, beta=1e-5)
     solver = Solver(model)
-    steps = np.linspace(0.25 * model.n_steps, model.n_steps, 15).astype(int)
+    steps = np.linspace(0.1 * model.n_steps, model.n_steps, 30).astype(int)
     times, velocities = block_velocity(solver, block_nodes, steps)
     acceleration = np.polyfit(times, velocities, 1)[0]
     alpha = np.radians(35.0)
     expected = 9.81 * (np.sin(alpha) - 0.577 * np.cos(alpha))
-    print(f"acceleration {acceleration:.4f} m/s^2, expected {expected:.4f}")
+    snap = block_velocity.last_snapshot
+    print(f"acceleration {acceleration:.4f} m/s^2, expected {expected:.4f}; energy error "
+          f"{snap.relative_energy_error:.2e} with {snap.friction_energy:.2f} J dissipated by friction "
+          f"of {snap.external_work:.2f} J done by gravity")
     assert acceleration == pytest.approx(expected, rel=0.03)
+    # the frictional dissipation is the work of the capped shear springs: the balance closes
+    # (it did not while the stretch jumped where a node passed from one face to the next)
+    assert snap.friction_energy > 0.5 * snap.external_work
+    assert snap.relative_energy_error < 0.02
 
 
 def test_block_sticks_on_a_25_degree_incline(tmp_path):
