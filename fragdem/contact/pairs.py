@@ -64,8 +64,11 @@ meeting there switches, l is blended between the two by depth, so it does not ju
 
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
-- the cascade of cracks under the indenter still creates energy in contact (about 0.2 J a
-  step against 1000 J; the brittle Fig. 3 case stops on its energy check at about 6 ms).
+- the force is k l p n with l treated as a constant: the variation of l with the positions
+  (faces lifting off, the corner blend) is not in the force, so the normal contact is not
+  exactly conservative where l changes fast, as at points where several fragments meet; the
+  brittle Fig. 3 case gains energy there once the layer breaks up (it stops on its energy
+  check at about 9 ms; a frictionless run gains ~400 J by then).
 """
 
 from __future__ import annotations
