@@ -319,6 +319,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
     fracture = _fracture_settings(deck)
+    # a crack crosses an element in (longest edge) / max_crack_speed at the fastest
+    crack_delay = longest_edge / fracture["max_crack_speed"] if "max_crack_speed" in fracture else None
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
     history_interval = max(1, n_steps // deck.output.history_points)
 
@@ -337,8 +339,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=0.5 * min_edge,
-        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), crack_delay=longest_edge / fracture["max_crack_speed"]
-        if "max_crack_speed" in fracture else None, **fracture)
+        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture)
 
 
 def describe(model: Model) -> str:

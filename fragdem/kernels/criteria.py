@@ -48,8 +48,9 @@ def evaluate_criteria(stress, tensile_strength, compressive_strength, crack_afte
     stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; tensile_strength, compressive_strength: (m,)
     float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; crack_after: (m,) float64
     the earliest time [s] the element may crack (inf once it has no uncracked interior edge;
-    later than now just after it or a neighbour cracked); time: [s] of the stress; kp: tan^2(pi/4 + phi/2); shear_offset:
-    pi/4 - phi/2 [rad]; use_tension, use_shear: bool; seed, step: int.
+    later than now just after it or a neighbour cracked); time: [s] of the stress;
+    kp: tan^2(pi/4 + phi/2); shear_offset: pi/4 - phi/2 [rad]; use_tension, use_shear: bool;
+    seed, step: int.
     mode: (m,) int8 out (NO_FAILURE / FAIL_TENSILE / FAIL_SHEAR); ratio: (m,) float64 out,
     overstress ratio (>= 1 when failing); plane_angle: (m,) float64 out [rad].
     Returns the number of failing elements.
