@@ -282,7 +282,7 @@ class Solver:
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
-            s.reaction[:n], s.elem_damping, s.node_damping[:n], s.scalars)
+            s.reaction[:n], s.elem_damping, s.damping_stress, s.node_damping[:n], s.scalars)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
@@ -306,7 +306,9 @@ class Solver:
         sc = s.scalars
         kinetic = 0.5 * float(np.sum(mass * np.einsum("ij,ij->i", v_before, v_after)))
         strain = float(strain_energy(s.stress, m.area, m.youngs_modulus, m.poissons_ratio))
-        damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping[:n]))
+        # the mass damping of step s counts with v_{s-1/2} only, as the external work does
+        pending = 0.5 * m.dt * m.alpha * float(np.sum(mass * np.einsum("ij,ij->i", v_before, v_after)))
+        damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping[:n])) - pending
         friction = float(sc[FRICTION_ENERGY])
         contact = float(sc[CONTACT_ENERGY])
         gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))

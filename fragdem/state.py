@@ -45,6 +45,7 @@ class State:
     contact_force: np.ndarray   # (cap, 2) contact forces [N/m]
     reaction: np.ndarray        # (cap, 2) constraint reactions [N/m]
     elem_damping: np.ndarray    # (m,) stiffness-damping dissipation [J/m]
+    damping_stress: np.ndarray  # (m, 5) last step's rotation (cos, sin) and damping stress S_d (xx, yy, xy)
     node_damping: np.ndarray    # (cap,) mass-damping dissipation [J/m]
     scalars: np.ndarray         # (N_SCALARS,) running scalars, see the slot names above
     # topology-dependent lists, rebuilt after every batch of crack insertions
@@ -87,4 +88,5 @@ class State:
             mass=nodal(model.mass), dof_kind=nodal(model.dof_kind, np.int8),
             stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((cap, 2)),
             contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
+            damping_stress=np.zeros((m, 5)),
             node_damping=np.zeros(cap), scalars=scalars)

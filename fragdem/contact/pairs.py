@@ -84,7 +84,10 @@ from fragdem.kernels.options import JIT_FLAGS
 PROJECTION_TOLERANCE = 1e-3
 """A node may project this fraction of a face length beyond its ends and still touch it:
 coincident nodes at the ends of a contact (a crack or a block edge) otherwise drop in and out
-of the pass that tests them against the other body as round-off moves them by ~1e-9 L."""
+of the pass that tests them against the other body as round-off moves them by ~1e-9 L.
+Kept at round-off scale: beyond the end the depth to the face's line differs from the
+distance to the vertex that the next face or corner measures, so a wide band made the
+contact energy jump where the node left it."""
 
 # inline="always" on helpers that take arrays: a real call would incref/decref every array.
 @njit(inline="always", **JIT_FLAGS)
@@ -283,6 +286,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c_depth = np.empty(n_slots)
     c_xi = np.empty(n_slots)
     c_xs = np.empty(n_slots)   # unclipped projection, for the shear spring
+    c_corner = np.zeros(n_slots, np.bool_)    # contact with a reflex vertex, not a face
     c_nx = np.empty(n_slots)
     c_ny = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
@@ -293,6 +297,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c2_depth = np.empty(n_slots)
     c2_nx = np.empty(n_slots)
     c2_ny = np.empty(n_slots)
+    c2_xi = np.empty(n_slots)
+    c2_corner = np.zeros(n_slots, np.bool_)
     for k in range(boundary_nodes.shape[0]):
         i = boundary_nodes[k]
         for c in range(n_slots):
@@ -335,6 +341,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 xi = min(1.0, max(0.0, xs))
                 nx = dy / length
                 ny = -dx / length
+                corner = False
             else:
                 # beyond an end: inside a reflex corner of the target (behind the neighbouring
                 # face too) the nearest boundary point is the shared vertex; its distance is
@@ -348,6 +355,15 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 if not ((x[i, 0] - x[na, 0]) * (x[nb, 1] - x[na, 1])
                         - (x[i, 1] - x[na, 1]) * (x[nb, 0] - x[na, 0])) < 0.0:
                     continue
+                # only at a reflex vertex (the boundary turns right, cross(first, second) < 0):
+                # where the two faces are in line the neighbour's own span covers the node,
+                # and the distance to the vertex, with its normal pointing at it, differed
+                # from the distance to the line (the contact energy jumped at the switch)
+                gx = x[nb, 0] - x[na, 0]
+                gy = x[nb, 1] - x[na, 1]
+                turn = dx * gy - dy * gx if dot > 0.0 else gx * dy - gy * dx
+                if not turn < 0.0:
+                    continue
                 if not _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
                     continue
                 vx = x[vertex, 0] - x[i, 0]
@@ -359,6 +375,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 xs = xi
                 nx = vx / depth
                 ny = vy / depth
+                corner = True
             if not depth < depth_limit:
                 continue
             body = face_body[f]
@@ -389,10 +406,13 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     c2_depth[slot] = c_depth[slot]
                     c2_nx[slot] = c_nx[slot]
                     c2_ny[slot] = c_ny[slot]
+                    c2_xi[slot] = c_xi[slot]
+                    c2_corner[slot] = c_corner[slot]
                 c_face[slot] = f
                 c_depth[slot] = depth
                 c_xi[slot] = xi
                 c_xs[slot] = xs
+                c_corner[slot] = corner
                 c_nx[slot] = nx
                 c_ny[slot] = ny
                 c_body[slot] = body
@@ -401,6 +421,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c2_depth[slot] = depth
                 c2_nx[slot] = nx
                 c2_ny[slot] = ny
+                c2_xi[slot] = xi
+                c2_corner[slot] = corner
         # anchors of all contacts are read before any slot is rewritten
         touching = False
         for c in range(n_slots):
@@ -416,26 +438,152 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             if c_face[c] < 0:
                 continue
             # tributary length, blended with the runner-up face at a shared vertex (weight
-            # BLEND_WEIGHT(d1 / d2), a half where the two depths are equal and the shallowest
+            # w2 = ramp(d1 / d2): a half where the two depths are equal and the shallowest
             # switches, none below d1 / d2 = BLEND_FROM), so l does not jump at the switch
+            p1 = c_depth[c]
             length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                   k, i, c_depth[c], c_nx[c], c_ny[c])
+                                                   k, i, p1, c_nx[c], c_ny[c])
             second = c2_face[c]
-            if second >= 0 and second != c_face[c] and _shares_node(faces, c_face[c], second):
+            w2 = 0.0
+            blend_force = 0.0
+            if (second >= 0 and second != c_face[c] and c2_depth[c] > 0.0
+                    and p1 > BLEND_FROM * c2_depth[c] and _shares_node(faces, c_face[c], second)):
+                p2 = c2_depth[c]
                 length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                         k, i, c_depth[c], c2_nx[c], c2_ny[c])
-                if c2_depth[c] > 0.0:
-                    w2 = 0.5 * max(0.0, (c_depth[c] / c2_depth[c] - BLEND_FROM) / (1.0 - BLEND_FROM))
-                    length = (1.0 - w2) * length + w2 * length2
-                    energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
+                                                         k, i, p1, c2_nx[c], c2_ny[c])
+                ramp = 0.5 / (1.0 - BLEND_FROM)
+                w2 = ramp * (p1 / p2 - BLEND_FROM)
+                length = (1.0 - w2) * length + w2 * length2
+                # U = (kn p1^2 / 2) ((1 - w2) le_1 + w2 le_2): the force along p1 is kn l p1
+                # (in _apply_contact); w2 moves with both depths, which adds -(U_2 - U_1) dw2/dx
+                blend_force = 0.5 * kn * p1 * p1 * (energy_length2 - energy_length) * ramp / p2
+                energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
             e_stored, e_dissipated, anchor = _apply_contact(
-                x, faces, k, i, c_face[c], c_depth[c], c_xi[c], c_xs[c], c_nx[c], c_ny[c], c_anchor[c],
+                x, faces, k, i, c_face[c], p1, c_xi[c], c_xs[c], c_nx[c], c_ny[c], c_anchor[c],
                 length, energy_length, kn, ks, cf, friction, contact_force)
+            # the rest of the gradient of U: the tributary length moves with the node's own
+            # faces and with the touched surface's normal (contact_length_gradient)
+            gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                             c_nx[c], c_ny[c], kn * (1.0 - w2), contact_force)
+            _add_normal_gradient(x, faces, i, c_face[c], c_corner[c], c_xi[c], c_nx[c], c_ny[c], p1, gx, gy,
+                                 contact_force)
+            if w2 > 0.0:
+                gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                                 c2_nx[c], c2_ny[c], kn * w2, contact_force)
+                _add_normal_gradient(x, faces, i, second, c2_corner[c], c2_xi[c], c2_nx[c], c2_ny[c],
+                                     c2_depth[c], gx, gy, contact_force)
+                # dw2/dx = ramp (dp1/dx / p2 - p1 dp2/dx / p2^2), with dp/dx_i = -n and
+                # (1 - xi) n, xi n at the face's ends a, b (the vertex for a corner contact)
+                _add_depth_gradient(faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], -blend_force, contact_force)
+                _add_depth_gradient(faces, i, second, c2_xi[c], c2_nx[c], c2_ny[c], blend_force * p1 / c2_depth[c],
+                                    contact_force)
             stored += e_stored
             dissipated += e_dissipated
             slot_face[k, c] = c_face[c]
             slot_anchor[k, c] = anchor
     return stored, dissipated
+
+
+@njit(inline="always", **JIT_FLAGS)
+def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny, scale,
+                            contact_force):
+    """The parts of -dU/dx that ``contact_length`` hides, U = scale sum_g (L_g / 2) c_g Phi_g(p)
+    (scale = k_n / 2 times the blend weight): at fixed depth p and normal n, U moves with the
+    node's own faces through c_g = -n_g . n (their direction) and r_g = (x_j - x_i) . n
+    (their far end), with dPhi/dr = 0 (r <= 0), -r / 12 (r <= 2 p), -2 p^3 / (3 r^2) above.
+    Adds those forces to contact_force and returns (G_x, G_y) = dU/dn, for
+    ``_add_normal_gradient`` to pass on to the nodes that set n."""
+    p = depth
+    gx = 0.0
+    gy = 0.0
+    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[q]
+        g0 = faces[g, 0]
+        g1 = faces[g, 1]
+        j = g1 if g0 == i else g0
+        dx = x[g1, 0] - x[g0, 0]
+        dy = x[g1, 1] - x[g0, 1]
+        length = math.sqrt(dx * dx + dy * dy)
+        if not length > 0.0:
+            continue
+        ux = dx / length
+        uy = dy / length
+        ngx = uy                       # the face's outward normal (t_y, -t_x)
+        ngy = -ux
+        facing = -(ngx * nx + ngy * ny)
+        if not facing > 0.0:
+            continue
+        half = 0.5 * face_length[g]
+        rx = x[j, 0] - x[i, 0]
+        ry = x[j, 1] - x[i, 1]
+        rise = rx * nx + ry * ny
+        if rise <= 0.0:
+            phi = 0.5 * p * p
+            dphi = 0.0
+        elif rise <= 2.0 * p:
+            phi = 0.5 * p * p - rise * rise / 24.0
+            dphi = -rise / 12.0
+        else:
+            phi = 2.0 * p * p * p / (3.0 * rise)
+            dphi = -2.0 * p * p * p / (3.0 * rise * rise)
+        # c_g = -m . u with m = (-n_y, n_x): dc/dx_g1 = -(m - (m . u) u) / length = -dc/dx_g0
+        mu_ = -ny * ux + nx * uy
+        dcx = -(-ny - mu_ * ux) / length
+        dcy = -(nx - mu_ * uy) / length
+        a = scale * half * phi
+        contact_force[g1, 0] -= a * dcx
+        contact_force[g1, 1] -= a * dcy
+        contact_force[g0, 0] += a * dcx
+        contact_force[g0, 1] += a * dcy
+        # r_g: dr/dx_j = n, dr/dx_i = -n
+        b = scale * half * facing * dphi
+        contact_force[j, 0] -= b * nx
+        contact_force[j, 1] -= b * ny
+        contact_force[i, 0] += b * nx
+        contact_force[i, 1] += b * ny
+        # dU/dn = sum (-n_g Phi + c_g dPhi/dr (x_j - x_i))
+        gx += scale * half * (-ngx * phi + facing * dphi * rx)
+        gy += scale * half * (-ngy * phi + facing * dphi * ry)
+    return gx, gy
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_normal_gradient(x, faces, i, f, corner, xi, nx, ny, depth, gx, gy, contact_force):
+    """contact_force -= G . dn/dx for the normal n of node i's contact with face f: a face's
+    normal turns with its ends (dn = t (-n . d(x_b - x_a)) / L); a reflex vertex's
+    (n = (x_v - x_i) / p) with the vertex and the node (dn = (I - n n^T) d(x_v - x_i) / p)."""
+    if corner:
+        v = faces[f, 1] if xi > 0.5 else faces[f, 0]
+        gn = gx * nx + gy * ny
+        px = (gx - gn * nx) / depth
+        py = (gy - gn * ny) / depth
+        contact_force[v, 0] -= px
+        contact_force[v, 1] -= py
+        contact_force[i, 0] += px
+        contact_force[i, 1] += py
+        return
+    a = faces[f, 0]
+    b = faces[f, 1]
+    length = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
+    gt = (gx * -ny + gy * nx) / length          # G . t / L, t = (-n_y, n_x)
+    contact_force[b, 0] += gt * nx
+    contact_force[b, 1] += gt * ny
+    contact_force[a, 0] -= gt * nx
+    contact_force[a, 1] -= gt * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_depth_gradient(faces, i, f, xi, nx, ny, scale, contact_force):
+    """contact_force += scale * dp/dx for the depth p of node i behind face f (projection xi,
+    normal n): -n on node i, (1 - xi) n and xi n on the face's ends."""
+    contact_force[i, 0] -= scale * nx
+    contact_force[i, 1] -= scale * ny
+    a = faces[f, 0]
+    b = faces[f, 1]
+    contact_force[a, 0] += scale * (1.0 - xi) * nx
+    contact_force[a, 1] += scale * (1.0 - xi) * ny
+    contact_force[b, 0] += scale * xi * nx
+    contact_force[b, 1] += scale * xi * ny
 
 
 @njit(inline="always", **JIT_FLAGS)

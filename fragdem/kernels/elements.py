@@ -17,7 +17,12 @@ The stored stress is R S R^T (S rotated back to the global frame), which equals 
 stress to first order in the strain; a rigid rotation leaves it at round-off.
 
 Stiffness-proportional Rayleigh damping adds S_d = beta C : D, D = sym(R^T Fdot),
-Fdot = sum_a v_a (x) g_a, the rate of deformation seen in the rotated frame.
+Fdot = sum_a v_a (x) g_a, the rate of deformation seen in the rotated frame, with the lagged
+velocity v_{n-1/2}. Its dissipation is the work of the damping forces of step n in central
+differences, A0 S_d,n : D_n((v_{n-1/2} + v_{n+1/2}) / 2) dt: half with v_{n-1/2} at step n and
+half with v_{n+1/2} at step n+1, from the stored R_n and S_d,n (``damping_stress``). Counting
+A0 S_d : D(v_{n-1/2}) dt instead overstates it wherever the motion rings near the highest
+mesh frequency (velocity changing sign every step, as free fragments do), by up to 2x.
 """
 
 import numpy as np
@@ -27,7 +32,8 @@ from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, damping_energy):
+def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, damping_energy,
+                   damping_stress):
     """Internal (elastic + stiffness-damping) nodal forces of every element.
 
     x, v: (n, 2) float64 current positions [m] and velocities [m/s] (v at t - dt/2)
@@ -38,6 +44,8 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
     stress: (m, 4) float64 out, (xx, yy, zz, xy) [Pa], tension positive
     elem_force: (m, 3, 2) float64 out, force on each corner node [N per m thickness]
     damping_energy: (m,) float64 in/out, accumulated stiffness-damping dissipation [J/m]
+    damping_stress: (m, 5) float64 in/out, (cos, sin) of R and S_d (xx, yy, xy) of the last
+        call, whose work on this call's velocities completes the last step's dissipation
     """
     n_elements = triangles.shape[0]
     for e in prange(n_elements):
@@ -86,6 +94,13 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
         stress[e, 2] = lam * trace
         stress[e, 3] = cs * (sxx - syy) + (cc - ss) * sxy
         if beta > 0.0:
+            # second half of the last step's dissipation: its S_d on these velocities, in its frame
+            cp = damping_stress[e, 0]
+            sp = damping_stress[e, 1]
+            pxx = cp * d00 + sp * d10
+            pyy = -sp * d01 + cp * d11
+            pxy = 0.5 * ((cp * d01 + sp * d11) + (-sp * d00 + cp * d10))
+            last = damping_stress[e, 2] * pxx + damping_stress[e, 3] * pyy + 2.0 * damping_stress[e, 4] * pxy
             # D = sym(R^T Fdot)
             dxx = c * d00 + s * d10
             dyy = -s * d01 + c * d11
@@ -94,7 +109,12 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
             bxx = beta * (lam * dtrace + 2.0 * mu * dxx)
             byy = beta * (lam * dtrace + 2.0 * mu * dyy)
             bxy = beta * 2.0 * mu * dxy
-            damping_energy[e] += dt * area0[e] * (bxx * dxx + byy * dyy + 2.0 * bxy * dxy)
+            damping_energy[e] += 0.5 * dt * area0[e] * (last + bxx * dxx + byy * dyy + 2.0 * bxy * dxy)
+            damping_stress[e, 0] = c
+            damping_stress[e, 1] = s
+            damping_stress[e, 2] = bxx
+            damping_stress[e, 3] = byy
+            damping_stress[e, 4] = bxy
             sxx += bxx
             syy += byy
             sxy += bxy

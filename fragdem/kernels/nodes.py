@@ -4,7 +4,11 @@
     v_{n+1/2} = v_{n-1/2} + a_n dt
     x_{n+1} = x_n + v_{n+1/2} dt
 
-Mass-proportional Rayleigh damping uses the lagged velocity v_{n-1/2}, as eq 23 does.
+Mass-proportional Rayleigh damping uses the lagged velocity v_{n-1/2}, as eq 23 does. Its
+dissipation is the work of that force in central differences, alpha m v_{n-1/2} .
+(v_{n-1/2} + v_{n+1/2}) / 2 dt (alpha m |v_{n-1/2}|^2 dt overstates it where the motion rings
+near the highest frequency; the snapshot takes off the v_{n+1/2} half of the last step, as it
+does for the external work).
 A constrained degree of freedom takes its prescribed velocity instead, and the force the
 constraint had to supply (its reaction) is recorded.
 """
@@ -30,8 +34,9 @@ def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity_x, gravit
     n_nodes = x.shape[0]
     for i in prange(n_nodes):
         m = mass[i]
-        damping_energy[i] += dt * alpha * m * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        work = 0.0
         for d in range(2):
+            v_old = v[i, d]
             force = node_force[i, d] + contact_force[i, d] - alpha * m * v[i, d]
             force += m * (gravity_x if d == 0 else gravity_y)
             kind = dof_kind[i, d]
@@ -45,3 +50,5 @@ def update_nodes(x, v, node_force, contact_force, mass, alpha, gravity_x, gravit
                 reaction[i, d] = m * (target - v[i, d]) / dt - force
                 v[i, d] = target
             x[i, d] += dt * v[i, d]
+            work += v_old * (v_old + v[i, d])
+        damping_energy[i] += 0.5 * dt * alpha * m * work

@@ -50,7 +50,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             slot_face, slot_anchor, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
-            stress, elem_force, node_force, contact_force, reaction, elem_damping, node_damping, scalars):
+            stress, elem_force, node_force, contact_force, reaction, elem_damping, damping_stress, node_damping,
+            scalars):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
@@ -68,7 +69,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         speed = 0.0
         if indenter[IND_PRESENT] > 0.0:
             speed = min(indenter[IND_SPEED], max(0.0, (indenter[IND_STOP] - travel) / dt))
-        element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping)
+        element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping,
+                       damping_stress)
         gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force, node_force)
         for i in range(n_nodes):
             contact_force[i, 0] = 0.0

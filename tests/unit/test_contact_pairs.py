@@ -720,9 +720,55 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     wedge, wedge_energy = wedge_part(3, 5, 5, 3)
     assert 0.0 < wedge < 1e-2 * 0.1         # 2 d / rise: about a thousandth of a face
     lengths = {3: 0.1 + wedge, 4: 0.1}
+    # per node, the gradient of the tributary length adds pairs of forces of relative size
+    # d / rise (contact_length_gradient); they cancel in the sums below
     for i in (3, 4):
-        np.testing.assert_allclose(force[i], 0.5 * KN * d * lengths[i] * n_leg, rtol=1e-9, atol=1e-9 * KN * d)
+        np.testing.assert_allclose(force[i], 0.5 * KN * d * lengths[i] * n_leg, rtol=1e-5, atol=1e-9 * KN * d)
     np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * (0.2 + wedge) * n_leg, rtol=1e-9)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-9 * KN * d)
     np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * (0.2 + wedge_energy), rtol=1e-9)
     assert dissipated == 0.0
+
+
+@pytest.mark.parametrize("kind, seed", [("crossed", 0), ("crossed", 1), ("right", 2)])
+def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
+    """Reference: pairs.py ``face_contact``, the forces are -dU/dx of the stored energy U it
+    reports (frictionless), checked by central differences on a shattered patch: every element
+    its own body, grown by 0.2% about its centroid so that neighbours overlap by ~0.1 mm, and
+    nodes jittered by 30 um. Every kind of contact occurs (flat faces, corners poking into
+    faces, nodes in corners of the target where the blended tributary length acts, reflex
+    vertices); a force that is not the gradient of U creates or destroys energy as fragments
+    move (the brittle indentation gained hundreds of joules that way)."""
+    mesh = layer_mesh(0.4, 0.4, 0.1, kind)
+    x0, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=2e-3)
+    rng = np.random.default_rng(seed)
+    x0 = x0 + rng.normal(scale=3e-5, size=x0.shape)
+    n = x0.shape[0]
+    nodes = np.arange(n, dtype=np.int64)
+    face_prev, face_next = face_neighbours(faces)
+    reference = face_lengths(x0, faces)
+    nf_ptr, nf_ids = node_face_incidence(faces, nodes)
+    ptr, ids = brute_force_candidates(x0, faces, face_element, tri, nodes, 0.05)
+
+    def contact(x):
+        force = np.zeros_like(x)
+        slots = empty_shear_history(n)
+        stored, _ = face_contact(x, np.zeros_like(x), faces, *elements(tri, n), face_prev, face_next, face_element,
+                                 nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, 0.0, 0.0, 0.0, 0.025, 1e-6,
+                                 *slots, force)
+        return stored, force
+
+    stored, force = contact(x0)
+    assert stored > 10.0 and np.count_nonzero(np.abs(force).sum(axis=1)) > 0.8 * n
+    h = 1e-9
+    numeric = np.zeros_like(x0)
+    for i in range(n):
+        for d in range(2):
+            xp = x0.copy()
+            xm = x0.copy()
+            xp[i, d] += h
+            xm[i, d] -= h
+            numeric[i, d] = -(contact(xp)[0] - contact(xm)[0]) / (2 * h)
+    scale = np.abs(force).max()
+    # central differences of U ~ 100 J at h = 1e-9 m resolve the force to ~1e-7 of its scale
+    np.testing.assert_allclose(force, numeric, atol=1e-6 * scale)

@@ -44,3 +44,35 @@ def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
     snap = solver.snapshot_at(state.step + 1000)
     print(f"{solver.n_fragments} fragments, relative energy error {snap.relative_energy_error:.3g}")
     assert snap.relative_energy_error < 0.02
+
+
+@pytest.mark.parametrize("alpha, beta", [(200.0, 0.0), (0.0, 5e-7)])
+def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, alpha, beta):
+    """Reference: the discrete energy identity of central differences: a force F_n does the
+    work F_n . (v_{n-1/2} + v_{n+1/2}) dt / 2 over step n. A stressed plate is cut into 402
+    single-element fragments at once (contact off, so only elasticity and damping act): every
+    fragment rings near the highest mesh frequency, its velocity changing sign every step.
+    Counting the damping dissipation with v_{n-1/2} alone overstated it there (a 14% error with
+    mass damping); with the work above the balance closes to ~1e-6, what the leapfrog energy
+    leaves for the corotational elements' rotations (it is exact for linear forces only)."""
+    model = driven_plate(tmp_path, speed=0.2, mesh="crossed", size=0.1, sigma_c=1e6)
+    model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), alpha=alpha, beta=beta)
+    solver = Solver(model)
+    solver._advance(300)
+    state = solver.state
+    every = np.arange(model.n_elements, dtype=np.int64)
+    for _ in range(6):
+        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
+            insert_cracks_into(solver.topology, every, np.full(every.size, CRACK_SHEAR, np.int8),
+                               np.full(every.size, angle), 0.0, state.x, state.v, state.reference_x,
+                               state.mass, state.dof_kind, model.area, model.density)
+    state.n_nodes = solver.topology.n_nodes
+    solver._relabel()
+    solver._rebuild_lists()
+    solver.face_contact_on = False
+    assert solver.n_fragments == model.n_elements
+    snap = solver.snapshot_at(state.step + 500)
+    print(f"alpha {alpha}, beta {beta}: damping {snap.damping_energy:.2f} J of {snap.external_work:.2f} J, "
+          f"relative energy error {snap.relative_energy_error:.2e}")
+    assert snap.damping_energy > 0.01 * snap.external_work
+    assert snap.relative_energy_error < 1e-5

@@ -34,7 +34,7 @@ def evaluate(mesh, positions):
     stress = np.zeros((m, 4))
     elem_force = np.zeros((m, 3, 2))
     element_forces(positions, np.zeros_like(positions), mesh.triangles, grad, area, LAM, MU, 0.0, 1e-6,
-                   stress, elem_force, np.zeros(m))
+                   stress, elem_force, np.zeros(m), np.zeros((m, 5)))
     ptr, eid, corner = node_element_incidence(mesh.triangles, mesh.nodes.shape[0])
     node_force = np.zeros_like(positions)
     gather_node_forces(ptr, eid, corner, elem_force, node_force)
