@@ -22,6 +22,9 @@ from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quali
 from fragdem.mesh.quality import MeshQuality
 from fragdem.timestep import max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits
 
+CONTACT_MULTIPLICITY = 4
+"""Contact springs a fragment corner may feel at once, for the contact limit of the time step."""
+
 MAX_STEPS = 200_000_000
 """Refuse decks whose step count is beyond any practical run (usually a mistyped unit)."""
 GROUP_TOLERANCE = 1e-9
@@ -284,10 +287,14 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         # bodies in contact (fragments, or several meshed bodies): once fragmented, a node may
         # be one element's corner (mass rho A / 3) pressed by faces over up to one edge length;
         # the two passes together give a spring k_n l between two such corners, whose relative
-        # motion has omega^2 = k_n l (1/m_1 + 1/m_2): that worst case bounds the step
+        # motion has omega^2 = k_n l (1/m_1 + 1/m_2). Where fragments meet, a corner is pressed
+        # by several bodies at once and the tributary-length blend adds stiffness of the same
+        # order, so the bound takes CONTACT_MULTIPLICITY such springs (fewer let the brittle
+        # indentation blow up locally once it had broken into a few hundred fragments)
         max_edge = float(np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
         corner_mass = float(np.min(density * area / 3.0))
-        contact_omega_sq = max(contact_omega_sq, 2.0 * deck.interface.normal_stiffness * max_edge / corner_mass)
+        contact_omega_sq = max(contact_omega_sq, CONTACT_MULTIPLICITY * 2.0 * deck.interface.normal_stiffness
+                               * max_edge / corner_mass)
 
     quality = mesh_quality(mesh)
     c_p = p_wave_speed(e_mod, nu, density)
