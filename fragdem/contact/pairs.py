@@ -64,11 +64,11 @@ meeting there switches, l is blended between the two by depth, so it does not ju
 
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
-- the force is k l p n with l treated as a constant: the variation of l with the positions
-  (faces lifting off, the corner blend) is not in the force, so the normal contact is not
-  exactly conservative where l changes fast, as at points where several fragments meet; the
-  brittle Fig. 3 case gains energy there once the layer breaks up (it stops on its energy
-  check at about 9 ms; a frictionless run gains ~400 J by then).
+- the contact set still changes discontinuously in places (a face entering or leaving the
+  projection tolerance at a vertex, the choice among the bodies a node touches, a node
+  reaching depth_limit), so a brittle run with hundreds of fragments gains energy now and
+  then where fragments meet the intact layer; the Fig. 3 case stops on its energy check at
+  about 9 ms.
 """
 
 from __future__ import annotations

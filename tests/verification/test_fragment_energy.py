@@ -49,7 +49,7 @@ def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
 @pytest.mark.parametrize("alpha, beta", [(200.0, 0.0), (0.0, 5e-7)])
 def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, alpha, beta):
     """Reference: the discrete energy identity of central differences: a force F_n does the
-    work F_n . (v_{n-1/2} + v_{n+1/2}) dt / 2 over step n. A stressed plate is cut into 402
+    work F_n . (v_{n-1/2} + v_{n+1/2}) dt / 2 over step n. A stressed plate is cut into its 800
     single-element fragments at once (contact off, so only elasticity and damping act): every
     fragment rings near the highest mesh frequency, its velocity changing sign every step.
     Counting the damping dissipation with v_{n-1/2} alone overstated it there (a 14% error with
