@@ -177,7 +177,8 @@ class Solver:
             order = np.argsort(old_nodes, kind="stable")
             old_nodes, old_shear = old_nodes[order], old_shear[order]
             old_slot_face, old_slot_anchor = old_slot_face[order], old_slot_anchor[order]
-        indenter_shear = np.zeros(boundary.shape[0])
+        indenter_shear = np.zeros((boundary.shape[0], 2))
+        indenter_shear[:, 1] = -1.0       # no side yet (fragdem.contact.indenter)
         if old_nodes.size:
             where = np.searchsorted(boundary, old_nodes)
             keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == old_nodes)

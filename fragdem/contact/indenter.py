@@ -9,14 +9,21 @@ With penetration p >= 0 and the node's tributary length l (unit thickness):
     force on the node = l (sigma_n n + tau t)
 
 The indenter has no distributed nodes, so this single node-to-edge pass uses the full k_n:
-a flat face pressed on the indenter closes by sigma_n / k_n. The shear history is one slot
-per node (a rigid indenter is the only partner) and is reset when the node separates.
+a flat face pressed on the indenter closes by sigma_n / k_n. The tributary length is the
+one of body-to-body contact (``fragdem.contact.pairs.contact_length``, over the node's
+outer-surface faces), blended between the two nearest sides near a corner of the indenter
+as there, and the forces are the exact gradient of the stored normal energy: a node that
+had slipped into the indenter beside its corner, where its faces did not face the side it
+was pushed through, otherwise met the bottom face at full depth when the nearest side
+switched (+67 J in one step in the brittle indentation). The shear history is one slot per
+node (a rigid indenter is the only partner): (tau, side), reset when the node separates or
+is pushed out through another side (the tangent turns by 90 deg there).
 """
 
 import numpy as np
 from numba import njit
 
-from fragdem.contact.pairs import facing_length
+from fragdem.contact.pairs import BLEND_FROM, contact_length, contact_length_gradient
 from fragdem.kernels.options import JIT_FLAGS
 
 
@@ -34,7 +41,8 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
     that faces the indenter side it touches (fragdem.contact.pairs.facing_length)
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
     indenter_vx, indenter_vy: indenter velocity [m/s]
-    shear_traction: (k,) float64 in/out shear traction history tau [Pa]
+    shear_traction: (k, 2) float64 in/out shear history: traction tau [Pa] and the side it
+        acts on (0 bottom, 1 top, 2 left, 3 right; -1 none)
     contact_force: (n, 2) float64, ACCUMULATED (+=) at the touching nodes [N/m]; the caller
         zeroes it once per step
     Returns (fx, fy, stored_energy, friction_dissipation): total force of the indenter on the
@@ -46,31 +54,53 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
     stored = 0.0
     dissipated = 0.0
     xmin, xmax, ymin, ymax = box[0], box[1], box[2], box[3]
+    depth = np.empty(4)
+    side_nx = np.array([0.0, 0.0, -1.0, 1.0])      # bottom, top, left, right: outward normals
+    side_ny = np.array([-1.0, 1.0, 0.0, 0.0])
     for k in range(contact_nodes.shape[0]):
         i = contact_nodes[k]
         px = x[i, 0]
         py = x[i, 1]
         if not (xmin < px < xmax and ymin < py < ymax):
-            shear_traction[k] = 0.0
+            shear_traction[k, 0] = 0.0
+            shear_traction[k, 1] = -1.0
             continue
-        # nearest side gives the outward normal n and penetration p
-        p = py - ymin
-        nx, ny = 0.0, -1.0
-        if ymax - py < p:
-            p = ymax - py
-            nx, ny = 0.0, 1.0
-        if px - xmin < p:
-            p = px - xmin
-            nx, ny = -1.0, 0.0
-        if xmax - px < p:
-            p = xmax - px
-            nx, ny = 1.0, 0.0
+        depth[0] = py - ymin
+        depth[1] = ymax - py
+        depth[2] = px - xmin
+        depth[3] = xmax - px
+        # the nearest side (ties to the lower index) and the runner-up
+        first = 0
+        for q in range(1, 4):
+            if depth[q] < depth[first]:
+                first = q
+        second = 1 if first == 0 else 0
+        for q in range(4):
+            if q != first and depth[q] < depth[second]:
+                second = q
+        p = depth[first]
+        p2 = depth[second]
+        nx = side_nx[first]
+        ny = side_ny[first]
         tx, ty = -ny, nx
-        # the node's faces seen from the indenter side: their outward normals oppose n
-        length = facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny)
+        length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, nx, ny)
+        w2 = 0.0
+        blend_force = 0.0
+        if p2 > 0.0 and p > BLEND_FROM * p2:
+            # near a corner: blend with the other side as body-to-body contact does at a vertex
+            length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
+                                                     side_nx[second], side_ny[second])
+            ramp = 0.5 / (1.0 - BLEND_FROM)
+            w2 = ramp * (p / p2 - BLEND_FROM)
+            length = (1.0 - w2) * length + w2 * length2
+            blend_force = 0.5 * normal_stiffness * p * p * (energy_length2 - energy_length) * ramp / p2
+            energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
         sigma_n = normal_stiffness * p
+        if shear_traction[k, 1] != first:
+            shear_traction[k, 0] = 0.0          # a new side: the shear spring starts unstretched
+            shear_traction[k, 1] = first
         slip = ((v[i, 0] - indenter_vx) * tx + (v[i, 1] - indenter_vy) * ty) * dt
-        tau_old = shear_traction[k]
+        tau_old = shear_traction[k, 0]
         tau = tau_old - shear_stiffness * slip
         cap = adhesion + friction * sigma_n
         if abs(tau) > cap:
@@ -79,14 +109,22 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
             elastic_slip = (tau_old - tau_new) / shear_stiffness if shear_stiffness > 0.0 else 0.0
             dissipated += cap * abs(slip - elastic_slip) * length
             tau = tau_new
-        shear_traction[k] = tau
-        fx = length * (sigma_n * nx + tau * tx)
-        fy = length * (sigma_n * ny + tau * ty)
+        shear_traction[k, 0] = tau
+        # normal force k l p n with -(U_2 - U_1) dw2/dx near a corner (dp/dx = -n for a side)
+        fx = length * (sigma_n * nx + tau * tx) + blend_force * (nx - side_nx[second] * p / p2)
+        fy = length * (sigma_n * ny + tau * ty) + blend_force * (ny - side_ny[second] * p / p2)
         contact_force[i, 0] += fx
         contact_force[i, 1] += fy
         fx_total += fx
         fy_total += fy
-        stored += 0.5 * length * sigma_n * p
+        # the tributary length's own dependence on the node's faces (pairs of forces on the
+        # layer, which cancel in the indenter's reaction)
+        contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, nx, ny,
+                                normal_stiffness * (1.0 - w2), contact_force)
+        if w2 > 0.0:
+            contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
+                                    side_nx[second], side_ny[second], normal_stiffness * w2, contact_force)
+        stored += 0.5 * energy_length * normal_stiffness * p * p
         if shear_stiffness > 0.0:
             stored += 0.5 * length * tau * tau / shear_stiffness
     return fx_total, fy_total, stored, dissipated

@@ -287,6 +287,10 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c_xi = np.empty(n_slots)
     c_xs = np.empty(n_slots)   # unclipped projection, for the shear spring
     c_corner = np.zeros(n_slots, np.bool_)    # contact with a reflex vertex, not a face
+    c_lnx = np.empty(n_slots)    # normal the tributary length is taken against
+    c_lny = np.empty(n_slots)
+    c2_lnx = np.empty(n_slots)
+    c2_lny = np.empty(n_slots)
     c_nx = np.empty(n_slots)
     c_ny = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
@@ -341,6 +345,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 xi = min(1.0, max(0.0, xs))
                 nx = dy / length
                 ny = -dx / length
+                lnx = nx
+                lny = ny
                 corner = False
             else:
                 # beyond an end: inside a reflex corner of the target (behind the neighbouring
@@ -364,6 +370,15 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 turn = dx * gy - dy * gx if dot > 0.0 else gx * dy - gy * dx
                 if not turn < 0.0:
                     continue
+                # and only beyond the neighbour's span too, in the wedge between the two faces'
+                # normals at the vertex: elsewhere the nearest boundary point lies on the
+                # neighbour, and a vertex contact there jumped in with a depth and normal unlike it
+                if dot > 0.0:
+                    beyond = (x[i, 0] - x[b, 0]) * gx + (x[i, 1] - x[b, 1]) * gy < 0.0
+                else:
+                    beyond = (x[i, 0] - x[a, 0]) * gx + (x[i, 1] - x[a, 1]) * gy > 0.0
+                if not beyond:
+                    continue
                 if not _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
                     continue
                 vx = x[vertex, 0] - x[i, 0]
@@ -375,6 +390,15 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 xs = xi
                 nx = vx / depth
                 ny = vy / depth
+                # the tributary length is taken against the mean normal of the two faces at the
+                # vertex, not against n: n swings round the vertex as the node moves past it
+                # (by 1 rad over a distance p), and the part of a face in contact (2p / r)
+                # follows n so steeply that its gradient made contacts at corners blow up
+                lnx = dy / length + gy / math.sqrt(gx * gx + gy * gy)
+                lny = -dx / length - gx / math.sqrt(gx * gx + gy * gy)
+                lnorm = math.sqrt(lnx * lnx + lny * lny)
+                lnx /= lnorm
+                lny /= lnorm
                 corner = True
             if not depth < depth_limit:
                 continue
@@ -408,11 +432,15 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     c2_ny[slot] = c_ny[slot]
                     c2_xi[slot] = c_xi[slot]
                     c2_corner[slot] = c_corner[slot]
+                    c2_lnx[slot] = c_lnx[slot]
+                    c2_lny[slot] = c_lny[slot]
                 c_face[slot] = f
                 c_depth[slot] = depth
                 c_xi[slot] = xi
                 c_xs[slot] = xs
                 c_corner[slot] = corner
+                c_lnx[slot] = lnx
+                c_lny[slot] = lny
                 c_nx[slot] = nx
                 c_ny[slot] = ny
                 c_body[slot] = body
@@ -423,6 +451,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c2_ny[slot] = ny
                 c2_xi[slot] = xi
                 c2_corner[slot] = corner
+                c2_lnx[slot] = lnx
+                c2_lny[slot] = lny
         # anchors of all contacts are read before any slot is rewritten
         touching = False
         for c in range(n_slots):
@@ -442,7 +472,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             # switches, none below d1 / d2 = BLEND_FROM), so l does not jump at the switch
             p1 = c_depth[c]
             length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                   k, i, p1, c_nx[c], c_ny[c])
+                                                   k, i, p1, c_lnx[c], c_lny[c])
             second = c2_face[c]
             w2 = 0.0
             blend_force = 0.0
@@ -450,7 +480,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     and p1 > BLEND_FROM * c2_depth[c] and _shares_node(faces, c_face[c], second)):
                 p2 = c2_depth[c]
                 length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                         k, i, p1, c2_nx[c], c2_ny[c])
+                                                         k, i, p1, c2_lnx[c], c2_lny[c])
                 ramp = 0.5 / (1.0 - BLEND_FROM)
                 w2 = ramp * (p1 / p2 - BLEND_FROM)
                 length = (1.0 - w2) * length + w2 * length2
@@ -464,14 +494,14 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             # the rest of the gradient of U: the tributary length moves with the node's own
             # faces and with the touched surface's normal (contact_length_gradient)
             gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                             c_nx[c], c_ny[c], kn * (1.0 - w2), contact_force)
-            _add_normal_gradient(x, faces, i, c_face[c], c_corner[c], c_xi[c], c_nx[c], c_ny[c], p1, gx, gy,
-                                 contact_force)
+                                             c_lnx[c], c_lny[c], kn * (1.0 - w2), contact_force)
+            if not c_corner[c]:
+                _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], gx, gy, contact_force)
             if w2 > 0.0:
                 gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                                 c2_nx[c], c2_ny[c], kn * w2, contact_force)
-                _add_normal_gradient(x, faces, i, second, c2_corner[c], c2_xi[c], c2_nx[c], c2_ny[c],
-                                     c2_depth[c], gx, gy, contact_force)
+                                                 c2_lnx[c], c2_lny[c], kn * w2, contact_force)
+                if not c2_corner[c]:
+                    _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_nx[c], c2_ny[c], gx, gy, contact_force)
                 # dw2/dx = ramp (dp1/dx / p2 - p1 dp2/dx / p2^2), with dp/dx_i = -n and
                 # (1 - xi) n, xi n at the face's ends a, b (the vertex for a corner contact)
                 _add_depth_gradient(faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], -blend_force, contact_force)
@@ -548,20 +578,10 @@ def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length,
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_normal_gradient(x, faces, i, f, corner, xi, nx, ny, depth, gx, gy, contact_force):
-    """contact_force -= G . dn/dx for the normal n of node i's contact with face f: a face's
-    normal turns with its ends (dn = t (-n . d(x_b - x_a)) / L); a reflex vertex's
-    (n = (x_v - x_i) / p) with the vertex and the node (dn = (I - n n^T) d(x_v - x_i) / p)."""
-    if corner:
-        v = faces[f, 1] if xi > 0.5 else faces[f, 0]
-        gn = gx * nx + gy * ny
-        px = (gx - gn * nx) / depth
-        py = (gy - gn * ny) / depth
-        contact_force[v, 0] -= px
-        contact_force[v, 1] -= py
-        contact_force[i, 0] += px
-        contact_force[i, 1] += py
-        return
+def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
+    """contact_force -= G . dn/dx for the normal n of face f (node i's contact): it turns with
+    the face's ends, dn = t (-n . d(x_b - x_a)) / L. (At a reflex vertex the tributary length
+    is taken against the two faces' mean normal, whose turning with the target is left out.)"""
     a = faces[f, 0]
     b = faces[f, 1]
     length = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
