@@ -349,18 +349,17 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 lny = ny
                 corner = False
             else:
-                # beyond an end: inside a reflex corner of the target (behind the neighbouring
-                # face too) the nearest boundary point is the shared vertex; its distance is
-                # continuous with |g| at the end of either face, so no contact energy jumps
+                # beyond an end: in the wedge of a reflex vertex of the target beyond both faces'
+                # spans (tested below), inside the target, the nearest boundary point is the
+                # vertex; its distance is continuous with |g| at the end of either face. (The
+                # node may lie in front of the neighbour's line there, when the vertex turns by
+                # more than 90 deg; it was refused for that and went 1 mm deep unresisted.)
                 vertex = b if dot > 0.0 else a
                 neighbour = face_next[f] if dot > 0.0 else face_prev[f]
                 if neighbour < 0 or faces[neighbour, 0] == i or faces[neighbour, 1] == i:
                     continue
                 na = faces[neighbour, 0]
                 nb = faces[neighbour, 1]
-                if not ((x[i, 0] - x[na, 0]) * (x[nb, 1] - x[na, 1])
-                        - (x[i, 1] - x[na, 1]) * (x[nb, 0] - x[na, 0])) < 0.0:
-                    continue
                 # only at a reflex vertex (the boundary turns right, cross(first, second) < 0):
                 # where the two faces are in line the neighbour's own span covers the node,
                 # and the distance to the vertex, with its normal pointing at it, differed
@@ -397,8 +396,12 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 lnx = dy / length + gy / math.sqrt(gx * gx + gy * gy)
                 lny = -dx / length - gx / math.sqrt(gx * gx + gy * gy)
                 lnorm = math.sqrt(lnx * lnx + lny * lny)
-                lnx /= lnorm
-                lny /= lnorm
+                if lnorm > 1e-6:
+                    lnx /= lnorm
+                    lny /= lnorm
+                else:                   # the faces fold back on each other: no mean normal
+                    lnx = nx
+                    lny = ny
                 corner = True
             if not depth < depth_limit:
                 continue
