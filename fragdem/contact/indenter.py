@@ -4,7 +4,8 @@ A boundary node inside the indenter rectangle is pushed out through the nearest 
 With penetration p >= 0 and the node's tributary length l (unit thickness):
 
     sigma_n = k_n p                       normal traction [Pa], zero in separation (eq 14)
-    tau     = tau_old - k_s ds            incremental shear, ds = tangential slip this step
+    tau     = -k_s (u - u_0)              shear spring to the stick point u_0 (eq 13 summed
+                                          over a sticking period), u along the side
     |tau|  <= c_f + mu_f sigma_n          Coulomb-adhesion cap (eq 13)
     force on the node = l (sigma_n n + tau t)
 
@@ -16,8 +17,11 @@ as there, and the forces are the exact gradient of the stored normal energy: a n
 had slipped into the indenter beside its corner, where its faces did not face the side it
 was pushed through, otherwise met the bottom face at full depth when the nearest side
 switched (+67 J in one step in the brittle indentation). The shear history is one slot per
-node (a rigid indenter is the only partner): (tau, side), reset when the node separates or
-is pushed out through another side (the tangent turns by 90 deg there).
+node (a rigid indenter is the only partner): (stick point u_0 along the side, in the
+indenter's frame; side), reset when the node separates or is pushed out through another side
+(the tangent turns by 90 deg there). Being position-based, the shear spring conserves energy
+exactly while sticking, and its slip dissipation is the work the capped force does (an
+increment by the lagged velocity, used before, drifted).
 """
 
 import numpy as np
@@ -28,21 +32,18 @@ from fragdem.kernels.options import JIT_FLAGS
 
 
 @njit(**JIT_FLAGS)
-def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, face_length, box,
-                     indenter_vx, indenter_vy,
-                     normal_stiffness, shear_stiffness, friction, adhesion, dt,
-                     shear_traction, contact_force):
+def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face_length, box,
+                     normal_stiffness, shear_stiffness, friction, adhesion, shear_traction, contact_force):
     """Contact forces of the rigid indenter on the candidate boundary nodes.
 
-    x, v: (n, 2) float64 positions [m] at t_n and velocities [m/s] at t_n - dt/2
+    x: (n, 2) float64 positions [m] at t_n
     contact_nodes: (k,) int64 candidate (boundary) node ids; node_face_ptr (k + 1,),
     node_face_ids: int64 CSR of each node's boundary faces; faces (F, 2) int64; face_length
-    (F,) float64 reference lengths [m]: a node's tributary length is the part of its faces
-    that faces the indenter side it touches (fragdem.contact.pairs.facing_length)
+    (F,) float64 reference lengths [m] (zero for crack faces: only the outer surface counts
+    in a node's tributary length, fragdem.contact.pairs.contact_length)
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
-    indenter_vx, indenter_vy: indenter velocity [m/s]
-    shear_traction: (k, 2) float64 in/out shear history: traction tau [Pa] and the side it
-        acts on (0 bottom, 1 top, 2 left, 3 right; -1 none)
+    shear_traction: (k, 2) float64 in/out shear history: stick point u_0 [m] along the side
+        (in the indenter's frame) and the side (0 bottom, 1 top, 2 left, 3 right; -1 none)
     contact_force: (n, 2) float64, ACCUMULATED (+=) at the touching nodes [N/m]; the caller
         zeroes it once per step
     Returns (fx, fy, stored_energy, friction_dissipation): total force of the indenter on the
@@ -96,20 +97,23 @@ def indenter_contact(x, v, contact_nodes, node_face_ptr, node_face_ids, faces, f
             blend_force = 0.5 * normal_stiffness * p * p * (energy_length2 - energy_length) * ramp / p2
             energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
         sigma_n = normal_stiffness * p
+        # shear spring from the node to its stick point (anchor) on the side, as a coordinate
+        # along the side's tangent in the indenter's frame (it moves vertically only)
+        along = px * tx + (py - ymin) * ty
         if shear_traction[k, 1] != first:
-            shear_traction[k, 0] = 0.0          # a new side: the shear spring starts unstretched
+            shear_traction[k, 0] = along        # a new side: the shear spring starts unstretched
             shear_traction[k, 1] = first
-        slip = ((v[i, 0] - indenter_vx) * tx + (v[i, 1] - indenter_vy) * ty) * dt
-        tau_old = shear_traction[k, 0]
-        tau = tau_old - shear_stiffness * slip
-        cap = adhesion + friction * sigma_n
-        if abs(tau) > cap:
-            tau_new = cap if tau > 0.0 else -cap
-            # plastic part of the slip dissipates |tau| |ds_p|
-            elastic_slip = (tau_old - tau_new) / shear_stiffness if shear_stiffness > 0.0 else 0.0
-            dissipated += cap * abs(slip - elastic_slip) * length
-            tau = tau_new
-        shear_traction[k, 0] = tau
+        tau = 0.0
+        if shear_stiffness > 0.0:
+            stretch = along - shear_traction[k, 0]
+            tau = -shear_stiffness * stretch
+            cap = adhesion + friction * sigma_n
+            if abs(tau) > cap:
+                # slip: the anchor follows the node until |tau| = cap; the slip dissipates
+                tau = cap if tau > 0.0 else -cap
+                new_stretch = -tau / shear_stiffness
+                dissipated += cap * abs(stretch - new_stretch) * length
+                shear_traction[k, 0] = along - new_stretch
         # normal force k l p n with -(U_2 - U_1) dw2/dx near a corner (dp/dx = -n for a side)
         fx = length * (sigma_n * nx + tau * tx) + blend_force * (nx - side_nx[second] * p / p2)
         fy = length * (sigma_n * ny + tau * ty) + blend_force * (ny - side_ny[second] * p / p2)

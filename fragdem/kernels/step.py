@@ -84,9 +84,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             box[2] = indenter[IND_BOTTOM] - travel
             box[3] = box[2] + indenter[IND_HEIGHT]
             fx, fy, stored_indenter, dissipated = indenter_contact(
-                x, v, boundary_nodes, node_face_ptr, node_face_ids, faces, indenter_face_length, box, 0.0,
-                -speed_prev, normal_stiffness,
-                shear_stiffness, friction, adhesion, dt, indenter_shear, contact_force)
+                x, boundary_nodes, node_face_ptr, node_face_ids, faces, indenter_face_length, box,
+                normal_stiffness, shear_stiffness, friction, adhesion, indenter_shear, contact_force)
             stored += stored_indenter
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:

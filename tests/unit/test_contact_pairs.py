@@ -772,3 +772,47 @@ def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
     scale = np.abs(force).max()
     # central differences of U ~ 100 J at h = 1e-9 m resolve the force to ~1e-7 of its scale
     np.testing.assert_allclose(force, numeric, atol=1e-6 * scale)
+
+
+def test_indenter_forces_are_the_gradient_of_its_contact_energy():
+    """Reference: indenter.py ``indenter_contact``: frictionless, the forces on the layer are
+    -dU/dx of the stored energy U it reports, by central differences. A shattered patch (every
+    element its own body, nodes jittered by 30 um) is pressed 0.2 mm into a rigid rectangle
+    whose corner sits over the patch, so that nodes touch its bottom and its side and some lie
+    where the nearest side switches (the blended tributary length acts there)."""
+    from fragdem.contact.indenter import indenter_contact
+
+    mesh = layer_mesh(0.4, 0.4, 0.1, "crossed")
+    x0, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles)
+    rng = np.random.default_rng(3)
+    x0 = x0 + rng.normal(scale=3e-5, size=x0.shape)
+    n = x0.shape[0]
+    nodes = np.arange(n, dtype=np.int64)
+    reference = face_lengths(x0, faces)
+    nf_ptr, nf_ids = node_face_incidence(faces, nodes)
+    # indenter over the right half, its bottom and its left side 0.2 mm into the patch, so the
+    # nodes on the top surface at x = 0.2 m lie as deep behind both
+    box = np.array([0.2 - 2e-4, 1.0, 0.4 - 2e-4, 0.9])
+
+    def contact(x):
+        force = np.zeros_like(x)
+        history = np.zeros((n, 2))
+        history[:, 1] = -1.0
+        _, fy, stored, _ = indenter_contact(x, nodes, nf_ptr, nf_ids, faces, reference, box, KN, 0.0, 0.0, 0.0,
+                                            history, force)
+        return stored, force, fy
+
+    stored, force, fy = contact(x0)
+    assert stored > 1.0 and np.count_nonzero(np.abs(force).sum(axis=1)) > 8
+    h = 1e-9
+    numeric = np.zeros_like(x0)
+    for i in range(n):
+        for d in range(2):
+            xp = x0.copy()
+            xm = x0.copy()
+            xp[i, d] += h
+            xm[i, d] -= h
+            numeric[i, d] = -(contact(xp)[0] - contact(xm)[0]) / (2 * h)
+    np.testing.assert_allclose(force, numeric, atol=1e-6 * np.abs(force).max())
+    # the indenter's reaction is minus the sum of the forces on the layer
+    assert fy == pytest.approx(force[:, 1].sum(), rel=1e-12)
