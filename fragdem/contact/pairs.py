@@ -291,6 +291,12 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c_lny = np.empty(n_slots)
     c2_lnx = np.empty(n_slots)
     c2_lny = np.empty(n_slots)
+    c_mnx = np.empty(n_slots)    # ... and the second normal it is blended with at a vertex
+    c_mny = np.empty(n_slots)
+    c_across = np.zeros(n_slots)
+    c2_mnx = np.empty(n_slots)
+    c2_mny = np.empty(n_slots)
+    c2_across = np.zeros(n_slots)
     c_nx = np.empty(n_slots)
     c_ny = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
@@ -347,6 +353,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 ny = -dx / length
                 lnx = nx
                 lny = ny
+                mnx = nx
+                mny = ny
+                across = 0.0
                 corner = False
             else:
                 # beyond an end: in the wedge of a reflex vertex of the target beyond both faces'
@@ -389,19 +398,28 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 xs = xi
                 nx = vx / depth
                 ny = vy / depth
-                # the tributary length is taken against the mean normal of the two faces at the
-                # vertex, not against n: n swings round the vertex as the node moves past it
-                # (by 1 rad over a distance p), and the part of a face in contact (2p / r)
-                # follows n so steeply that its gradient made contacts at corners blow up
-                lnx = dy / length + gy / math.sqrt(gx * gx + gy * gy)
-                lny = -dx / length - gx / math.sqrt(gx * gx + gy * gy)
-                lnorm = math.sqrt(lnx * lnx + lny * lny)
-                if lnorm > 1e-6:
-                    lnx /= lnorm
-                    lny /= lnorm
-                else:                   # the faces fold back on each other: no mean normal
-                    lnx = nx
-                    lny = ny
+                # the tributary length is blended between the two faces' normals by where the
+                # node lies across the wedge (all of the first face's at its edge of the wedge,
+                # all of the second's at the other), not taken against n: n swings round the
+                # vertex as the node moves past it (1 rad over a distance p), and the part of a
+                # face in contact (2p / r) follows the normal so steeply that its gradient made
+                # contacts at corners blow up. The blend weight's own gradient is left out: the
+                # force is not exactly conservative inside the wedge, but continuous at its edges
+                glen = math.sqrt(gx * gx + gy * gy)
+                rvx = x[i, 0] - x[vertex, 0]
+                rvy = x[i, 1] - x[vertex, 1]
+                if dot > 0.0:           # f ends at the vertex, the neighbour starts there
+                    lnx, lny = dy / length, -dx / length
+                    mnx, mny = gy / glen, -gx / glen
+                    beyond_in = (rvx * dx + rvy * dy) / length
+                    before_out = -(rvx * gx + rvy * gy) / glen
+                else:                   # the neighbour ends at the vertex, f starts there
+                    lnx, lny = gy / glen, -gx / glen
+                    mnx, mny = dy / length, -dx / length
+                    beyond_in = (rvx * gx + rvy * gy) / glen
+                    before_out = -(rvx * dx + rvy * dy) / length
+                total = max(beyond_in, 0.0) + max(before_out, 0.0)
+                across = max(beyond_in, 0.0) / total if total > 0.0 else 0.5
                 corner = True
             if not depth < depth_limit:
                 continue
@@ -437,6 +455,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     c2_corner[slot] = c_corner[slot]
                     c2_lnx[slot] = c_lnx[slot]
                     c2_lny[slot] = c_lny[slot]
+                    c2_mnx[slot] = c_mnx[slot]
+                    c2_mny[slot] = c_mny[slot]
+                    c2_across[slot] = c_across[slot]
                 c_face[slot] = f
                 c_depth[slot] = depth
                 c_xi[slot] = xi
@@ -444,6 +465,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c_corner[slot] = corner
                 c_lnx[slot] = lnx
                 c_lny[slot] = lny
+                c_mnx[slot] = mnx
+                c_mny[slot] = mny
+                c_across[slot] = across
                 c_nx[slot] = nx
                 c_ny[slot] = ny
                 c_body[slot] = body
@@ -456,6 +480,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c2_corner[slot] = corner
                 c2_lnx[slot] = lnx
                 c2_lny[slot] = lny
+                c2_mnx[slot] = mnx
+                c2_mny[slot] = mny
+                c2_across[slot] = across
         # anchors of all contacts are read before any slot is rewritten
         touching = False
         for c in range(n_slots):
@@ -474,16 +501,16 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             # w2 = ramp(d1 / d2): a half where the two depths are equal and the shallowest
             # switches, none below d1 / d2 = BLEND_FROM), so l does not jump at the switch
             p1 = c_depth[c]
-            length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                   k, i, p1, c_lnx[c], c_lny[c])
+            length, energy_length = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                               c_lnx[c], c_lny[c], c_mnx[c], c_mny[c], c_across[c])
             second = c2_face[c]
             w2 = 0.0
             blend_force = 0.0
             if (second >= 0 and second != c_face[c] and c2_depth[c] > 0.0
                     and p1 > BLEND_FROM * c2_depth[c] and _shares_node(faces, c_face[c], second)):
                 p2 = c2_depth[c]
-                length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length,
-                                                         k, i, p1, c2_lnx[c], c2_lny[c])
+                length2, energy_length2 = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
+                                                     p1, c2_lnx[c], c2_lny[c], c2_mnx[c], c2_mny[c], c2_across[c])
                 ramp = 0.5 / (1.0 - BLEND_FROM)
                 w2 = ramp * (p1 / p2 - BLEND_FROM)
                 length = (1.0 - w2) * length + w2 * length2
@@ -497,13 +524,19 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             # the rest of the gradient of U: the tributary length moves with the node's own
             # faces and with the touched surface's normal (contact_length_gradient)
             gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                             c_lnx[c], c_lny[c], kn * (1.0 - w2), contact_force)
-            if not c_corner[c]:
+                                             c_lnx[c], c_lny[c], kn * (1.0 - w2) * (1.0 - c_across[c]), contact_force)
+            if c_corner[c]:
+                contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                        c_mnx[c], c_mny[c], kn * (1.0 - w2) * c_across[c], contact_force)
+            else:
                 _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], gx, gy, contact_force)
             if w2 > 0.0:
                 gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                                 c2_lnx[c], c2_lny[c], kn * w2, contact_force)
-                if not c2_corner[c]:
+                                                 c2_lnx[c], c2_lny[c], kn * w2 * (1.0 - c2_across[c]), contact_force)
+                if c2_corner[c]:
+                    contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                            c2_mnx[c], c2_mny[c], kn * w2 * c2_across[c], contact_force)
+                else:
                     _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_nx[c], c2_ny[c], gx, gy, contact_force)
                 # dw2/dx = ramp (dp1/dx / p2 - p1 dp2/dx / p2^2), with dp/dx_i = -n and
                 # (1 - xi) n, xi n at the face's ends a, b (the vertex for a corner contact)
@@ -515,6 +548,18 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             slot_face[k, c] = c_face[c]
             slot_anchor[k, c] = anchor
     return stored, dissipated
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny, mx, my, across):
+    """``contact_length`` against normal n, blended with normal m by ``across`` (a vertex
+    contact: (1 - across) l(n) + across l(m)); against n alone when across = 0."""
+    length, energy = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny)
+    if across > 0.0:
+        length2, energy2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, mx, my)
+        length = (1.0 - across) * length + across * length2
+        energy = (1.0 - across) * energy + across * energy2
+    return length, energy
 
 
 @njit(inline="always", **JIT_FLAGS)
