@@ -76,3 +76,37 @@ def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, a
           f"relative energy error {snap.relative_energy_error:.2e}")
     assert snap.damping_energy > 0.01 * snap.external_work
     assert snap.relative_energy_error < 1e-5
+
+
+@pytest.mark.parametrize("friction", [0.0, 0.577])
+def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path, friction):
+    """Reference: conservation of energy (the fragmentation issue: a brittle run closes its
+    balance within 2%). The middle 1 m of a loaded 1 m x 2 m plate is cut into 400
+    single-element fragments at once and the plate is then loaded on for 3000 steps: the
+    fragments ring, collide, slide on each other and on the intact blocks above and below.
+    Every kind of contact occurs here: flat faces, corners into faces, nodes in corners of the
+    target, reflex vertices, nodes sliding off the end of a face. (The balance was off by 14%
+    while damping was counted with the lagged velocity alone, and by 2.5% frictionless while
+    vertex contacts were taken where the node was not beyond both faces.)"""
+    model = driven_plate(tmp_path, speed=0.2, mesh="crossed", size=0.1, sigma_c=1e6)
+    model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), friction=friction)
+    solver = Solver(model)
+    solver._advance(300)
+    state = solver.state
+    centroids = model.reference_nodes[model.triangles].mean(axis=1)
+    band = np.flatnonzero(np.abs(centroids[:, 1] - 1.0) < 0.5).astype(np.int64)
+    for _ in range(6):
+        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
+            insert_cracks_into(solver.topology, band, np.full(band.size, CRACK_SHEAR, np.int8),
+                               np.full(band.size, angle), 0.0, state.x, state.v, state.reference_x,
+                               state.mass, state.dof_kind, model.area, model.density)
+    state.n_nodes = solver.topology.n_nodes
+    solver._relabel()
+    solver._rebuild_lists()
+    assert solver.n_fragments == band.size + 2
+    snap = solver.snapshot_at(state.step + 3000)
+    print(f"friction {friction}: {solver.n_fragments} fragments, relative energy error "
+          f"{snap.relative_energy_error:.2e}, friction {snap.friction_energy:.1f} J, work {snap.external_work:.1f} J")
+    if friction > 0.0:
+        assert snap.friction_energy > 0.05 * snap.external_work
+    assert snap.relative_energy_error < 0.02
