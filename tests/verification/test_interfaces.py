@@ -125,7 +125,7 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
 
 def test_block_sticks_on_a_25_degree_incline(tmp_path):
     """tan 25 deg < 0.577: the block stays put. The suddenly applied gravity makes it slip a
-    little at first (about 2% of the frictionless distance while the contact settles);
+    little at first (about 0.1% of the frictionless distance while the contact settles);
     after that it must not move: over the second half of the run it travels less than 0.1%
     of the frictionless distance, and its speed is below 1e-4 of the frictionless speed.
     Mass damping (alpha = 300 1/s) calms the rocking that the sudden load starts."""
