@@ -3,7 +3,43 @@
 ``fastmath`` stays off on purpose: NaN checks in the solver must see NaNs, and results
 must not depend on reassociation chosen by the compiler. ``cache`` keeps compiled kernels on
 disk so the test suite and repeated runs do not pay compilation again.
+
+Where the cache lives: numba checks a cached kernel only against its own source file, not
+against the kernels it calls from other modules, so after a callee changes (an upgrade in
+place, ``git pull`` on an editable install) it would load stale machine code, which can
+crash the interpreter. The cache directory is therefore keyed by a hash of every module
+that holds kernels: ``$NUMBA_CACHE_DIR`` (or ``~/.cache/fragdem/numba``) / ``kernels-<hash>``.
+Every module defining a kernel imports this one first, so the directory is set before any
+kernel is decorated.
 """
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+
+KERNEL_PACKAGES = ("kernels", "contact", "fracture")
+"""Subpackages of fragdem whose modules define numba kernels (their sources key the cache)."""
+
+
+def kernel_cache_dir(root: Path | None = None) -> Path:
+    """The cache directory for this build of the kernels (see the module docstring); ``root``
+    is the fragdem package directory (this one's by default)."""
+    root = Path(__file__).resolve().parents[1] if root is None else Path(root)
+    digest = hashlib.sha256()
+    for package in KERNEL_PACKAGES:
+        for source in sorted((root / package).glob("*.py")):
+            digest.update(source.name.encode())
+            digest.update(source.read_bytes())
+    base = os.environ.get("NUMBA_CACHE_DIR") or str(
+        Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "fragdem" / "numba")
+    return Path(base) / f"kernels-{digest.hexdigest()[:16]}"
+
+
+numba.config.CACHE_DIR = str(kernel_cache_dir())
 
 JIT_FLAGS = {"cache": True, "fastmath": False, "error_model": "numpy"}
 """Flags for serial kernels."""
