@@ -8,8 +8,8 @@ kernels' cost).
 
     python3 bench/bench_indentation.py [--mesh-size 0.1] [--end-time 0.006]
 
-(The full Fig. 3 case does not yet run to 0.12 s: the energy check stops it at about 9 ms;
-see the README. The default end time stays below that. Once cracks form, every step that
+(The full Fig. 3 case does not yet run to 0.12 s: the energy check stops it between about 8
+and 32 ms depending on the seed; see the README. The default end time stays below that. Once cracks form, every step that
 inserts cracks rebuilds the incidence, faces and candidate lists in Python, and that, not
 contact, dominates the step time.)
 """

@@ -64,11 +64,12 @@ meeting there switches, l is blended between the two by depth, so it does not ju
 
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
-- the contact set still changes discontinuously in places (a face entering or leaving the
-  projection tolerance at a vertex, the choice among the bodies a node touches, a node
-  reaching depth_limit), so a brittle run with hundreds of fragments gains energy now and
-  then where fragments meet the intact layer; the Fig. 3 case stops on its energy check at
-  about 9 ms.
+- the contact set still changes discontinuously in places: a crack inserted beside a node
+  pressed into the surface gives it a much nearer face (its contact energy vanishes), a node
+  sliding off the end of a face it lies along leaves the projection tolerance, the choice
+  among the bodies a node touches, a node reaching depth_limit. A brittle run with hundreds
+  of fragments therefore gains or loses energy now and then where fragments meet; the Fig. 3
+  case stops on its energy check between about 8 and 32 ms depending on the seed.
 """
 
 from __future__ import annotations
