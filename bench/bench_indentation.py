@@ -1,25 +1,26 @@
-"""Throughput of the brittle indentation case as it fragments, and the share of contact.
+"""Throughput of the brittle indentation case as it fragments, and where the time goes.
 
 Runs cases/indentation.toml (or --deck) to --end-time and prints, for each tenth of the run,
-element-steps per second, the number of fragments and boundary nodes, and the share of step
-time spent in body-to-body contact, measured by re-running the same steps from a copy of
-the state with that contact switched off (same topology, so the difference is the contact
-kernels' cost).
+element-steps per second, the number of fragments and boundary nodes, and the shares of the
+tenth's wall time spent in the compiled step loop, in crack insertion with its rebuilds
+(node incidence, contact faces, candidate lists; Python and numba), and in contact. The
+contact share is measured in the same run: the contact kernels (body-to-body and indenter)
+are timed on the state at the end of the tenth (median of 5 calls) and multiplied by the
+tenth's steps.
 
     python3 bench/bench_indentation.py [--mesh-size 0.1] [--end-time 0.006]
 
 (The full Fig. 3 case does not yet run to 0.12 s: the energy check stops it between about 8
-and 32 ms depending on the seed; see the README. The default end time stays below that. Once cracks form, every step that
-inserts cracks rebuilds the incidence, faces and candidate lists in Python, and that, not
-contact, dominates the step time.)
+and 32 ms depending on the seed; see the README. The default end time stays below that.)
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import time
 from pathlib import Path
+
+import numpy as np
 
 from fragdem.deck import load_deck
 from fragdem.model import build_model
@@ -28,10 +29,34 @@ from fragdem.solver import Solver
 CASE = Path(__file__).resolve().parents[1] / "cases" / "indentation.toml"
 
 
-def timed(solver: Solver, steps: int) -> float:
-    start = time.perf_counter()
-    solver._advance(steps)
-    return time.perf_counter() - start
+def contact_call_time(solver: Solver, repeats: int = 5) -> float:
+    """Median wall time [s] of one call of the contact kernels on the solver's current state
+    (on copies of the history arrays, so the state is untouched)."""
+    from fragdem.contact.indenter import indenter_contact
+    from fragdem.contact.pairs import face_contact
+    from fragdem.kernels.step import IND_BOTTOM, IND_HEIGHT, IND_XMAX, IND_XMIN
+    from fragdem.state import TRAVEL
+
+    s, m, c = solver.state, solver.model, solver.candidates
+    n = s.n_nodes
+    x, v = s.x[:n], s.v[:n]
+    ind = solver.indenter
+    box = np.array([ind[IND_XMIN], ind[IND_XMAX], ind[IND_BOTTOM] - s.scalars[TRAVEL], 0.0])
+    box[3] = box[2] + ind[IND_HEIGHT]
+    times = []
+    for _ in range(repeats):
+        force = np.zeros((n, 2))
+        start = time.perf_counter()
+        indenter_contact(x, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces, s.indenter_face_length,
+                         box, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
+                         s.indenter_shear.copy(), force)
+        if solver.face_contact_on:
+            face_contact(x, v, s.faces, solver.topology.triangles, s.node_elem_ptr, s.node_elem_id, s.face_prev,
+                         s.face_next, s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
+                         c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
+                         m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_anchor.copy(), force)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
 
 
 def main() -> None:
@@ -44,21 +69,30 @@ def main() -> None:
     model = build_model(deck)
     solver = Solver(model)
     solver.warm_up()
+    # time the compiled loop and the insertions separately, wrapping the solver's two calls
+    spent = {"loop": 0.0, "insert": 0.0}
+    for name, method in (("loop", solver._call_advance), ("insert", solver._insert_failures)):
+        def wrapped(*a, _method=method, _name=name):
+            start = time.perf_counter()
+            try:
+                return _method(*a)
+            finally:
+                spent[_name] += time.perf_counter() - start
+        setattr(solver, method.__name__, wrapped)
+    contact_call_time(solver)           # compile the kernels outside the timings
     tenth = max(1, model.n_steps // 10)
     print(f"{args.deck.name}: {model.n_elements} elements, {model.n_steps} steps to {args.end_time} s")
-    print(f"{'tenth':>5} {'t [ms]':>7} {'fragments':>9} {'boundary':>8} {'M el-steps/s':>12} {'contact share':>13}")
+    print(f"{'tenth':>5} {'t [ms]':>7} {'fragments':>9} {'boundary':>8} {'M el-steps/s':>12} "
+          f"{'loop':>6} {'insert':>6} {'contact':>7}")
     for part in range(10):
-        probe = copy.deepcopy(solver)
-        elapsed = timed(solver, tenth)
-        share = float("nan")
-        if probe.face_contact_on:
-            probe.face_contact_on = False
-            without = timed(probe, tenth)
-            share = max(0.0, 1.0 - without / elapsed)
-        share_text = "-" if share != share else f"{share:.0%}"
+        spent["loop"] = spent["insert"] = 0.0
+        start = time.perf_counter()
+        solver._advance(tenth)
+        elapsed = time.perf_counter() - start
+        contact = contact_call_time(solver) * tenth
         print(f"{part + 1:>5} {solver.state.step * model.dt * 1e3:>7.2f} {solver.n_fragments:>9} "
               f"{solver.state.boundary_nodes.size:>8} {model.n_elements * tenth / elapsed / 1e6:>12.2f} "
-              f"{share_text:>13}")
+              f"{spent['loop'] / elapsed:>6.0%} {spent['insert'] / elapsed:>6.0%} {contact / elapsed:>7.0%}")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,17 @@ from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quali
 from fragdem.mesh.quality import MeshQuality
 from fragdem.timestep import max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits
 
+CONTACT_DEPTH_LIMIT = 0.25
+"""Deepest node-to-face penetration taken as contact, as a fraction of the shortest edge
+(fragdem.contact.pairs: genuine penetrations are sigma_n / k_n, ~1 mm; deeper is a false
+pairing, e.g. with the other leg of a corner of the same body, safe down to 15 deg)."""
+
+CONTACT_SKIN = 0.1
+"""Verlet skin of the contact candidate lists, as a fraction of the shortest edge: the lists
+are rebuilt when a node has moved half of it (fragdem.contact.grid). Smaller means fewer
+candidates per node (the cutoff is depth limit + skin) and more frequent rebuilds; in a
+brittle run the lists are rebuilt after every crack insertion anyway."""
+
 CONTACT_MULTIPLICITY = 4
 """Contact springs a fragment corner may feel at once, for the contact limit of the time step."""
 
@@ -345,8 +356,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         adhesion=deck.interface.adhesion, indenter=indenter, dt=dt, dt_limits=limits,
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
-        energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=0.5 * min_edge,
-        contact_skin=0.5 * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture)
+        energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
+        contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture)
 
 
 def describe(model: Model) -> str:

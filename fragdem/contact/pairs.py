@@ -33,13 +33,13 @@ and slides at |tau| = c_f + mu_f sigma_n (the caps add up too). On a single pass
 pressing on a face whose own nodes see nothing, e.g. a corner on a flat) the stiffness is
 k_n / 2.
 
-Why ``depth_limit`` (the caller passes about half the smallest face length): a genuine
+Why ``depth_limit`` (the caller passes a quarter of the smallest face length): a genuine
 penetration stays a small fraction of an element (sigma_n / k_n, e.g. 10 MPa / 1e10 Pa/m =
-1 mm against 50 mm elements); a node deeper than half a face length behind a face is much
-more likely a false pairing, e.g. with the far side of a thin sliver, or with the other leg
-of an acute corner of the same body (a node one face length h up the other leg of a corner
-of angle alpha is h sin(alpha) deep, so corners down to 30 deg are safe), and pushing it
-"out" through that face would tear the body apart.
+1 mm against 50 mm elements); a node deeper than a quarter of a face length behind a face is
+much more likely a false pairing, e.g. with the far side of a thin sliver, or with the other
+leg of an acute corner of the same body (a node one face length h up the other leg of a
+corner of angle alpha is h sin(alpha) deep, so corners down to 15 deg are safe), and pushing
+it "out" through that face would tear the body apart.
 
 Shear history (eq 13 is incremental): the shear spring joins the node to an anchor (stick
 point) on the face, kept per boundary node in slot_face / slot_anchor (B, S) as the face id
