@@ -25,44 +25,29 @@ def _not_supported(what: str, value: str, built: tuple[str, ...]) -> PydanticCus
     return value_error(f'{what} "{value}" is not supported yet (built so far: {choices})', "not_supported")
 
 
-def _time_step(value: Any) -> Any:
-    """"auto", or a positive time converted to seconds."""
-    if value == "auto":
-        return value
-    try:
-        seconds = parse_quantity(value, "s")
-    except PydanticCustomError as error:
-        raise value_error(f'{error.message()}; or write "auto"') from None
-    if seconds <= 0:
-        raise value_error('must be "auto" or a positive time, e.g. "1e-6 s"')
-    return seconds
+def _auto_or_positive(unit: str, what: str, example: str):
+    """Annotated type: "auto", or a positive quantity in ``unit`` converted to SI (a float)."""
+
+    def validate(value: Any) -> Any:
+        if value == "auto":
+            return value
+        try:
+            number = parse_quantity(value, unit)
+        except PydanticCustomError as error:
+            raise value_error(f'{error.message()}; or write "auto"') from None
+        if number <= 0:
+            raise value_error(f'must be "auto" or a positive {what}, e.g. "{example}"')
+        return number
+
+    return Annotated[
+        Union[Literal["auto"], float],
+        BeforeValidator(validate, json_schema_input_type=Union[Literal["auto"], float, str]),
+        QuantityInfo(unit, (("gt", 0.0),)),
+    ]
 
 
-def _crack_speed(value: Any) -> Any:
-    """"auto", or a positive speed converted to m/s."""
-    if value == "auto":
-        return value
-    try:
-        speed = parse_quantity(value, "m/s")
-    except PydanticCustomError as error:
-        raise value_error(f'{error.message()}; or write "auto"') from None
-    if speed <= 0:
-        raise value_error('must be "auto" or a positive speed, e.g. "500 m/s"')
-    return speed
-
-
-CrackSpeed = Annotated[
-    Union[Literal["auto"], float],
-    BeforeValidator(_crack_speed, json_schema_input_type=Union[Literal["auto"], float, str]),
-    QuantityInfo("m/s", (("gt", 0.0),)),
-]
-
-
-TimeStep = Annotated[
-    Union[Literal["auto"], float],
-    BeforeValidator(_time_step, json_schema_input_type=Union[Literal["auto"], float, str]),
-    QuantityInfo("s", (("gt", 0.0),)),
-]
+TimeStep = _auto_or_positive("s", "time", "1e-6 s")
+CrackSpeed = _auto_or_positive("m/s", "speed", "500 m/s")
 
 
 class MetaSection(BaseModel):
