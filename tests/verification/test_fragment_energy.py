@@ -22,24 +22,31 @@ from fragdem.solver import Solver
 from tests.verification.test_fracture_criteria import driven_plate
 
 
+def load_then_shatter(solver, elements, load_steps=300):
+    """Load the plate for ``load_steps`` steps, then crack every interior edge of ``elements``
+    at once (each becomes its own fragment) and rebuild the solver's lists; return the state."""
+    solver._advance(load_steps)
+    state, model = solver.state, solver.model
+    for _ in range(6):
+        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
+            insert_cracks_into(solver.topology, elements, np.full(elements.size, CRACK_SHEAR, np.int8),
+                               np.full(elements.size, angle), 0.0, state.x, state.v, state.reference_x,
+                               state.mass, state.dof_kind, model.area, model.density)
+    state.n_nodes = solver.topology.n_nodes
+    solver._relabel()
+    solver._rebuild_lists()
+    return state
+
+
 def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
     """81 single-element fragments under load for 1000 steps: energy balance within 2%."""
     model = driven_plate(tmp_path, speed=0.05, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12))
     solver = Solver(model)
-    solver._advance(300)
-    state = solver.state
     centroids = model.reference_nodes[model.triangles].mean(axis=1)
     patch = np.flatnonzero((np.abs(centroids[:, 1] - 1.0) < 0.25)
                            & (np.abs(centroids[:, 0] - 0.5) < 0.25)).astype(np.int64)
-    for _ in range(6):
-        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
-            insert_cracks_into(solver.topology, patch, np.full(patch.size, CRACK_SHEAR, np.int8),
-                               np.full(patch.size, angle), 0.0, state.x, state.v, state.reference_x,
-                               state.mass, state.dof_kind, model.area, model.density)
-    state.n_nodes = solver.topology.n_nodes
-    solver._relabel()
-    solver._rebuild_lists()
+    state = load_then_shatter(solver, patch)
     assert solver.n_fragments > 50
     snap = solver.snapshot_at(state.step + 1000)
     print(f"{solver.n_fragments} fragments, relative energy error {snap.relative_energy_error:.3g}")
@@ -58,17 +65,7 @@ def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, a
     model = driven_plate(tmp_path, speed=0.2, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), alpha=alpha, beta=beta)
     solver = Solver(model)
-    solver._advance(300)
-    state = solver.state
-    every = np.arange(model.n_elements, dtype=np.int64)
-    for _ in range(6):
-        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
-            insert_cracks_into(solver.topology, every, np.full(every.size, CRACK_SHEAR, np.int8),
-                               np.full(every.size, angle), 0.0, state.x, state.v, state.reference_x,
-                               state.mass, state.dof_kind, model.area, model.density)
-    state.n_nodes = solver.topology.n_nodes
-    solver._relabel()
-    solver._rebuild_lists()
+    state = load_then_shatter(solver, np.arange(model.n_elements, dtype=np.int64))
     solver.face_contact_on = False
     assert solver.n_fragments == model.n_elements
     snap = solver.snapshot_at(state.step + 500)
@@ -91,18 +88,9 @@ def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path,
     model = driven_plate(tmp_path, speed=0.2, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), friction=friction)
     solver = Solver(model)
-    solver._advance(300)
-    state = solver.state
     centroids = model.reference_nodes[model.triangles].mean(axis=1)
     band = np.flatnonzero(np.abs(centroids[:, 1] - 1.0) < 0.5).astype(np.int64)
-    for _ in range(6):
-        for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
-            insert_cracks_into(solver.topology, band, np.full(band.size, CRACK_SHEAR, np.int8),
-                               np.full(band.size, angle), 0.0, state.x, state.v, state.reference_x,
-                               state.mass, state.dof_kind, model.area, model.density)
-    state.n_nodes = solver.topology.n_nodes
-    solver._relabel()
-    solver._rebuild_lists()
+    state = load_then_shatter(solver, band)
     assert solver.n_fragments == band.size + 2
     snap = solver.snapshot_at(state.step + 3000)
     print(f"friction {friction}: {solver.n_fragments} fragments, relative energy error "
