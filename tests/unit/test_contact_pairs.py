@@ -730,6 +730,19 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     assert dissipated == 0.0
 
 
+def minus_energy_gradient(energy, x0, h=1e-9):
+    """-dU/dx [N/m] by central differences of ``energy(x)`` [J/m] at every coordinate of x0."""
+    numeric = np.zeros_like(x0)
+    for i in range(x0.shape[0]):
+        for d in range(2):
+            xp = x0.copy()
+            xm = x0.copy()
+            xp[i, d] += h
+            xm[i, d] -= h
+            numeric[i, d] = -(energy(xp) - energy(xm)) / (2 * h)
+    return numeric
+
+
 @pytest.mark.parametrize("kind, seed", [("crossed", 0), ("crossed", 1), ("right", 2)])
 def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
     """Reference: pairs.py ``face_contact``, the forces are -dU/dx of the stored energy U it
@@ -760,15 +773,7 @@ def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
 
     stored, force = contact(x0)
     assert stored > 10.0 and np.count_nonzero(np.abs(force).sum(axis=1)) > 0.8 * n
-    h = 1e-9
-    numeric = np.zeros_like(x0)
-    for i in range(n):
-        for d in range(2):
-            xp = x0.copy()
-            xm = x0.copy()
-            xp[i, d] += h
-            xm[i, d] -= h
-            numeric[i, d] = -(contact(xp)[0] - contact(xm)[0]) / (2 * h)
+    numeric = minus_energy_gradient(lambda x: contact(x)[0], x0)
     scale = np.abs(force).max()
     # central differences of U ~ 100 J at h = 1e-9 m resolve the force to ~1e-7 of its scale
     np.testing.assert_allclose(force, numeric, atol=1e-6 * scale)
@@ -804,15 +809,7 @@ def test_indenter_forces_are_the_gradient_of_its_contact_energy():
 
     stored, force, fy = contact(x0)
     assert stored > 1.0 and np.count_nonzero(np.abs(force).sum(axis=1)) > 8
-    h = 1e-9
-    numeric = np.zeros_like(x0)
-    for i in range(n):
-        for d in range(2):
-            xp = x0.copy()
-            xm = x0.copy()
-            xp[i, d] += h
-            xm[i, d] -= h
-            numeric[i, d] = -(contact(xp)[0] - contact(xm)[0]) / (2 * h)
+    numeric = minus_energy_gradient(lambda x: contact(x)[0], x0)
     np.testing.assert_allclose(force, numeric, atol=1e-6 * np.abs(force).max())
     # the indenter's reaction is minus the sum of the forces on the layer
     assert fy == pytest.approx(force[:, 1].sum(), rel=1e-12)
