@@ -27,7 +27,7 @@ increment by the lagged velocity, used before, drifted).
 import numpy as np
 from numba import njit
 
-from fragdem.contact.pairs import BLEND_FROM, contact_length, contact_length_gradient
+from fragdem.contact.pairs import BLEND_FROM, blend_tributary, capped_spring, contact_length, contact_length_gradient
 from fragdem.kernels.options import JIT_FLAGS
 
 
@@ -91,11 +91,8 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
             # near a corner: blend with the other side as body-to-body contact does at a vertex
             length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
                                                      side_nx[second], side_ny[second])
-            ramp = 0.5 / (1.0 - BLEND_FROM)
-            w2 = ramp * (p / p2 - BLEND_FROM)
-            length = (1.0 - w2) * length + w2 * length2
-            blend_force = 0.5 * normal_stiffness * p * p * (energy_length2 - energy_length) * ramp / p2
-            energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
+            length, energy_length, w2, blend_force = blend_tributary(
+                p, p2, length, energy_length, length2, energy_length2, normal_stiffness)
         sigma_n = normal_stiffness * p
         # shear spring from the node to its stick point (anchor) on the side, as a coordinate
         # along the side's tangent in the indenter's frame (it moves vertically only)
@@ -106,13 +103,9 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
         tau = 0.0
         if shear_stiffness > 0.0:
             stretch = along - shear_traction[k, 0]
-            tau = -shear_stiffness * stretch
-            cap = adhesion + friction * sigma_n
-            if abs(tau) > cap:
-                # slip: the anchor follows the node until |tau| = cap; the slip dissipates
-                tau = cap if tau > 0.0 else -cap
-                new_stretch = -tau / shear_stiffness
-                dissipated += cap * abs(stretch - new_stretch) * length
+            tau, new_stretch, slipping = capped_spring(stretch, shear_stiffness, adhesion + friction * sigma_n)
+            if slipping:
+                dissipated += abs(tau) * abs(stretch - new_stretch) * length
                 shear_traction[k, 0] = along - new_stretch
         # normal force k l p n with -(U_2 - U_1) dw2/dx near a corner (dp/dx = -n for a side)
         fx = length * (sigma_n * nx + tau * tx) + blend_force * (nx - side_nx[second] * p / p2)

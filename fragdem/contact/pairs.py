@@ -512,13 +512,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 p2 = c2_depth[c]
                 length2, energy_length2 = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
                                                      p1, c2_lnx[c], c2_lny[c], c2_mnx[c], c2_mny[c], c2_across[c])
-                ramp = 0.5 / (1.0 - BLEND_FROM)
-                w2 = ramp * (p1 / p2 - BLEND_FROM)
-                length = (1.0 - w2) * length + w2 * length2
-                # U = (kn p1^2 / 2) ((1 - w2) le_1 + w2 le_2): the force along p1 is kn l p1
-                # (in _apply_contact); w2 moves with both depths, which adds -(U_2 - U_1) dw2/dx
-                blend_force = 0.5 * kn * p1 * p1 * (energy_length2 - energy_length) * ramp / p2
-                energy_length = (1.0 - w2) * energy_length + w2 * energy_length2
+                length, energy_length, w2, blend_force = blend_tributary(
+                    p1, p2, length, energy_length, length2, energy_length2, kn)
             e_stored, e_dissipated, anchor = _apply_contact(
                 x, faces, k, i, c_face[c], p1, c_xi[c], c_xs[c], c_nx[c], c_ny[c], c_anchor[c],
                 length, energy_length, kn, ks, cf, friction, contact_force)
@@ -549,6 +544,33 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             slot_face[k, c] = c_face[c]
             slot_anchor[k, c] = anchor
     return stored, dissipated
+
+
+@njit(inline="always", **JIT_FLAGS)
+def capped_spring(stretch, stiffness, cap):
+    """Shear spring to a stick point with a Coulomb-adhesion cap (eq 13): returns (tau,
+    new_stretch, slipping). tau = -stiffness * stretch while |tau| <= cap; beyond, |tau| = cap
+    and the stick point follows the node until the stretch is new_stretch = -tau / stiffness,
+    the slip |stretch - new_stretch| dissipating cap per unit of it and of tributary length."""
+    tau = -stiffness * stretch
+    if abs(tau) <= cap:
+        return tau, stretch, False
+    tau = cap if tau > 0.0 else -cap
+    return tau, -tau / stiffness, True
+
+
+@njit(inline="always", **JIT_FLAGS)
+def blend_tributary(p1, p2, length1, energy_length1, length2, energy_length2, stiffness):
+    """Tributary length blended between the shallowest contact (depth p1) and the runner-up
+    at the same corner (p2 >= p1), with w2 = (p1 / p2 - BLEND_FROM) / (2 (1 - BLEND_FROM))
+    (a half where the depths are equal): returns (length, energy_length, w2, blend_force).
+    U = (k p1^2 / 2) ((1 - w2) le_1 + w2 le_2): the force along p1 is k l p1, and w2 moving
+    with both depths adds -(U_2 - U_1) dw2/dx = -blend_force (dp1/dx - (p1 / p2) dp2/dx)."""
+    ramp = 0.5 / (1.0 - BLEND_FROM)
+    w2 = ramp * (p1 / p2 - BLEND_FROM)
+    blend_force = 0.5 * stiffness * p1 * p1 * (energy_length2 - energy_length1) * ramp / p2
+    return ((1.0 - w2) * length1 + w2 * length2, (1.0 - w2) * energy_length1 + w2 * energy_length2,
+            w2, blend_force)
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -679,13 +701,9 @@ def _apply_contact(x, faces, k, i, best, best_depth, xi, xs, best_nx, best_ny, a
     tau = 0.0
     if ks > 0.0:
         stretch = (xs - anchor) * face_len
-        tau = -ks * stretch
-        cap = cf + friction * sigma_n
-        if abs(tau) > cap:
-            # slip: the anchor follows the node until |tau| = cap; the slip dissipates
-            tau = cap if tau > 0.0 else -cap
-            new_stretch = -tau / ks
-            dissipated += cap * abs(stretch - new_stretch) * length
+        tau, new_stretch, slipping = capped_spring(stretch, ks, cf + friction * sigma_n)
+        if slipping:
+            dissipated += abs(tau) * abs(stretch - new_stretch) * length
             anchor = xs - new_stretch / face_len
     # normal reaction with the node's projection xi, tangential with the anchor's: each
     # is the gradient of its spring energy with respect to the face nodes
