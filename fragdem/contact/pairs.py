@@ -589,7 +589,7 @@ def _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth,
 def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny, scale,
                             contact_force):
     """The parts of -dU/dx that ``contact_length`` hides, U = scale sum_g (L_g / 2) c_g Phi_g(p)
-    (scale = k_n / 2 times the blend weight): at fixed depth p and normal n, U moves with the
+    (scale = the pass stiffness times the blend weights): at fixed depth p and normal n, U moves with the
     node's own faces through c_g = -n_g . n (their direction) and r_g = (x_j - x_i) . n
     (their far end), with dPhi/dr = 0 (r <= 0), -r / 12 (r <= 2 p), -2 p^3 / (3 r^2) above.
     Adds those forces to contact_force and returns (G_x, G_y) = dU/dn, for
@@ -652,7 +652,7 @@ def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length,
 def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
     """contact_force -= G . dn/dx for the normal n of face f (node i's contact): it turns with
     the face's ends, dn = t (-n . d(x_b - x_a)) / L. (At a reflex vertex the tributary length
-    is taken against the two faces' mean normal, whose turning with the target is left out.)"""
+    is blended across the wedge between the two faces' normals; their turning is left out.)"""
     a = faces[f, 0]
     b = faces[f, 1]
     length = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
