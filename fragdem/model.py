@@ -16,11 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from fragdem.fracture.size_laws import StrengthLaw
-from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
+from fragdem.kernels.enumerations import (DRIVEN, FIXED, FLOW_EXPONENTIAL, FLOW_POWER, FREE, N_VP,
+                                          VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
+                                          VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
 from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh, unique_edges
 from fragdem.mesh.quality import MeshQuality
-from fragdem.timestep import max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits
+from fragdem.timestep import (max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits,
+                              viscoplastic_limit)
 
 CONTACT_DEPTH_LIMIT = 0.25
 """Deepest node-to-face penetration taken as contact, as a fraction of the shortest edge
@@ -114,11 +117,18 @@ class Model:
     crack_delay: np.ndarray | None = None           # (m,) [s] longest edge / max_crack_speed
     contact_depth_limit: float = 0.0                # deepest accepted node-to-face penetration [m]
     contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
+    viscoplastic_parameters: np.ndarray | None = None  # (N_VP,) fragdem.kernels.enumerations VP_* slots
+    softening: tuple[np.ndarray, ...] | None = None    # (k,) x 4: eps_eff, c [Pa], phi [rad], sigma_T factor
     notes: list[str] = field(default_factory=list)
 
     @property
     def fragmenting(self) -> bool:
-        return self.scheme == "brittle"
+        return self.scheme in ("brittle", "brittle-viscoplastic")
+
+    @property
+    def flows(self) -> bool:
+        """Viscoplastic schemes: the elements carry a viscoplastic strain."""
+        return self.scheme in ("viscoplastic", "brittle-viscoplastic")
 
     @property
     def node_capacity(self) -> int:
@@ -199,8 +209,38 @@ def strength_law(spec) -> StrengthLaw | None:
     return StrengthLaw(spec.law, **{name: getattr(spec, name) for name in fields[spec.law]})
 
 
+def _viscoplastic_settings(deck) -> dict:
+    """The kernel parameter vector and softening tables of a viscoplastic scheme."""
+    if deck.fracture.scheme not in ("viscoplastic", "brittle-viscoplastic"):
+        return {}
+    mat, spec = deck.material, deck.material.viscoplastic
+    c, phi = mat.cohesion, mat.friction_angle if mat.friction_angle is not None else 0.0
+    params = np.zeros(N_VP)
+    params[VP_FLUIDITY] = spec.fluidity
+    params[VP_FLOW] = FLOW_POWER if spec.flow_function == "power" else FLOW_EXPONENTIAL
+    params[VP_EXPONENT] = spec.exponent
+    params[VP_OMEGA] = spec.omega
+    params[VP_F0] = c * math.cos(phi)
+    params[VP_COHESION] = c
+    params[VP_SIN_PHI] = math.sin(phi)
+    params[VP_COS_PHI] = math.cos(phi)
+    brittle = deck.fracture.scheme == "brittle-viscoplastic"
+    params[VP_CUTOFF] = spec.tension_cutoff if spec.tension_cutoff is not None and not brittle else math.inf
+    params[VP_COMPRESSIVE_ONLY] = 1.0 if brittle else 0.0
+    soft = mat.softening
+    strain = np.array(soft.strain if soft is not None else [0.0])
+    k = strain.size
+
+    def table(values, peak):
+        return np.array(values, dtype=float) if values is not None else np.full(k, peak)
+
+    tables = (strain, table(soft and soft.cohesion, c), table(soft and soft.friction_angle, phi),
+              table(soft and soft.tensile_strength_factor, 1.0))
+    return {"viscoplastic_parameters": params, "softening": tables}
+
+
 def _fracture_settings(deck) -> dict:
-    if deck.fracture.scheme != "brittle":
+    if deck.fracture.scheme not in ("brittle", "brittle-viscoplastic"):
         return {"scheme": deck.fracture.scheme}
     phi = deck.material.friction_angle
     compressive = strength_law(deck.fracture.compressive_strength)
@@ -212,7 +252,7 @@ def _fracture_settings(deck) -> dict:
     if speed == "auto":
         speed = rayleigh_wave_speed(deck.material.youngs_modulus, deck.material.poissons_ratio,
                                     deck.material.density)
-    return {"scheme": "brittle", "tensile_strength": strength_law(deck.fracture.tensile_strength),
+    return {"scheme": deck.fracture.scheme, "tensile_strength": strength_law(deck.fracture.tensile_strength),
             "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
 
 
@@ -294,7 +334,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         errors.append(f"mesh: node(s) {', '.join(str(i) for i in joints[:8])}"
                       f"{' ...' if joints.size > 8 else ''} join bodies at a single vertex (no shared "
                       f"edge); give each body its own nodes there or connect them along an edge")
-    if deck.fracture.scheme == "brittle" or np.unique(bodies).size > 1:
+    if deck.fracture.scheme in ("brittle", "brittle-viscoplastic") or np.unique(bodies).size > 1:
         # bodies in contact (fragments, or several meshed bodies): once fragmented, a node may
         # be one element's corner (mass rho A / 3) pressed by faces over up to one edge length;
         # the two passes together give a spring k_n l between two such corners, whose relative
@@ -314,6 +354,10 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         omega_elements=max_element_frequency(grad_n, area, lam, mu, density),
         alpha=deck.damping.mass_proportional, beta=deck.damping.stiffness_proportional,
         contact_omega_sq=contact_omega_sq)
+    viscoplastic = deck.material.viscoplastic
+    if deck.fracture.scheme in ("viscoplastic", "brittle-viscoplastic") and viscoplastic.omega < 0.5:
+        limits["eq21"] = viscoplastic_limit(e_mod, nu, mat.cohesion, mat.friction_angle or 0.0,
+                                            viscoplastic.fluidity, viscoplastic.flow_function, viscoplastic.exponent)
     governing = min(limits, key=limits.get)
     stable = limits[governing]
     requested = deck.solver.time_step
@@ -357,7 +401,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
-        contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture)
+        contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture,
+        **_viscoplastic_settings(deck))
 
 
 def describe(model: Model) -> str:
@@ -384,5 +429,15 @@ def describe(model: Model) -> str:
                      f"{model.max_crack_speed:.4g} m/s; up to {model.node_capacity} nodes")
     else:
         lines.append(f"Fracture:   scheme {model.scheme} (no fragmentation)")
+    if model.flows:
+        p = model.viscoplastic_parameters
+        flow = "power N" if p[VP_FLOW] == FLOW_POWER else "exponential M"
+        cutoff = f"tension cut-off {p[VP_CUTOFF]:.4g} Pa" if math.isfinite(p[VP_CUTOFF]) else "no tension cut-off"
+        where = "; flow only where both in-plane principal stresses are compressive" if p[VP_COMPRESSIVE_ONLY] else ""
+        soft = model.softening
+        softening = (f"softening over {soft[0].size} points to eps_eff = {soft[0][-1]:g}" if soft[0].size > 1
+                     else "no softening")
+        lines.append(f"Viscoplasticity: Perzyna, gamma = {p[VP_FLUIDITY]:g} 1/s, {flow} = {p[VP_EXPONENT]:g}, "
+                     f"F0 = {p[VP_F0]:.4g} Pa, Omega = {p[VP_OMEGA]:g}; {cutoff}; {softening}{where}")
     lines += [f"Note:       {note}" for note in model.notes]
     return "\n".join(lines)

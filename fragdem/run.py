@@ -63,7 +63,8 @@ def _history_row(snap) -> dict:
         "indenter_force": snap.indenter_force, "indenter_force_x": snap.indenter_force_x,
         "kinetic_energy": snap.kinetic_energy, "strain_energy": snap.strain_energy,
         "contact_energy": snap.contact_energy, "damping_energy": snap.damping_energy,
-        "friction_energy": snap.friction_energy, "external_work": snap.external_work,
+        "friction_energy": snap.friction_energy, "viscoplastic_energy": snap.viscoplastic_energy,
+        "external_work": snap.external_work,
         "energy_error": snap.energy_error, "relative_energy_error": snap.relative_energy_error,
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
@@ -89,6 +90,11 @@ def frame_fields(model, snap) -> tuple[dict, dict]:
     if model.fragmenting:
         cell_data["tensile_strength"] = snap.tensile_strength
         cell_data["compressive_strength"] = snap.compressive_strength
+    if model.flows:
+        cell_data["yield_function"] = snap.yield_function
+        cell_data["vp_effective_strain"] = snap.vp_effective_strain
+        cell_data["vp_strain"] = stress_tensor(snap.vp_strain)
+        cell_data["yielding"] = snap.yielding
     return {"displacement": displacement, "velocity": velocity}, cell_data
 
 
@@ -221,7 +227,8 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
         "final": None if last is None else {
             "time": last.time, "indenter_displacement": last.indenter_travel,
             "indenter_force": last.indenter_force, "kinetic_energy": last.kinetic_energy,
-            "strain_energy": last.strain_energy, "relative_energy_error": last.relative_energy_error,
+            "strain_energy": last.strain_energy, "viscoplastic_energy": last.viscoplastic_energy,
+            "relative_energy_error": last.relative_energy_error,
             "fragments": last.n_fragments, "cracks_tensile": last.crack_counts[0],
             "cracks_shear": last.crack_counts[1]},
         "scheme": model.scheme,

@@ -4,7 +4,7 @@ A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
     W_ext = W_indenter + W_gravity + E_kinetic(t = 0)
-    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction)
+    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic)
 
 with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
 central differences conserve the energy of a linear system exactly (it differs from
@@ -32,11 +32,14 @@ from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
 from fragdem.kernels.elements import strain_energy
-from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT
+from fragdem.kernels.enumerations import (CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT, N_VP, VH_DISSIPATION,
+                                          VH_EFFECTIVE, VH_TENSILE_FACTOR)
+from fragdem.kernels.viscoplastic import yield_values
 from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, FR_KP, FR_SEED,
-                                  FR_SHEAR_OFFSET, IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT,
+                                  FR_SHEAR_OFFSET, FR_TENSILE_STATES_ONLY, IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT,
                                   IND_SPEED, IND_STOP, IND_XMAX, IND_XMIN, N_FRACTURE, N_INDENTER, advance)
 from fragdem.kernels.incidence import node_element_csr
+from fragdem.kernels.stress import element_rotations
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
                            INDENTER_SPEED, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
 
@@ -65,6 +68,7 @@ class Snapshot:
     contact_energy: float
     damping_energy: float
     friction_energy: float
+    viscoplastic_energy: float    # viscoplastic dissipation
     external_work: float
     energy_error: float           # W_ext - sum of the energies above
     relative_energy_error: float  # |error| / max(|W_ext|, sum of energies)
@@ -77,6 +81,10 @@ class Snapshot:
     element_state: np.ndarray     # (m,) int8: 0 intact, 1 cracked in tension, 2 in shear, 3 both
     cracks: dict                  # edge arrays of the cracked edges: nodes (c,2), mode, time, misfit
     crack_counts: tuple[int, int]  # (tensile, shear)
+    yield_function: np.ndarray    # (m,) Mohr-Coulomb F (eq 5) [Pa] (nan for schemes without flow)
+    vp_effective_strain: np.ndarray  # (m,) effective viscoplastic strain
+    vp_strain: np.ndarray         # (m, 4) viscoplastic strain (xx, yy, zz, xy), global frame
+    yielding: np.ndarray          # (m,) int8 1 where the material flows (rate not zero)
 
 
 class Solver:
@@ -110,6 +118,13 @@ class Solver:
             self.fracture[FR_KP] = math.tan(0.25 * math.pi + 0.5 * phi) ** 2
             self.fracture[FR_SHEAR_OFFSET] = 0.25 * math.pi - 0.5 * phi
             self.fracture[FR_SEED] = float(model.seed)
+            self.fracture[FR_TENSILE_STATES_ONLY] = 1.0 if model.flows else 0.0
+        if model.flows:
+            self.vp_params = model.viscoplastic_parameters
+            self.softening = tuple(np.ascontiguousarray(table, dtype=np.float64) for table in model.softening)
+        else:   # placeholders of the right types (the elastic kernel does not read them)
+            self.vp_params = np.zeros(N_VP)
+            self.softening = tuple(np.zeros(1) for _ in range(3)) + (np.ones(1),)
         self._relabel()
         self._rebuild_lists()
 
@@ -282,7 +297,8 @@ class Solver:
             self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_anchor, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
-            self.plane_angle, s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
+            self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,
+            s.vp_history, s.vp_history[:, VH_TENSILE_FACTOR], s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
             s.reaction[:n], s.elem_damping, s.damping_stress, s.node_damping[:n], s.scalars)
 
     def snapshot_at(self, step: int) -> Snapshot:
@@ -311,11 +327,12 @@ class Solver:
         pending = 0.5 * m.dt * m.alpha * float(np.sum(mass * np.einsum("ij,ij->i", v_before, v_after)))
         damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping[:n])) - pending
         friction = float(sc[FRICTION_ENERGY])
+        viscoplastic = float(np.dot(s.vp_history[:, VH_DISSIPATION], m.area))
         contact = float(sc[CONTACT_ENERGY])
         gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))
         indenter_work = float(sc[EXTERNAL_WORK] - 0.5 * m.dt * sc[POWER_PLUS])
         external = indenter_work + gravity_work + self.initial_energy
-        held = kinetic + strain + contact + damping + friction
+        held = kinetic + strain + contact + damping + friction + viscoplastic
         error = external - held
         scale = max(abs(external), held)
         relative = abs(error) / scale if scale > self.energy_floor else 0.0
@@ -337,7 +354,7 @@ class Solver:
             indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
             kinetic_energy=kinetic, strain_energy=strain, contact_energy=contact,
-            damping_energy=damping, friction_energy=friction, external_work=external,
+            damping_energy=damping, friction_energy=friction, viscoplastic_energy=viscoplastic, external_work=external,
             energy_error=error, relative_energy_error=relative, finite=finite,
             fragment=self.fragment.copy(), n_fragments=int(self.n_fragments),
             fragment_area=self.fragment_area.copy(), tensile_strength=self.tensile_strength.copy(),
@@ -345,4 +362,24 @@ class Solver:
             cracks={"nodes": crack_nodes, "mode": modes.copy(), "time": topo.edge_time[cracked].copy(),
                     "misfit": topo.edge_misfit[cracked].copy()},
             crack_counts=(int(np.count_nonzero(modes == CRACK_TENSILE)),
-                          int(np.count_nonzero(modes == CRACK_SHEAR))))
+                          int(np.count_nonzero(modes == CRACK_SHEAR))),
+            **self._viscoplastic_fields(x_n))
+
+    def _viscoplastic_fields(self, x_n: np.ndarray) -> dict:
+        """Cell data of the viscoplastic schemes; eps_vp rotated to the global frame with the
+        rotation of the last force evaluation (the one its stress used)."""
+        s, m = self.state, self.model
+        if not m.flows:
+            nan = np.full(m.n_elements, np.nan)
+            return {"yield_function": nan, "vp_effective_strain": np.zeros(m.n_elements),
+                    "vp_strain": np.zeros((m.n_elements, 4)), "yielding": np.zeros(m.n_elements, np.int8)}
+        c, sn = element_rotations(x_n, self.topology.triangles, m.grad_n)
+        vp = s.vp_strain
+        cc, ss, cs = c * c, sn * sn, c * sn
+        rotated = np.column_stack([cc * vp[:, 0] - 2 * cs * vp[:, 3] + ss * vp[:, 1],
+                                   ss * vp[:, 0] + 2 * cs * vp[:, 3] + cc * vp[:, 1], vp[:, 2],
+                                   cs * (vp[:, 0] - vp[:, 1]) + (cc - ss) * vp[:, 3]])
+        yield_function = np.empty(m.n_elements)
+        yield_values(s.stress, s.vp_history, self.vp_params, *self.softening, yield_function)
+        return {"yield_function": yield_function, "vp_effective_strain": s.vp_history[:, VH_EFFECTIVE].copy(),
+                "vp_strain": rotated, "yielding": (np.abs(s.vp_rate).sum(axis=1) > 0).astype(np.int8)}

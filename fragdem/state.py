@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fragdem.kernels.enumerations import DRIVEN
+from fragdem.kernels.enumerations import DRIVEN, N_VH, VH_TENSILE_FACTOR
 
 # Slots of State.scalars (named so kernels and writers agree; PyMPDATA-style enumeration)
 TIME = 0                # simulated time t_n [s]
@@ -29,6 +29,12 @@ N_SCALARS = 9
 SHEAR_SLOTS = 4
 """Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
 contact: a node where several fragments meet touches several of them at once."""
+
+
+def _initial_vp_history(m: int) -> np.ndarray:
+    history = np.zeros((m, N_VH))
+    history[:, VH_TENSILE_FACTOR] = 1.0
+    return history
 
 
 @dataclass
@@ -48,6 +54,11 @@ class State:
     damping_stress: np.ndarray  # (m, 5) last step's rotation (cos, sin) and damping stress S_d (xx, yy, xy)
     node_damping: np.ndarray    # (cap,) mass-damping dissipation [J/m]
     scalars: np.ndarray         # (N_SCALARS,) running scalars, see the slot names above
+    # viscoplastic schemes (fragdem.kernels.elements.viscoplastic_element_forces); rotated frame
+    strain: np.ndarray          # (m, 3) total strain (xx, yy, xy) at the last force evaluation
+    vp_strain: np.ndarray       # (m, 4) viscoplastic strain (xx, yy, zz, xy)
+    vp_rate: np.ndarray         # (m, 4) its rate at the last stress [1/s]
+    vp_history: np.ndarray      # (m, N_VH) effective vp strain, vp dissipation [J/m^3], sigma_T factor (VH_*)
     # topology-dependent lists, rebuilt after every batch of crack insertions
     node_elem_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
     node_elem_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -89,4 +100,5 @@ class State:
             stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((cap, 2)),
             contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
             damping_stress=np.zeros((m, 5)),
-            node_damping=np.zeros(cap), scalars=scalars)
+            node_damping=np.zeros(cap), scalars=scalars, strain=np.zeros((m, 3)), vp_strain=np.zeros((m, 4)),
+            vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m))

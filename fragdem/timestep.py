@@ -13,6 +13,11 @@ Numpy only: ``fragdem validate`` reports the step without compiling any kernel.
   m_i); between bodies (fragmenting schemes, meshes of several bodies) the worst case of two
   element corners of mass rho A / 3 joined over one edge length, 2 k_n l_max / m_corner
   (fragdem.model). A node pressed by a penalty spring sees both stiffnesses.
+- ``eq21``: explicit viscoplasticity (Omega < 1/2), Cormeau's limit
+  dt <= 4 (1+nu)(1-2nu) F0 / (gamma (1 - 2nu + sin^2 phi) E), F0 = c cos phi. (The paper
+  prints nu where the fluidity gamma belongs.) The limit is derived for the linear flow
+  function Phi = F/F0; for the others it is divided by the slope F0 Phi'(F) at F = F0 (N for
+  the power law, M e^M for the exponential), so it holds up to an overstress equal to F0.
 """
 
 from __future__ import annotations
@@ -74,3 +79,14 @@ def time_step_limits(*, min_altitude: float, eta: float, c_p: float, omega_eleme
     if contact_omega_sq > 0.0:
         limits["contact"] = damped_limit(float(np.sqrt(omega_elements ** 2 + contact_omega_sq)), alpha, beta)
     return limits
+
+
+def viscoplastic_limit(youngs_modulus: float, poissons_ratio: float, cohesion: float, friction_angle: float,
+                       fluidity: float, flow_function: str, exponent: float) -> float:
+    """Eq 21 (Cormeau) for explicit Perzyna viscoplasticity [s], see the module docstring."""
+    nu, phi = poissons_ratio, friction_angle
+    f0 = cohesion * math.cos(phi)
+    linear = 4.0 * (1.0 + nu) * (1.0 - 2.0 * nu) * f0 / (
+        fluidity * (1.0 - 2.0 * nu + math.sin(phi) ** 2) * youngs_modulus)
+    slope = exponent if flow_function == "power" else exponent * math.exp(exponent)
+    return linear / max(1.0, slope)

@@ -3,6 +3,7 @@
 The sections themselves are in ``fragdem.deck.sections``.
 """
 
+import math
 from typing import Optional
 
 from pydantic import BaseModel, Field, model_validator
@@ -64,18 +65,47 @@ class Deck(BaseModel):
 
 
 def _fracture_problems(deck: "Deck") -> list[tuple[str, str]]:
-    """A fragmenting scheme needs its strengths: sigma_T(A), phi, and sigma_c(A) or c (eq 8)."""
-    if deck.fracture.scheme != "brittle":
+    """What each scheme needs: fragmenting schemes sigma_T(A), phi, and sigma_c(A) or c (eq 8);
+    viscoplastic schemes the flow parameters, c and phi (eq 5)."""
+    scheme, material = deck.fracture.scheme, deck.material
+    problems = []
+    if scheme in ("brittle", "brittle-viscoplastic"):
+        if deck.fracture.tensile_strength is None:
+            problems.append(("fracture.tensile_strength", f'required by scheme "{scheme}", e.g. '
+                             '{ law = "inverse-area", coefficient = "0.3125 MPa*m^2", area_limit = "0.625 m^2" }'))
+        if material.friction_angle is None:
+            problems.append(("material.friction_angle",
+                             f'required by scheme "{scheme}" (shear planes, eqs 7-9), e.g. "30 deg"'))
+        if deck.fracture.compressive_strength is None and material.cohesion is None:
+            problems.append(("fracture.compressive_strength", f'scheme "{scheme}" needs it, or material.cohesion '
+                             "to derive sigma_c = 2 c cos(phi) / (1 - sin(phi)) (eq 8)"))
+    if scheme in ("viscoplastic", "brittle-viscoplastic"):
+        if material.viscoplastic is None:
+            problems.append(("material.viscoplastic", f'required by scheme "{scheme}", e.g. '
+                             '{ fluidity = "1e-3 1/s", flow_function = "power", exponent = 1 }'))
+        if material.cohesion is None or material.cohesion <= 0:
+            problems.append(("material.cohesion", f'a positive cohesion is required by scheme "{scheme}" (the yield '
+                             'function eq 5 and F0 = c cos(phi) of eq 4), e.g. "1.5 MPa"'))
+        if material.friction_angle is None and scheme == "viscoplastic":
+            problems.append(("material.friction_angle", 'required by scheme "viscoplastic" (eq 5), e.g. "30 deg"'))
+    problems += _softening_problems(deck)
+    return problems
+
+
+def _softening_problems(deck: "Deck") -> list[tuple[str, str]]:
+    """The softening tables start at the peak values given in [material]."""
+    softening, material = deck.material.softening, deck.material
+    if softening is None:
         return []
     problems = []
-    if deck.fracture.tensile_strength is None:
-        problems.append(("fracture.tensile_strength", 'required by scheme "brittle", e.g. '
-                         '{ law = "inverse-area", coefficient = "0.3125 MPa*m^2", area_limit = "0.625 m^2" }'))
-    if deck.material.friction_angle is None:
-        problems.append(("material.friction_angle", 'required by scheme "brittle" (shear planes, eqs 7-9), e.g. "30 deg"'))
-    if deck.fracture.compressive_strength is None and deck.material.cohesion is None:
-        problems.append(("fracture.compressive_strength", 'scheme "brittle" needs it, or material.cohesion '
-                         "to derive sigma_c = 2 c cos(phi) / (1 - sin(phi)) (eq 8)"))
+    for key, peak, unit in (("cohesion", material.cohesion, 1.0), ("friction_angle", material.friction_angle,
+                                                                   math.pi / 180.0)):
+        values = getattr(softening, key)
+        if values is None or peak is None:
+            continue
+        if not math.isclose(values[0], peak, rel_tol=1e-9, abs_tol=1e-12):
+            problems.append((f"material.softening.{key}", f"must start at the peak material.{key} "
+                             f"({peak / unit:g}{' deg' if unit != 1.0 else ' Pa'}), not {values[0] / unit:g}"))
     return problems
 
 

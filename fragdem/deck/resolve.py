@@ -12,6 +12,7 @@ _SCHEME_KEYS = {
     "material.cohesion": ("brittle", "brittle-viscoplastic", "viscoplastic"),
     "material.friction_angle": ("brittle", "brittle-viscoplastic", "viscoplastic"),
     "material.viscoplastic": ("brittle-viscoplastic", "viscoplastic"),
+    "material.softening": ("brittle-viscoplastic", "viscoplastic"),
 }
 
 
@@ -35,6 +36,10 @@ def unused_keys(deck: Deck) -> list[str]:
         section, key = dotted.split(".")
         if getattr(getattr(deck, section), key) is not None and scheme not in schemes:
             notes.append(f"{dotted} is not used by scheme '{scheme}'")
+    viscoplastic = deck.material.viscoplastic
+    if scheme == "brittle-viscoplastic" and viscoplastic is not None and viscoplastic.tension_cutoff is not None:
+        notes.append("material.viscoplastic.tension_cutoff is not used by scheme 'brittle-viscoplastic' "
+                     "(tensile states fragment instead of flowing)")
     if deck.mesh.kind == "file" and deck.mesh.size is not None:
         notes.append("mesh.size is not used by mesh.kind 'file'")
     return notes

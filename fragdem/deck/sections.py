@@ -17,9 +17,6 @@ from fragdem.deck.base import SECTION_CONFIG, raise_problems, value_error
 from fragdem.deck.size_laws import SizeLaw
 from fragdem.deck.units import Quantity, QuantityInfo, parse_quantity
 
-BUILT_SCHEMES = ("elastic", "brittle")
-
-
 def _not_supported(what: str, value: str, built: tuple[str, ...]) -> PydanticCustomError:
     choices = ", ".join(f'"{name}"' for name in built)
     return value_error(f'{what} "{value}" is not supported yet (built so far: {choices})', "not_supported")
@@ -140,16 +137,68 @@ class ViscoplasticSection(BaseModel):
 
     model_config = SECTION_CONFIG
 
-    fluidity: Quantity("1/s", gt=0) = Field(description="Fluidity parameter gamma of the flow rule (eq 3).")
+    fluidity: Quantity("1/s", gt=0) = Field(description="Fluidity parameter gamma of the flow rule (eq 2).")
     flow_function: Literal["power", "exponential"] = Field(
         description='Flow function Phi (eq 4): "power" (F/F0)^N or "exponential" exp(M F/F0) - 1, '
-        "with F0 = c cos(phi)."
+        "with F0 = c cos(phi) (the peak values)."
     )
     exponent: float = Field(1.0, gt=0, description="N of the power law or M of the exponential law (eq 4).")
     omega: float = Field(
         0.0, ge=0, le=1,
-        description="Time-integration parameter Omega (eq 15): 0 explicit, 0.5 Crank-Nicolson, 1 implicit.",
+        description="Time-integration parameter Omega (eq 15): 0 explicit, 0.5 Crank-Nicolson, 1 implicit "
+        "(eqs 17-19). Below 0.5 the limit of eq 21 joins the automatic time step.",
     )
+    tension_cutoff: Optional[Quantity("Pa", gt=0)] = Field(
+        None,
+        description="Tension cut-off sigma_T of the yield surface (Rankine, sigma_max - sigma_T), scheme "
+        '"viscoplastic" only; omit for none. Softened by material.softening.tensile_strength_factor.',
+    )
+
+
+class SofteningSection(BaseModel):
+    """Strength parameters falling with the effective viscoplastic strain
+    eps_eff = integral of sqrt(2/3 d(eps_vp):d(eps_vp)): piecewise linear between the points,
+    constant beyond the last (the residual values). Each list has one value per strain point; the
+    first point is strain 0 with the peak values."""
+
+    model_config = SECTION_CONFIG
+
+    strain: list[float] = Field(
+        min_length=2, json_schema_extra={"minItems": 2},
+        description="Effective viscoplastic strains of the points, starting at 0 and strictly increasing.",
+    )
+    cohesion: Optional[list[Quantity("Pa", ge=0)]] = Field(
+        None, description="Cohesion c at each point [Pa, or strings with units]; the first equals "
+        "material.cohesion. Omit: c stays."
+    )
+    friction_angle: Optional[list[Quantity("rad", ge=0, lt=math.pi / 2)]] = Field(
+        None, description="Friction angle phi at each point [rad, or strings with units, e.g. \"25 deg\"]; "
+        "the first equals material.friction_angle. Omit: phi stays."
+    )
+    tensile_strength_factor: Optional[list[Annotated[float, Field(ge=0, le=1)]]] = Field(
+        None,
+        description="Factor on the tensile strength at each point, starting at 1: the post-peak tensile "
+        "strength is factor x sigma_T(A) for fragmentation (scheme brittle-viscoplastic, paper 3.1) and "
+        "factor x the tension cut-off. Omit: no tensile softening.",
+    )
+
+    @model_validator(mode="after")
+    def _check_points(self) -> "SofteningSection":
+        problems = []
+        if self.strain[0] != 0.0:
+            problems.append(("strain", f"must start at 0 (the peak values), not {self.strain[0]:g}"))
+        if any(later <= earlier for earlier, later in zip(self.strain, self.strain[1:])):
+            problems.append(("strain", "must be strictly increasing"))
+        for key in ("cohesion", "friction_angle", "tensile_strength_factor"):
+            values = getattr(self, key)
+            if values is not None and len(values) != len(self.strain):
+                problems.append((key, f"has {len(values)} values for {len(self.strain)} strain points; "
+                                 "give one per point"))
+        factor = self.tensile_strength_factor
+        if factor is not None and factor[0] != 1.0:
+            problems.append(("tensile_strength_factor", f"must start at 1 (the peak strength), not {factor[0]:g}"))
+        raise_problems(problems)
+        return self
 
 
 class MaterialSection(BaseModel):
@@ -168,6 +217,9 @@ class MaterialSection(BaseModel):
         None, description="Mohr-Coulomb friction angle phi (eqs 5, 7, 8), in [0, 90 deg)."
     )
     viscoplastic: Optional[ViscoplasticSection] = Field(None, description="Viscoplastic flow parameters.")
+    softening: Optional[SofteningSection] = Field(
+        None, description="Softening of c, phi and the tensile strength with viscoplastic strain."
+    )
 
 
 class FractureSection(BaseModel):
@@ -177,9 +229,10 @@ class FractureSection(BaseModel):
 
     scheme: Literal["brittle", "brittle-viscoplastic", "elastic", "viscoplastic"] = Field(
         "elastic",
-        description='"elastic" (no fragmentation) or "brittle" (fragmentation in tension, eq 10, and in '
-        'compression, eq 7, for all stress states; paper Fig. 3). "brittle-viscoplastic" and '
-        '"viscoplastic" are not supported yet.',
+        description='"elastic" (no fragmentation); "brittle" (fragmentation in tension, eq 10, and in '
+        'compression, eq 7, for all stress states; paper Fig. 3); "viscoplastic" (Perzyna flow, no '
+        'fragmentation); "brittle-viscoplastic" (fragmentation where an in-plane principal stress is '
+        'tensile, viscoplastic flow where both are compressive; paper 3.1 and Fig. 4).',
     )
     tensile_strength: Optional[SizeLaw] = Field(
         None, description="Tensile strength sigma_T(A) of criterion eq 10."
@@ -195,13 +248,6 @@ class FractureSection(BaseModel):
         'so the stress can redistribute. "auto" is the Rayleigh wave speed, the limit of a running '
         'crack (Freund 1990).',
     )
-
-    @field_validator("scheme")
-    @classmethod
-    def _only_built_schemes(cls, scheme: str) -> str:
-        if scheme not in BUILT_SCHEMES:
-            raise _not_supported("fracture scheme", scheme, BUILT_SCHEMES)
-        return scheme
 
 
 class InterfaceSection(BaseModel):

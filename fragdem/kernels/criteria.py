@@ -13,6 +13,13 @@ s_max >= s_min are the in-plane principal stresses (tension positive).
 
 When both hold, the mode with the larger ratio wins (ties go to tension). Angles are in
 radians from the +x axis, folded into [0, pi).
+
+Scheme brittle-viscoplastic (paper 3.1, points 1-2): elements fragment only where an in-plane
+principal stress is tensile (s_max > 0; both criteria are evaluated there, since a state
+with one tensile and one compressive principal stress is "brittle" in the paper's sense
+and may fail in either mode); where both are compressive the material flows
+viscoplastically instead. sigma_T is multiplied by the softening factor of the element's
+effective viscoplastic strain (1 before any flow): the post-peak tensile strength.
 """
 
 import numpy as np
@@ -41,15 +48,18 @@ def random_sign(seed, element, step):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def evaluate_criteria(stress, tensile_strength, compressive_strength, crack_after, time, kp, shear_offset,
-                      use_tension, use_shear, seed, step, mode, ratio, plane_angle):
+def evaluate_criteria(stress, tensile_strength, tensile_factor, compressive_strength, crack_after, time, kp,
+                      shear_offset, use_tension, use_shear, tensile_states_only, seed, step, mode, ratio,
+                      plane_angle):
     """Evaluate the active criteria for every crackable element.
 
     stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; tensile_strength, compressive_strength: (m,)
-    float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; crack_after: (m,) float64
+    float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; tensile_factor: (m,) float64
+    softening factor on sigma_T; crack_after: (m,) float64
     the earliest time [s] the element may crack (inf once it has no uncracked interior edge;
     later than now just after it or a neighbour cracked); time: [s] of the stress;
     kp: tan^2(pi/4 + phi/2); shear_offset: pi/4 - phi/2 [rad]; use_tension, use_shear: bool;
+    tensile_states_only: bool, only elements with s_max > 0 may fail (brittle-viscoplastic);
     seed, step: int.
     mode: (m,) int8 out (NO_FAILURE / FAIL_TENSILE / FAIL_SHEAR); ratio: (m,) float64 out,
     overstress ratio (>= 1 when failing); plane_angle: (m,) float64 out [rad].
@@ -69,7 +79,9 @@ def evaluate_criteria(stress, tensile_strength, compressive_strength, crack_afte
         radius = np.sqrt(0.25 * (sxx - syy) ** 2 + sxy * sxy)
         s_max = centre + radius
         s_min = centre - radius
-        tension_ratio = s_max / tensile_strength[e] if use_tension else 0.0
+        if tensile_states_only and not s_max > 0.0:
+            continue
+        tension_ratio = s_max / (tensile_strength[e] * tensile_factor[e]) if use_tension else 0.0
         # paper sigma_1 = -s_min, sigma_3 = -s_max
         shear_ratio = (-s_min + kp * s_max) / compressive_strength[e] if use_shear else 0.0
         if tension_ratio < 1.0 and shear_ratio < 1.0:

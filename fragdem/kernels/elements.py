@@ -29,6 +29,94 @@ import numpy as np
 from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from fragdem.kernels.viscoplastic import perzyna_update
+
+
+@njit(**JIT_FLAGS)
+def deformation(x, v, triangles, grad_n, e):
+    """Element e's rotation and strain: (cos, sin, exx, eyy, exy, Fdot00, Fdot01, Fdot10, Fdot11),
+    with (exx, eyy, exy) the Biot strain U - I in the rotated frame and Fdot the velocity
+    gradient sum_a v_a (x) g_a in the global frame."""
+    f00 = 0.0
+    f01 = 0.0
+    f10 = 0.0
+    f11 = 0.0
+    d00 = 0.0
+    d01 = 0.0
+    d10 = 0.0
+    d11 = 0.0
+    for a in range(3):
+        node = triangles[e, a]
+        gx = grad_n[e, a, 0]
+        gy = grad_n[e, a, 1]
+        f00 += x[node, 0] * gx
+        f01 += x[node, 0] * gy
+        f10 += x[node, 1] * gx
+        f11 += x[node, 1] * gy
+        d00 += v[node, 0] * gx
+        d01 += v[node, 0] * gy
+        d10 += v[node, 1] * gx
+        d11 += v[node, 1] * gy
+    p = f00 + f11
+    q = f10 - f01
+    r = np.sqrt(p * p + q * q)
+    c = p / r
+    s = q / r
+    # U = R^T F (symmetric up to round-off; symmetrise the shear)
+    u00 = c * f00 + s * f10
+    u11 = -s * f01 + c * f11
+    u_shear = 0.5 * ((c * f01 + s * f11) + (-s * f00 + c * f10))
+    return c, s, u00 - 1.0, u11 - 1.0, u_shear, d00, d01, d10, d11
+
+
+@njit(**JIT_FLAGS)
+def finish_element(e, c, s, sxx, syy, szz, sxy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt,
+                   stress, elem_force, damping_energy, damping_stress):
+    """Store the stress R S R^T of element e, add its stiffness damping and write its corner forces
+    (module docstring); S = (sxx, syy, szz, sxy) in the rotated frame."""
+    cc = c * c
+    ss = s * s
+    cs = c * s
+    stress[e, 0] = cc * sxx - 2.0 * cs * sxy + ss * syy
+    stress[e, 1] = ss * sxx + 2.0 * cs * sxy + cc * syy
+    stress[e, 2] = szz
+    stress[e, 3] = cs * (sxx - syy) + (cc - ss) * sxy
+    if beta > 0.0:
+        # second half of the last step's dissipation: its S_d on these velocities, in its frame
+        cp = damping_stress[e, 0]
+        sp = damping_stress[e, 1]
+        pxx = cp * d00 + sp * d10
+        pyy = -sp * d01 + cp * d11
+        pxy = 0.5 * ((cp * d01 + sp * d11) + (-sp * d00 + cp * d10))
+        last = damping_stress[e, 2] * pxx + damping_stress[e, 3] * pyy + 2.0 * damping_stress[e, 4] * pxy
+        # D = sym(R^T Fdot)
+        dxx = c * d00 + s * d10
+        dyy = -s * d01 + c * d11
+        dxy = 0.5 * ((c * d01 + s * d11) + (-s * d00 + c * d10))
+        dtrace = dxx + dyy
+        bxx = beta * (lam * dtrace + 2.0 * mu * dxx)
+        byy = beta * (lam * dtrace + 2.0 * mu * dyy)
+        bxy = beta * 2.0 * mu * dxy
+        damping_energy[e] += 0.5 * dt * area0[e] * (last + bxx * dxx + byy * dyy + 2.0 * bxy * dxy)
+        damping_stress[e, 0] = c
+        damping_stress[e, 1] = s
+        damping_stress[e, 2] = bxx
+        damping_stress[e, 3] = byy
+        damping_stress[e, 4] = bxy
+        sxx += bxx
+        syy += byy
+        sxy += bxy
+    # P = R S
+    p00 = c * sxx - s * sxy
+    p01 = c * sxy - s * syy
+    p10 = s * sxx + c * sxy
+    p11 = s * sxy + c * syy
+    a0 = area0[e]
+    for a in range(3):
+        gx = grad_n[e, a, 0]
+        gy = grad_n[e, a, 1]
+        elem_force[e, a, 0] = -a0 * (p00 * gx + p01 * gy)
+        elem_force[e, a, 1] = -a0 * (p10 * gx + p11 * gy)
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -47,88 +135,35 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
     damping_stress: (m, 5) float64 in/out, (cos, sin) of R and S_d (xx, yy, xy) of the last
         call, whose work on this call's velocities completes the last step's dissipation
     """
-    n_elements = triangles.shape[0]
-    for e in prange(n_elements):
-        f00 = 0.0
-        f01 = 0.0
-        f10 = 0.0
-        f11 = 0.0
-        d00 = 0.0
-        d01 = 0.0
-        d10 = 0.0
-        d11 = 0.0
-        for a in range(3):
-            node = triangles[e, a]
-            gx = grad_n[e, a, 0]
-            gy = grad_n[e, a, 1]
-            f00 += x[node, 0] * gx
-            f01 += x[node, 0] * gy
-            f10 += x[node, 1] * gx
-            f11 += x[node, 1] * gy
-            d00 += v[node, 0] * gx
-            d01 += v[node, 0] * gy
-            d10 += v[node, 1] * gx
-            d11 += v[node, 1] * gy
-        p = f00 + f11
-        q = f10 - f01
-        r = np.sqrt(p * p + q * q)
-        c = p / r
-        s = q / r
-        # U = R^T F (symmetric up to round-off; symmetrise the shear)
-        u00 = c * f00 + s * f10
-        u11 = -s * f01 + c * f11
-        u_shear = 0.5 * ((c * f01 + s * f11) + (-s * f00 + c * f10))
-        exx = u00 - 1.0
-        eyy = u11 - 1.0
-        exy = u_shear
+    for e in prange(triangles.shape[0]):
+        c, s, exx, eyy, exy, d00, d01, d10, d11 = deformation(x, v, triangles, grad_n, e)
         trace = exx + eyy
-        sxx = lam * trace + 2.0 * mu * exx
-        syy = lam * trace + 2.0 * mu * eyy
-        sxy = 2.0 * mu * exy
-        # stress rotated back: R S R^T
-        cc = c * c
-        ss = s * s
-        cs = c * s
-        stress[e, 0] = cc * sxx - 2.0 * cs * sxy + ss * syy
-        stress[e, 1] = ss * sxx + 2.0 * cs * sxy + cc * syy
-        stress[e, 2] = lam * trace
-        stress[e, 3] = cs * (sxx - syy) + (cc - ss) * sxy
-        if beta > 0.0:
-            # second half of the last step's dissipation: its S_d on these velocities, in its frame
-            cp = damping_stress[e, 0]
-            sp = damping_stress[e, 1]
-            pxx = cp * d00 + sp * d10
-            pyy = -sp * d01 + cp * d11
-            pxy = 0.5 * ((cp * d01 + sp * d11) + (-sp * d00 + cp * d10))
-            last = damping_stress[e, 2] * pxx + damping_stress[e, 3] * pyy + 2.0 * damping_stress[e, 4] * pxy
-            # D = sym(R^T Fdot)
-            dxx = c * d00 + s * d10
-            dyy = -s * d01 + c * d11
-            dxy = 0.5 * ((c * d01 + s * d11) + (-s * d00 + c * d10))
-            dtrace = dxx + dyy
-            bxx = beta * (lam * dtrace + 2.0 * mu * dxx)
-            byy = beta * (lam * dtrace + 2.0 * mu * dyy)
-            bxy = beta * 2.0 * mu * dxy
-            damping_energy[e] += 0.5 * dt * area0[e] * (last + bxx * dxx + byy * dyy + 2.0 * bxy * dxy)
-            damping_stress[e, 0] = c
-            damping_stress[e, 1] = s
-            damping_stress[e, 2] = bxx
-            damping_stress[e, 3] = byy
-            damping_stress[e, 4] = bxy
-            sxx += bxx
-            syy += byy
-            sxy += bxy
-        # P = R S
-        p00 = c * sxx - s * sxy
-        p01 = c * sxy - s * syy
-        p10 = s * sxx + c * sxy
-        p11 = s * sxy + c * syy
-        a0 = area0[e]
-        for a in range(3):
-            gx = grad_n[e, a, 0]
-            gy = grad_n[e, a, 1]
-            elem_force[e, a, 0] = -a0 * (p00 * gx + p01 * gy)
-            elem_force[e, a, 1] = -a0 * (p10 * gx + p11 * gy)
+        finish_element(e, c, s, lam * trace + 2.0 * mu * exx, lam * trace + 2.0 * mu * eyy, lam * trace,
+                       2.0 * mu * exy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt, stress, elem_force,
+                       damping_energy, damping_stress)
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, params, soft_strain,
+                                soft_cohesion, soft_friction, soft_tensile, strain, vp_strain, vp_rate,
+                                vp_history, stress, elem_force, damping_energy, damping_stress):
+    """element_forces for an elastic-viscoplastic material: S = D (eps - eps_vp), with eps_vp
+    advanced by fragdem.kernels.viscoplastic.perzyna_update in the rotated frame (so it is
+    objective, as the strain is).
+
+    params: (N_VP,) viscoplastic parameters; soft_*: (k,) softening tables (effective vp strain,
+    c [Pa], phi [rad], tensile-strength factor); strain: (m, 3) rotated strain of the last call;
+    vp_strain, vp_rate: (m, 4) rotated eps_vp and its rate at the last stress; vp_history:
+    (m, 4) effective vp strain, dissipation density [J/m^3], F [Pa], tensile-strength factor.
+    Other arguments as element_forces.
+    """
+    for e in prange(triangles.shape[0]):
+        c, s, exx, eyy, exy, d00, d01, d10, d11 = deformation(x, v, triangles, grad_n, e)
+        sxx, syy, szz, sxy = perzyna_update(e, exx, eyy, exy, strain, vp_strain, vp_rate, vp_history,
+                                            lam, mu, dt, params, soft_strain, soft_cohesion, soft_friction,
+                                            soft_tensile)
+        finish_element(e, c, s, sxx, syy, szz, sxy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt, stress,
+                       elem_force, damping_energy, damping_stress)
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -154,7 +189,8 @@ def gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force
 
 @njit(**JIT_FLAGS)
 def strain_energy(stress, area0, youngs_modulus, poissons_ratio):
-    """Elastic strain energy sum_e A0 sigma:eps/2 [J/m], eps from the plane-strain compliance.
+    """Elastic strain energy sum_e A0 sigma:eps_e/2 [J/m], eps_e = C^-1 sigma the elastic strain
+    (eps_e,zz = 0 for an elastic material; -eps_vp,zz once it has flowed).
 
     stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]. The sum is serial so it is reproducible.
     """
@@ -168,6 +204,7 @@ def strain_energy(stress, area0, youngs_modulus, poissons_ratio):
         sxy = stress[e, 3]
         exx = (sxx - nu * (syy + szz)) * inv_e
         eyy = (syy - nu * (sxx + szz)) * inv_e
+        ezz = (szz - nu * (sxx + syy)) * inv_e
         gxy = 2.0 * (1.0 + nu) * sxy * inv_e
-        total += 0.5 * area0[e] * (sxx * exx + syy * eyy + sxy * gxy)
+        total += 0.5 * area0[e] * (sxx * exx + syy * eyy + szz * ezz + sxy * gxy)
     return total

@@ -24,3 +24,28 @@ CRACK_TENSILE = 1
 """Edge cracked by the tensile criterion (eq 10)."""
 CRACK_SHEAR = 2
 """Edge cracked by the compressive (shear) criterion (eq 7)."""
+
+# Slots of the viscoplastic parameter vector (fragdem.kernels.viscoplastic)
+VP_FLUIDITY = 0          # gamma [1/s]
+VP_FLOW = 1              # FLOW_POWER or FLOW_EXPONENTIAL
+VP_EXPONENT = 2          # N or M
+VP_OMEGA = 3             # Omega of eq 15
+VP_F0 = 4                # F0 = c cos(phi) at the peak [Pa]
+VP_CUTOFF = 5            # tension cut-off sigma_T [Pa], inf for none
+VP_COMPRESSIVE_ONLY = 6  # 1: flow only where both in-plane principal stresses are compressive
+VP_COHESION = 7          # peak c [Pa]
+VP_SIN_PHI = 8           # sin and cos of the peak friction angle
+VP_COS_PHI = 9
+N_VP = 10
+
+# Columns of the per-element viscoplastic history (State.vp_history)
+VH_EFFECTIVE = 0         # effective viscoplastic strain
+VH_DISSIPATION = 1       # viscoplastic dissipation per unit volume [J/m^3]
+VH_TENSILE_FACTOR = 2    # softening factor on the tensile strength
+N_VH = 3
+
+# Flow functions (eq 4)
+FLOW_POWER = 0
+"""Phi = (F/F0)^N."""
+FLOW_EXPONENTIAL = 1
+"""Phi = exp(M F/F0) - 1."""

@@ -1,7 +1,8 @@
 """The explicit step, compiled as one loop so the Python time loop only sees events.
 
 Per step n (state x_n, v_{n-1/2}):
-  1. element forces and stress at x_n (stiffness damping with v_{n-1/2}); gather to nodes;
+  1. element forces and stress at x_n (stiffness damping with v_{n-1/2}; for viscoplastic
+     schemes the viscoplastic strain advanced from t_{n-1} to t_n first); gather to nodes;
   2. contact at x_n: rigid indenter, then node-to-face contact between bodies;
   3. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
   4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
@@ -18,7 +19,7 @@ from fragdem.contact.grid import moved_more_than
 from fragdem.contact.indenter import indenter_contact
 from fragdem.contact.pairs import face_contact
 from fragdem.kernels.criteria import evaluate_criteria
-from fragdem.kernels.elements import element_forces, gather_node_forces
+from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
 from fragdem.kernels.enumerations import DRIVEN
 from fragdem.kernels.nodes import update_nodes
 from fragdem.kernels.options import JIT_FLAGS
@@ -30,8 +31,8 @@ IND_PRESENT, IND_BONDED, IND_XMIN, IND_XMAX, IND_BOTTOM, IND_HEIGHT, IND_SPEED, 
 N_INDENTER = 8
 
 # Slots of the fracture parameter vector
-FR_ACTIVE, FR_KP, FR_SHEAR_OFFSET, FR_SEED = range(4)
-N_FRACTURE = 4
+FR_ACTIVE, FR_KP, FR_SHEAR_OFFSET, FR_SEED, FR_TENSILE_STATES_ONLY = range(5)
+N_FRACTURE = 5
 
 # Why advance() returned
 RAN_ALL_STEPS = 0
@@ -50,6 +51,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             slot_face, slot_anchor, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
+            viscoplastic, vp_params, soft_strain, soft_cohesion, soft_friction, soft_tensile, strain, vp_strain,
+            vp_rate, vp_history, tensile_factor,
             stress, elem_force, node_force, contact_force, reaction, elem_damping, damping_stress, node_damping,
             scalars):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
@@ -58,7 +61,10 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
     fragdem.state.State; ``indenter`` (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
     parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``faces`` all
     boundary faces (outer boundary and crack faces), ``face_contact_on`` whether they take
-    part in body-to-body contact (there is a crack or more than one body).
+    part in body-to-body contact (there is a crack or more than one body); ``viscoplastic``
+    selects the elastic-viscoplastic element kernel, with the arrays of
+    fragdem.kernels.elements.viscoplastic_element_forces; ``tensile_factor`` (m,) the
+    softening factor on sigma_T (a column of vp_history, ones for other schemes).
     """
     box = np.empty(4)
     n_nodes = x.shape[0]
@@ -69,8 +75,13 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         speed = 0.0
         if indenter[IND_PRESENT] > 0.0:
             speed = min(indenter[IND_SPEED], max(0.0, (indenter[IND_STOP] - travel) / dt))
-        element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping,
-                       damping_stress)
+        if viscoplastic:
+            viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, vp_params, soft_strain,
+                                        soft_cohesion, soft_friction, soft_tensile, strain, vp_strain, vp_rate,
+                                        vp_history, stress, elem_force, elem_damping, damping_stress)
+        else:
+            element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping,
+                           damping_stress)
         gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force, node_force)
         for i in range(n_nodes):
             contact_force[i, 0] = 0.0
@@ -115,10 +126,10 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         scalars[TRAVEL] = travel + speed * dt
         scalars[TIME] += dt
         if fragmenting:
-            failing = evaluate_criteria(stress, tensile_strength, compressive_strength, crack_after, scalars[TIME] - dt,
-                                        fracture[FR_KP], fracture[FR_SHEAR_OFFSET], True, True,
-                                        np.int64(fracture[FR_SEED]), first_step + step, mode, ratio,
-                                        plane_angle)
+            failing = evaluate_criteria(stress, tensile_strength, tensile_factor, compressive_strength, crack_after,
+                                        scalars[TIME] - dt, fracture[FR_KP], fracture[FR_SHEAR_OFFSET], True, True,
+                                        fracture[FR_TENSILE_STATES_ONLY] > 0.0, np.int64(fracture[FR_SEED]),
+                                        first_step + step, mode, ratio, plane_angle)
             if failing > 0:
                 return step + 1, ELEMENTS_FAILED
         if face_contact_on and moved_more_than(x, boundary_nodes, build_x, 0.5 * skin):

@@ -29,3 +29,13 @@ def stress_tensor(stress: np.ndarray) -> np.ndarray:
     tensor[:, 8] = stress[:, 2]
     tensor[:, 1] = tensor[:, 3] = stress[:, 3]
     return tensor
+
+
+def element_rotations(x: np.ndarray, triangles: np.ndarray, grad_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) of the polar rotation R of each element's F = sum_a x_a (x) g_a, each (m,),
+    as the corotational element computes it (fragdem.kernels.elements)."""
+    f = np.einsum("eai,eaj->eij", x[triangles], grad_n)
+    p = f[:, 0, 0] + f[:, 1, 1]
+    q = f[:, 1, 0] - f[:, 0, 1]
+    r = np.hypot(p, q)
+    return p / r, q / r

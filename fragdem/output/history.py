@@ -16,6 +16,7 @@ HISTORY_COLUMNS = (
     ("contact_energy", "J/m", "energy stored in the penalty contact springs"),
     ("damping_energy", "J/m", "dissipated by Rayleigh damping"),
     ("friction_energy", "J/m", "dissipated by Coulomb friction"),
+    ("viscoplastic_energy", "J/m", "dissipated by viscoplastic flow (0 for schemes without flow)"),
     ("external_work", "J/m", "work of the indenter and of gravity, plus the kinetic energy given at t = 0"),
     ("energy_error", "J/m", "external_work minus all the energies"),
     ("relative_energy_error", "", "|energy_error| / max(|external_work|, sum of energies)"),

@@ -136,8 +136,8 @@ BAD_DECKS = [
     ),
     pytest.param(
         replaced('scheme = "elastic"', 'scheme = "brittle-viscoplastic"'), [],
-        ['fracture.scheme = "brittle-viscoplastic"', "not supported yet"],
-        id="unsupported-scheme",
+        ['material.viscoplastic: required by scheme "brittle-viscoplastic"', 'fluidity = "1e-3 1/s"'],
+        id="scheme-without-its-parameters",
     ),
     pytest.param(
         replaced('kind = "layer"', 'kind = "disc"'), [],
@@ -239,7 +239,7 @@ def test_missing_file(tmp_path):
     assert_user_error(runner.invoke(app, ["validate", str(path)]), f"deck file not found: {path}")
 
 
-RUN_CASES = {"toml-syntax", "unsupported-scheme", "friction-angle-bare-degrees", "override-without-equals"}
+RUN_CASES = {"toml-syntax", "scheme-without-its-parameters", "friction-angle-bare-degrees", "override-without-equals"}
 RUN_DECKS = [case for case in BAD_DECKS if case.id in RUN_CASES]
 
 

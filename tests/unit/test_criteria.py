@@ -14,12 +14,13 @@ KP = math.tan(math.pi / 4 + PHI / 2) ** 2
 OFFSET = math.pi / 4 - PHI / 2
 
 
-def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0):
+def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0, tensile_factor=1.0, tensile_states_only=False):
     stress = np.atleast_2d(np.asarray(stress, dtype=float))
     m = stress.shape[0]
     mode, ratio, angle = np.zeros(m, np.int8), np.zeros(m), np.zeros(m)
-    n = evaluate_criteria(stress, np.full(m, sigma_t), np.full(m, sigma_c), np.zeros(m), 0.0, KP, OFFSET,
-                          True, True, seed, step, mode, ratio, angle)
+    n = evaluate_criteria(stress, np.full(m, sigma_t), np.full(m, tensile_factor), np.full(m, sigma_c),
+                          np.zeros(m), 0.0, KP, OFFSET, True, True, tensile_states_only, seed, step, mode, ratio,
+                          angle)
     return n, mode, ratio, angle
 
 
@@ -101,7 +102,24 @@ def test_an_element_waits_until_its_crack_after_time():
     crack_after = np.array([0.0, 2e-3, np.inf])
     for time, expected in ((1e-3, [FAIL_TENSILE, NO_FAILURE, NO_FAILURE]),
                            (2e-3, [FAIL_TENSILE, FAIL_TENSILE, NO_FAILURE])):
-        n = evaluate_criteria(stress, np.full(3, 0.5e6), np.full(3, 1.5e6), crack_after, time, KP, OFFSET,
-                              True, True, 1, 0, mode, ratio, angle)
+        n = evaluate_criteria(stress, np.full(3, 0.5e6), np.ones(3), np.full(3, 1.5e6), crack_after, time, KP,
+                              OFFSET, True, True, False, 1, 0, mode, ratio, angle)
         assert n == sum(1 for m in expected if m != NO_FAILURE)
         np.testing.assert_array_equal(mode, expected)
+
+
+def test_brittle_viscoplastic_fragments_only_where_a_principal_stress_is_tensile():
+    """Paper 3.1 points 1-2: with both in-plane principal stresses compressive there is no
+    fragmentation (the material flows instead), even beyond the shear criterion; with one
+    tensile, both criteria apply. The softened (post-peak) tensile strength is sigma_T times
+    the element's factor."""
+    crushing = [-5e6, -0.1e6, -2e6, 0.0]             # eq 7 ratio > 1, both compressive
+    assert evaluate(crushing)[0] == 1
+    assert evaluate(crushing, tensile_states_only=True)[0] == 0
+    mixed = [-5e6, 0.05e6, -2e6, 0.0]                # one tensile: shear failure allowed
+    n, mode, _, _ = evaluate(mixed, tensile_states_only=True)
+    assert n == 1 and mode[0] == FAIL_SHEAR
+    pulled = [0.3e6, 0.0, 0.1e6, 0.0]                # below sigma_T = 0.5 MPa, above 0.5 * 0.5 MPa
+    assert evaluate(pulled, tensile_states_only=True)[0] == 0
+    n, mode, ratio, _ = evaluate(pulled, tensile_factor=0.5, tensile_states_only=True)
+    assert n == 1 and mode[0] == FAIL_TENSILE and ratio[0] == pytest.approx(0.3e6 / 0.25e6)

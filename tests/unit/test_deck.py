@@ -160,10 +160,52 @@ def test_schema_comment_and_byte_order_mark_are_accepted(tmp_path):
 
 
 @pytest.mark.parametrize("scheme", ["brittle-viscoplastic", "viscoplastic"])
-def test_unbuilt_schemes_are_refused(tmp_path, scheme):
+def test_viscoplastic_schemes_need_their_parameters(tmp_path, scheme):
     errors = deck_errors(tmp_path, MINIMAL_DECK + f'[fracture]\nscheme = "{scheme}"\n')
-    assert errors == [f'fracture.scheme = "{scheme}": fracture scheme "{scheme}" is not supported yet '
-                      '(built so far: "elastic", "brittle")']
+    assert any(e.startswith("material.viscoplastic: required") for e in errors)
+    assert any(e.startswith("material.cohesion: a positive cohesion is required") for e in errors)
+    assert any(e.startswith("material.friction_angle: required") for e in errors)
+
+
+VISCOPLASTIC_DECK = MINIMAL_DECK.replace("[solver]", textwrap.dedent("""\
+    cohesion = "1.5 MPa"
+    friction_angle = "30 deg"
+    [material.viscoplastic]
+    fluidity = "1e-3 1/s"
+    flow_function = "power"
+    [fracture]
+    scheme = "viscoplastic"
+    [solver]"""))
+
+
+def test_softening_tables_are_checked(tmp_path):
+    """Softening points start at strain 0 with the peak values, one value per point."""
+    deck = load_text(tmp_path, VISCOPLASTIC_DECK.replace("[fracture]", textwrap.dedent("""\
+        [material.softening]
+        strain = [0, 0.01, 0.05]
+        cohesion = ["1.5 MPa", "1 MPa", "0.2 MPa"]
+        tensile_strength_factor = [1, 0.5, 0.1]
+        [fracture]""")))
+    assert deck.material.softening.cohesion == [1.5e6, 1e6, 0.2e6]
+    errors = deck_errors(tmp_path, VISCOPLASTIC_DECK.replace("[fracture]", textwrap.dedent("""\
+        [material.softening]
+        strain = [0.001, 0.01]
+        cohesion = ["1 MPa", "0.5 MPa"]
+        friction_angle = ["30 deg", "20 deg", "10 deg"]
+        tensile_strength_factor = [0.9, 0.5]
+        [fracture]""")))
+    assert any(e.startswith("material.softening.strain") and "must start at 0" in e for e in errors)
+    assert any(e.startswith("material.softening.friction_angle") and "3 values for 2 strain points" in e
+               for e in errors)
+    assert any(e.startswith("material.softening.tensile_strength_factor") and "must start at 1" in e
+               for e in errors)
+    errors = deck_errors(tmp_path, VISCOPLASTIC_DECK.replace("[fracture]", textwrap.dedent("""\
+        [material.softening]
+        strain = [0, 0.01]
+        cohesion = ["1 MPa", "0.5 MPa"]
+        [fracture]""")))
+    assert errors == ['material.softening.cohesion = ["1 MPa", "0.5 MPa"]: must start at the peak '
+                      'material.cohesion (1.5e+06 Pa), not 1e+06']
 
 
 def test_brittle_scheme_needs_its_strengths(tmp_path):
@@ -438,7 +480,9 @@ def test_json_schema_documents_every_key():
     cohesion = schema["$defs"]["MaterialSection"]["properties"]["cohesion"]
     assert {"type": "null"} not in cohesion["anyOf"] and "default" not in cohesion  # TOML has no null
     assert "Unit: Pa" in cohesion["description"]
-    assert "not supported yet" in schema["$defs"]["FractureSection"]["properties"]["scheme"]["description"]
+    assert "brittle-viscoplastic" in schema["$defs"]["FractureSection"]["properties"]["scheme"]["description"]
+    softening = schema["$defs"]["SofteningSection"]["properties"]
+    assert softening["cohesion"]["items"]["x-unit"] == "Pa" and "units" in softening["cohesion"]["description"]
 
 
 def test_deck_is_exported_and_validates_plain_data():

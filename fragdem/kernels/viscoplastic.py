@@ -1,0 +1,345 @@
+"""Perzyna viscoplasticity with a Mohr-Coulomb yield function (paper eqs 2-6, 15-19).
+
+Stresses and strains are tensor components (xx, yy, zz, xy), tension positive; the inner
+product is A:B = Axx Bxx + Ayy Byy + Azz Bzz + 2 Axy Bxy, and a "gradient" G of a scalar f
+is written so that df = G:dsigma (G_xy is half the derivative by the shear component).
+
+Yield function (eq 5), exact Mohr-Coulomb, with p = I1/3, sbar = sqrt(J2) and the Lode
+angle theta = asin(-3 sqrt(3) J3 / (2 sbar^3)) / 3 in [-30, 30] deg:
+
+    F = p sin(phi) + sbar (cos(theta) - sin(theta) sin(phi) / sqrt(3)) - c cos(phi)
+
+and the optional tension cut-off (Rankine) F_T = sigma_max - sigma_T, sigma_max the largest
+of the in-plane principal stresses and sigma_zz.
+
+Flow direction. The exact surface has edges at theta = +-30 deg and an apex, where its
+normal is not unique (any direction in the cone of the adjacent normals is admissible). The
+flow direction N is the gradient of a rounded surface that equals the exact one away from
+those places, so F itself stays exact (F = 0 on the Mohr-Coulomb surface to round-off) and N
+is finite and continuous everywhere:
+  - edges: K(theta) = A - B sin(3 theta) for |theta| > ROUNDING_LODE_ANGLE (Abbo & Sloan 1995),
+    matching K and dK/dtheta at the rounding angle;
+  - apex: q = sbar K is replaced by q0/2 + q^2/(2 q0) for q < q0 = APEX_ROUNDING F0
+    (value and slope continuous at q0), which turns N into the pure volumetric
+    sin(phi)/3 I at the apex;
+  - cut-off: sigma_max is rounded by hyperbolas of radius CUTOFF_ROUNDING F0 between the
+    in-plane principal stresses and between s_1 and sigma_zz.
+Away from these zones N = dF/dsigma exactly (associative flow).
+
+Rate (eqs 2-4, with the Koiter sum over the active surfaces):
+
+    d(eps_vp)/dt = gamma [<Phi(F)> N + <Phi(F_T)> N_T],
+    Phi = (F/F0)^n  (power)  or  exp(M F/F0) - 1  (exponential),  F0 = c0 cos(phi0)
+
+F0 is the peak value (it normalises the overstress; with softening c may go to zero).
+
+Softening: c, phi and a factor on the tensile strength (the cut-off here, and sigma_T(A) of
+the fragmentation criterion) are piecewise linear in the effective viscoplastic strain
+eps_eff = sum sqrt(2/3 d(eps_vp):d(eps_vp)), evaluated at the start of each step.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fragdem.kernels.enumerations import (FLOW_POWER, VH_DISSIPATION, VH_EFFECTIVE, VH_TENSILE_FACTOR,
+                                          VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
+                                          VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
+from fragdem.kernels.options import JIT_FLAGS
+
+ROUNDING_LODE_ANGLE = math.radians(29.0)
+"""Lode angle beyond which the flow direction follows the rounded edge (Abbo & Sloan use 25-30 deg)."""
+APEX_ROUNDING = 0.05
+"""q0 / F0 of the apex rounding of the flow direction."""
+CUTOFF_ROUNDING = 0.05
+"""Radius / F0 of the hyperbolic rounding of sigma_max in the cut-off's flow direction."""
+JACOBIAN_STEP = 1e-6
+"""Relative stress step of the central differences that give H = d(rate)/d(sigma) (eq 19)."""
+SQRT3 = math.sqrt(3.0)
+
+
+@njit(**JIT_FLAGS)
+def interpolate(points, values, x):
+    """Piecewise-linear values(x) through (points, values), constant beyond the ends."""
+    k = points.shape[0]
+    if k == 1 or x <= points[0]:
+        return values[0]
+    if x >= points[k - 1]:
+        return values[k - 1]
+    j = 1
+    while points[j] < x:
+        j += 1
+    t = (x - points[j - 1]) / (points[j] - points[j - 1])
+    return values[j - 1] + t * (values[j] - values[j - 1])
+
+
+@njit(**JIT_FLAGS)
+def softened(eff, params, soft_strain, soft_cohesion, soft_friction, soft_tensile):
+    """(sin phi, cos phi, c, cut-off sigma_T, tensile factor) at effective vp strain eff; the
+    peak values (no interpolation, no trigonometry) before any flow."""
+    if eff == 0.0:
+        return params[VP_SIN_PHI], params[VP_COS_PHI], params[VP_COHESION], params[VP_CUTOFF], 1.0
+    phi = interpolate(soft_strain, soft_friction, eff)
+    factor = interpolate(soft_strain, soft_tensile, eff)
+    return (math.sin(phi), math.cos(phi), interpolate(soft_strain, soft_cohesion, eff), params[VP_CUTOFF] * factor,
+            factor)
+
+
+@njit(**JIT_FLAGS)
+def mohr_coulomb(sxx, syy, szz, sxy, sin_phi, cos_phi, cohesion, apex):
+    """(F, N_xx, N_yy, N_zz, N_xy): the exact Mohr-Coulomb F (eq 5) [Pa] and the rounded flow
+    direction N (module docstring); apex = q0 [Pa]."""
+    p = (sxx + syy + szz) / 3.0
+    dxx = sxx - p
+    dyy = syy - p
+    dzz = szz - p
+    j2 = 0.5 * (dxx * dxx + dyy * dyy + dzz * dzz) + sxy * sxy
+    sbar = math.sqrt(j2)
+    volumetric = sin_phi / 3.0
+    if sbar <= 1e-14 * (abs(p) + cohesion + apex):
+        return p * sin_phi - cohesion * cos_phi, volumetric, volumetric, volumetric, 0.0
+    j3 = dzz * (dxx * dyy - sxy * sxy)
+    sin3 = min(1.0, max(-1.0, -1.5 * SQRT3 * j3 / (sbar * j2)))
+    theta = math.asin(sin3) / 3.0
+    sin_t = math.sin(theta)
+    cos_t = math.cos(theta)
+    value = p * sin_phi + sbar * (cos_t - sin_t * sin_phi / SQRT3) - cohesion * cos_phi
+    if abs(theta) <= ROUNDING_LODE_ANGLE:
+        k = cos_t - sin_t * sin_phi / SQRT3
+        dk = -sin_t - cos_t * sin_phi / SQRT3
+        c2 = k - math.tan(3.0 * theta) * dk
+        c3 = -SQRT3 * dk / (2.0 * math.cos(3.0 * theta) * j2)
+    else:
+        sign = 1.0 if theta > 0.0 else -1.0
+        tt = ROUNDING_LODE_ANGLE
+        a = math.cos(tt) / 3.0 * (3.0 + math.tan(tt) * math.tan(3.0 * tt)
+                                  + sign * (math.tan(3.0 * tt) - 3.0 * math.tan(tt)) * sin_phi / SQRT3)
+        b = (sign * math.sin(tt) + sin_phi * math.cos(tt) / SQRT3) / (3.0 * math.cos(3.0 * tt))
+        k = a - b * sin3
+        c2 = a + 2.0 * b * sin3
+        c3 = 1.5 * SQRT3 * b / j2
+    q = sbar * k
+    weight = 1.0 if q >= apex else q / apex     # d(q_rounded)/dq
+    # d(sbar)/dsigma = s / (2 sbar); dJ3/dsigma = s.s - 2/3 J2 I
+    g = weight * c2 / (2.0 * sbar)
+    h = weight * c3
+    two_thirds_j2 = 2.0 / 3.0 * j2
+    return (value,
+            volumetric + g * dxx + h * (dxx * dxx + sxy * sxy - two_thirds_j2),
+            volumetric + g * dyy + h * (dyy * dyy + sxy * sxy - two_thirds_j2),
+            volumetric + g * dzz + h * (dzz * dzz - two_thirds_j2),
+            g * sxy + h * sxy * (dxx + dyy))
+
+
+@njit(**JIT_FLAGS)
+def tension_cutoff(sxx, syy, szz, sxy, strength, radius):
+    """(F_T, N_xx, N_yy, N_zz, N_xy): Rankine F_T = sigma_max - sigma_T [Pa] (exact) and the
+    rounded flow direction (module docstring); radius [Pa] of the rounding."""
+    centre = 0.5 * (sxx + syy)
+    half = 0.5 * (sxx - syy)
+    rho = math.sqrt(half * half + sxy * sxy)
+    value = max(centre + rho, szz) - strength
+    rho_r = math.sqrt(rho * rho + radius * radius)
+    gap = 0.5 * (centre + rho_r - szz)
+    w = 0.5 + 0.5 * gap / math.sqrt(gap * gap + radius * radius)
+    return (value, w * (0.5 + 0.5 * half / rho_r), w * (0.5 - 0.5 * half / rho_r), 1.0 - w,
+            w * 0.5 * sxy / rho_r)
+
+
+@njit(**JIT_FLAGS)
+def overstress(value, f0, flow, exponent):
+    """<Phi(F)> (eqs 3-4), dimensionless."""
+    if value <= 0.0:
+        return 0.0
+    if flow == FLOW_POWER:
+        return (value / f0) ** exponent
+    return math.exp(exponent * value / f0) - 1.0
+
+
+@njit(**JIT_FLAGS)
+def flow_rate(sxx, syy, szz, sxy, params, sin_phi, cos_phi, cohesion, cutoff):
+    """(r_xx, r_yy, r_zz, r_xy): the viscoplastic strain rate gamma [<Phi(F)> N + <Phi(F_T)> N_T] [1/s].
+
+    params: (N_VP,) vector; cutoff: current sigma_T of the cut-off [Pa] (inf for none).
+    With VP_COMPRESSIVE_ONLY set (scheme brittle-viscoplastic) there is no flow unless both
+    in-plane principal stresses are compressive.
+    """
+    f0 = params[VP_F0]
+    # F <= p sin(phi) + sbar max K - c cos(phi), max K = sqrt(1 + sin^2(phi)/3): most points are
+    # inside by this bound and need no Lode angle
+    p = (sxx + syy + szz) / 3.0
+    j2 = (((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) / 6.0 + sxy * sxy)
+    bound = p * sin_phi + math.sqrt(j2 * (1.0 + sin_phi * sin_phi / 3.0)) - cohesion * cos_phi
+    if bound < 0.0 and (cutoff == np.inf or max(0.5 * (sxx + syy) + math.sqrt(0.25 * (sxx - syy) ** 2 + sxy * sxy),
+                                                szz) < cutoff):
+        return 0.0, 0.0, 0.0, 0.0
+    gamma = params[VP_FLUIDITY]
+    flow = int(params[VP_FLOW])
+    exponent = params[VP_EXPONENT]
+    value, nxx, nyy, nzz, nxy = mohr_coulomb(sxx, syy, szz, sxy, sin_phi, cos_phi, cohesion, APEX_ROUNDING * f0)
+    scale = gamma * overstress(value, f0, flow, exponent)
+    rxx = scale * nxx
+    ryy = scale * nyy
+    rzz = scale * nzz
+    rxy = scale * nxy
+    if cutoff < np.inf:
+        value_t, nxx, nyy, nzz, nxy = tension_cutoff(sxx, syy, szz, sxy, cutoff, CUTOFF_ROUNDING * f0)
+        scale_t = gamma * overstress(value_t, f0, flow, exponent)
+        rxx += scale_t * nxx
+        ryy += scale_t * nyy
+        rzz += scale_t * nzz
+        rxy += scale_t * nxy
+    if params[VP_COMPRESSIVE_ONLY] > 0.0:
+        s_max = 0.5 * (sxx + syy) + math.sqrt(0.25 * (sxx - syy) ** 2 + sxy * sxy)
+        if s_max >= 0.0:
+            return 0.0, 0.0, 0.0, 0.0
+    return rxx, ryy, rzz, rxy
+
+
+@njit(**JIT_FLAGS)
+def elastic_stress(exx, eyy, exy, vxx, vyy, vzz, vxy, lam, mu):
+    """(sxx, syy, szz, sxy) = D (eps - eps_vp) for the plane-strain total strain (exx, eyy, 0, exy)
+    and the viscoplastic strain (vxx, vyy, vzz, vxy)."""
+    ezz = -vzz
+    axx = exx - vxx
+    ayy = eyy - vyy
+    trace = axx + ayy + ezz
+    return (lam * trace + 2.0 * mu * axx, lam * trace + 2.0 * mu * ayy, lam * trace + 2.0 * mu * ezz,
+            2.0 * mu * (exy - vxy))
+
+
+@njit(**JIT_FLAGS)
+def solve4(a, b):
+    """Solve the 4x4 system a x = b in place (b becomes x), Gaussian elimination with partial pivoting."""
+    for col in range(4):
+        pivot = col
+        for row in range(col + 1, 4):
+            if abs(a[row, col]) > abs(a[pivot, col]):
+                pivot = row
+        if pivot != col:
+            for k in range(4):
+                a[col, k], a[pivot, k] = a[pivot, k], a[col, k]
+            b[col], b[pivot] = b[pivot], b[col]
+        for row in range(col + 1, 4):
+            factor = a[row, col] / a[col, col]
+            for k in range(col, 4):
+                a[row, k] -= factor * a[col, k]
+            b[row] -= factor * b[col]
+    for col in range(3, -1, -1):
+        for k in range(col + 1, 4):
+            b[col] -= a[col, k] * b[k]
+        b[col] /= a[col, col]
+
+
+@njit(**JIT_FLAGS)
+def implicit_correction(e, exx, eyy, exy, previous, vp, rate, eff, lam, mu, dt, params,
+                        soft_strain, soft_cohesion, soft_friction, soft_tensile):
+    """The Omega dt H dsigma part of eq 19, (4 components), for Omega > 0 (eqs 17-19).
+
+    (D^-1 + Omega dt H) dsigma = d(eps) - dt rate_{n-1}, with H = d(rate)/d(sigma) at
+    sigma_{n-1} by central differences of the closed-form rate (relative step JACOBIAN_STEP).
+    """
+    omega = params[VP_OMEGA]
+    sin_phi, cos_phi, cohesion, cutoff, _ = softened(eff, params, soft_strain, soft_cohesion, soft_friction,
+                                                     soft_tensile)
+    before = np.empty(4)
+    before[0], before[1], before[2], before[3] = elastic_stress(previous[e, 0], previous[e, 1], previous[e, 2],
+                                                                vp[e, 0], vp[e, 1], vp[e, 2], vp[e, 3], lam, mu)
+    step = JACOBIAN_STEP * (abs(before[0]) + abs(before[1]) + abs(before[2]) + abs(before[3]) + params[VP_F0])
+    jac = np.empty((4, 4))
+    probe = before.copy()
+    for j in range(4):
+        probe[j] = before[j] + step
+        plus = flow_rate(probe[0], probe[1], probe[2], probe[3], params, sin_phi, cos_phi, cohesion, cutoff)
+        probe[j] = before[j] - step
+        minus = flow_rate(probe[0], probe[1], probe[2], probe[3], params, sin_phi, cos_phi, cohesion, cutoff)
+        probe[j] = before[j]
+        for i in range(4):
+            jac[i, j] = (plus[i] - minus[i]) / (2.0 * step)
+    # D^-1 in tensor components: eps = sigma / (2 mu) - lam / (2 mu (3 lam + 2 mu)) tr(sigma) I
+    compliance = lam / (2.0 * mu * (3.0 * lam + 2.0 * mu))
+    system = omega * dt * jac
+    for i in range(3):
+        for j in range(3):
+            system[i, j] -= compliance
+    for i in range(4):
+        system[i, i] += 0.5 / mu
+    rhs = np.empty(4)
+    rhs[0] = exx - previous[e, 0] - dt * rate[e, 0]
+    rhs[1] = eyy - previous[e, 1] - dt * rate[e, 1]
+    rhs[2] = -dt * rate[e, 2]
+    rhs[3] = exy - previous[e, 2] - dt * rate[e, 3]
+    solve4(system, rhs)   # rhs is now dsigma
+    return omega * dt * (jac @ rhs)
+
+
+@njit(**JIT_FLAGS, inline="always")
+def perzyna_update(e, exx, eyy, exy, previous, vp, rate, history, lam, mu, dt, params,
+                   soft_strain, soft_cohesion, soft_friction, soft_tensile):
+    """Advance material point e from t_{n-1} to t_n; return its stress (xx, yy, zz, xy) at t_n.
+
+    exx, eyy, exy: total (rotated-frame) strain at t_n; row e of: previous (m, 3) in/out, the
+    strain at t_{n-1}; vp (m, 4) in/out viscoplastic strain; rate (m, 4) in/out, the rate at
+    sigma_{n-1}; history (m, N_VH) in/out, the VH_* columns (effective vp strain, dissipation
+    density [J/m^3], tensile-strength factor). (Rows are indexed, not sliced: a slice in a
+    parallel loop costs an atomic reference count.)
+
+    Eq 15 linearised as in eqs 17-19: d(eps_vp) = dt rate_{n-1} + Omega dt H dsigma (the
+    second term only for Omega > 0 and a point that flows). The stress is then
+    D (eps_n - eps_vp,n), which equals sigma_{n-1} + dsigma of eq 17. The dissipation is the
+    drop of the stored energy as eps_vp moves at fixed eps_n,
+    d(eps_vp) : (sigma_trial + sigma_n) / 2 with sigma_trial = D (eps_n - eps_vp,n-1), so that
+    strain energy plus dissipation balance the stress work exactly.
+    """
+    dxx = dt * rate[e, 0]
+    dyy = dt * rate[e, 1]
+    dzz = dt * rate[e, 2]
+    dxy = dt * rate[e, 3]
+    flowing = rate[e, 0] != 0.0 or rate[e, 1] != 0.0 or rate[e, 2] != 0.0 or rate[e, 3] != 0.0
+    if params[VP_OMEGA] > 0.0 and flowing:
+        extra = implicit_correction(e, exx, eyy, exy, previous, vp, rate, history[e, VH_EFFECTIVE], lam, mu, dt, params,
+                                    soft_strain, soft_cohesion, soft_friction, soft_tensile)
+        dxx += extra[0]
+        dyy += extra[1]
+        dzz += extra[2]
+        dxy += extra[3]
+    vxx = vp[e, 0]
+    vyy = vp[e, 1]
+    vzz = vp[e, 2]
+    vxy = vp[e, 3]
+    txx, tyy, tzz, txy = elastic_stress(exx, eyy, exy, vxx, vyy, vzz, vxy, lam, mu)
+    vxx += dxx
+    vyy += dyy
+    vzz += dzz
+    vxy += dxy
+    vp[e, 0] = vxx
+    vp[e, 1] = vyy
+    vp[e, 2] = vzz
+    vp[e, 3] = vxy
+    sxx, syy, szz, sxy = elastic_stress(exx, eyy, exy, vxx, vyy, vzz, vxy, lam, mu)
+    history[e, VH_DISSIPATION] += 0.5 * ((txx + sxx) * dxx + (tyy + syy) * dyy + (tzz + szz) * dzz + 2.0 * (txy + sxy) * dxy)
+    history[e, VH_EFFECTIVE] += math.sqrt(2.0 / 3.0 * (dxx * dxx + dyy * dyy + dzz * dzz + 2.0 * dxy * dxy))
+    previous[e, 0] = exx
+    previous[e, 1] = eyy
+    previous[e, 2] = exy
+    # the rate for the next step, at sigma_n with the parameters softened to eps_eff,n
+    sin_phi, cos_phi, cohesion, cutoff, factor = softened(history[e, VH_EFFECTIVE], params, soft_strain, soft_cohesion,
+                                                          soft_friction, soft_tensile)
+    rate[e, 0], rate[e, 1], rate[e, 2], rate[e, 3] = flow_rate(sxx, syy, szz, sxy, params, sin_phi, cos_phi,
+                                                               cohesion, cutoff)
+    history[e, VH_TENSILE_FACTOR] = factor
+    return sxx, syy, szz, sxy
+
+
+@njit(**JIT_FLAGS)
+def yield_values(stress, vp_history, params, soft_strain, soft_cohesion, soft_friction, soft_tensile, out):
+    """Mohr-Coulomb F (eq 5) [Pa] of every element into out (m,), with its softened c and phi.
+
+    stress: (m, 4) (xx, yy, zz, xy) [Pa] in any frame (F depends on invariants only).
+    """
+    for e in range(stress.shape[0]):
+        sin_phi, cos_phi, cohesion, _, _ = softened(vp_history[e, VH_EFFECTIVE], params, soft_strain, soft_cohesion,
+                                                    soft_friction, soft_tensile)
+        out[e] = mohr_coulomb(stress[e, 0], stress[e, 1], stress[e, 2], stress[e, 3], sin_phi, cos_phi, cohesion,
+                              APEX_ROUNDING * params[VP_F0])[0]
