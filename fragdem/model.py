@@ -209,24 +209,36 @@ def strength_law(spec) -> StrengthLaw | None:
     return StrengthLaw(spec.law, **{name: getattr(spec, name) for name in fields[spec.law]})
 
 
+def viscoplastic_vector(*, fluidity: float, flow_function: str, exponent: float, omega: float, cohesion: float,
+                        friction_angle: float, tension_cutoff: float = math.inf,
+                        compressive_only: bool = False) -> np.ndarray:
+    """The (N_VP,) parameter vector of the viscoplastic kernels (fragdem.kernels.enumerations VP_*)."""
+    params = np.zeros(N_VP)
+    params[VP_FLUIDITY] = fluidity
+    params[VP_FLOW] = FLOW_POWER if flow_function == "power" else FLOW_EXPONENTIAL
+    params[VP_EXPONENT] = exponent
+    params[VP_OMEGA] = omega
+    params[VP_F0] = cohesion * math.cos(friction_angle)
+    params[VP_CUTOFF] = tension_cutoff
+    params[VP_COMPRESSIVE_ONLY] = 1.0 if compressive_only else 0.0
+    params[VP_COHESION] = cohesion
+    params[VP_SIN_PHI] = math.sin(friction_angle)
+    params[VP_COS_PHI] = math.cos(friction_angle)
+    return params
+
+
 def _viscoplastic_settings(deck) -> dict:
     """The kernel parameter vector and softening tables of a viscoplastic scheme."""
     if deck.fracture.scheme not in ("viscoplastic", "brittle-viscoplastic"):
         return {}
     mat, spec = deck.material, deck.material.viscoplastic
     c, phi = mat.cohesion, mat.friction_angle if mat.friction_angle is not None else 0.0
-    params = np.zeros(N_VP)
-    params[VP_FLUIDITY] = spec.fluidity
-    params[VP_FLOW] = FLOW_POWER if spec.flow_function == "power" else FLOW_EXPONENTIAL
-    params[VP_EXPONENT] = spec.exponent
-    params[VP_OMEGA] = spec.omega
-    params[VP_F0] = c * math.cos(phi)
-    params[VP_COHESION] = c
-    params[VP_SIN_PHI] = math.sin(phi)
-    params[VP_COS_PHI] = math.cos(phi)
     brittle = deck.fracture.scheme == "brittle-viscoplastic"
-    params[VP_CUTOFF] = spec.tension_cutoff if spec.tension_cutoff is not None and not brittle else math.inf
-    params[VP_COMPRESSIVE_ONLY] = 1.0 if brittle else 0.0
+    # tensile states fragment in brittle-viscoplastic, so its yield surface has no cut-off
+    cutoff = spec.tension_cutoff if spec.tension_cutoff is not None and not brittle else math.inf
+    params = viscoplastic_vector(fluidity=spec.fluidity, flow_function=spec.flow_function, exponent=spec.exponent,
+                                 omega=spec.omega, cohesion=c, friction_angle=phi, tension_cutoff=cutoff,
+                                 compressive_only=brittle)
     soft = mat.softening
     strain = np.array(soft.strain if soft is not None else [0.0])
     k = strain.size

@@ -19,9 +19,9 @@ those places, so F itself stays exact (F = 0 on the Mohr-Coulomb surface to roun
 is finite and continuous everywhere:
   - edges: K(theta) = A - B sin(3 theta) for |theta| > ROUNDING_LODE_ANGLE (Abbo & Sloan 1995),
     matching K and dK/dtheta at the rounding angle;
-  - apex: q = sbar K is replaced by q0/2 + q^2/(2 q0) for q < q0 = APEX_ROUNDING F0
-    (value and slope continuous at q0), which turns N into the pure volumetric
-    sin(phi)/3 I at the apex;
+  - apex: for q = sbar K(theta) < q0 = APEX_ROUNDING F0 the deviatoric part of N is scaled
+    by q / q0 (the slope of q0/2 + q^2/(2 q0), which joins q with value and slope at q0), so N
+    tends to the pure volumetric sin(phi)/3 I at the apex;
   - cut-off: sigma_max is rounded by hyperbolas of radius CUTOFF_ROUNDING F0 between the
     in-plane principal stresses and between s_1 and sigma_zz.
 Away from these zones N = dF/dsigma exactly (associative flow).
@@ -89,39 +89,72 @@ def softened(eff, params, soft_strain, soft_cohesion, soft_friction, soft_tensil
 @njit(**JIT_FLAGS)
 def mohr_coulomb(sxx, syy, szz, sxy, sin_phi, cos_phi, cohesion, apex):
     """(F, N_xx, N_yy, N_zz, N_xy): the exact Mohr-Coulomb F (eq 5) [Pa] and the rounded flow
-    direction N (module docstring); apex = q0 [Pa]."""
+    direction N (module docstring); apex = q0 [Pa].
+
+    F is evaluated in principal stresses, F = (s1 - s3)/2 + (s1 + s3)/2 sin(phi) - c cos(phi)
+    with s1 >= s2 >= s3 the in-plane pair and sigma_zz sorted (identical to eq 5, and free of the
+    asin of the Lode angle, which loses half the digits near the edges). Where
+    |theta| <= ROUNDING_LODE_ANGLE, tan(theta) = (2 s2 - s1 - s3) / (sqrt(3) (s1 - s3)), the
+    direction is the exact gradient (1 + sin phi)/2 e1 e1 - (1 - sin phi)/2 e3 e3; beyond, the
+    Abbo-Sloan edge rounding in invariants.
+    """
+    centre = 0.5 * (sxx + syy)
+    half = 0.5 * (sxx - syy)
+    rho = math.sqrt(half * half + sxy * sxy)
+    major = centre + rho
+    minor = centre - rho
+    s1 = max(major, szz)
+    s3 = min(minor, szz)
+    s2 = centre + centre + szz - s1 - s3
     p = (sxx + syy + szz) / 3.0
+    value = 0.5 * (s1 - s3) + 0.5 * (s1 + s3) * sin_phi - cohesion * cos_phi
+    volumetric = sin_phi / 3.0
+    spread = s1 - s3
+    if spread <= 1e-14 * (abs(p) + cohesion + apex):
+        return value, volumetric, volumetric, volumetric, 0.0
+    theta = math.atan((2.0 * s2 - s1 - s3) / (SQRT3 * spread))
+    # q = sbar K(theta) = (s1 - s3)/2 + ((s1 + s3)/2 - p) sin(phi); below q0 the apex rounding
+    # scales the deviatoric part of N by dq_rounded/dq = q / q0
+    q = 0.5 * spread + (0.5 * (s1 + s3) - p) * sin_phi
+    weight = 1.0 if q >= apex else q / apex
+    if abs(theta) <= ROUNDING_LODE_ANGLE:
+        a1 = 0.5 * (1.0 + sin_phi)
+        a3 = -0.5 * (1.0 - sin_phi)
+        nxx = 0.0
+        nyy = 0.0
+        nzz = 0.0
+        nxy = 0.0
+        # e e of the in-plane principal directions: major (1/2 + h/2rho, 1/2 - h/2rho, xy/2rho)
+        cos2 = half / rho if rho > 0.0 else 1.0
+        sin2 = sxy / rho if rho > 0.0 else 0.0
+        if s1 == szz:
+            nzz += a1
+        else:
+            nxx += a1 * 0.5 * (1.0 + cos2)
+            nyy += a1 * 0.5 * (1.0 - cos2)
+            nxy += a1 * 0.5 * sin2
+        if s3 == szz and s1 != szz:
+            nzz += a3
+        else:
+            nxx += a3 * 0.5 * (1.0 - cos2)
+            nyy += a3 * 0.5 * (1.0 + cos2)
+            nxy -= a3 * 0.5 * sin2
+        return (value, volumetric + weight * (nxx - volumetric), volumetric + weight * (nyy - volumetric),
+                volumetric + weight * (nzz - volumetric), weight * nxy)
     dxx = sxx - p
     dyy = syy - p
     dzz = szz - p
     j2 = 0.5 * (dxx * dxx + dyy * dyy + dzz * dzz) + sxy * sxy
     sbar = math.sqrt(j2)
-    volumetric = sin_phi / 3.0
-    if sbar <= 1e-14 * (abs(p) + cohesion + apex):
-        return p * sin_phi - cohesion * cos_phi, volumetric, volumetric, volumetric, 0.0
-    j3 = dzz * (dxx * dyy - sxy * sxy)
-    sin3 = min(1.0, max(-1.0, -1.5 * SQRT3 * j3 / (sbar * j2)))
-    theta = math.asin(sin3) / 3.0
-    sin_t = math.sin(theta)
-    cos_t = math.cos(theta)
-    value = p * sin_phi + sbar * (cos_t - sin_t * sin_phi / SQRT3) - cohesion * cos_phi
-    if abs(theta) <= ROUNDING_LODE_ANGLE:
-        k = cos_t - sin_t * sin_phi / SQRT3
-        dk = -sin_t - cos_t * sin_phi / SQRT3
-        c2 = k - math.tan(3.0 * theta) * dk
-        c3 = -SQRT3 * dk / (2.0 * math.cos(3.0 * theta) * j2)
-    else:
-        sign = 1.0 if theta > 0.0 else -1.0
-        tt = ROUNDING_LODE_ANGLE
-        a = math.cos(tt) / 3.0 * (3.0 + math.tan(tt) * math.tan(3.0 * tt)
-                                  + sign * (math.tan(3.0 * tt) - 3.0 * math.tan(tt)) * sin_phi / SQRT3)
-        b = (sign * math.sin(tt) + sin_phi * math.cos(tt) / SQRT3) / (3.0 * math.cos(3.0 * tt))
-        k = a - b * sin3
-        c2 = a + 2.0 * b * sin3
-        c3 = 1.5 * SQRT3 * b / j2
-    q = sbar * k
-    weight = 1.0 if q >= apex else q / apex     # d(q_rounded)/dq
-    # d(sbar)/dsigma = s / (2 sbar); dJ3/dsigma = s.s - 2/3 J2 I
+    sin3 = math.sin(3.0 * theta)
+    sign = 1.0 if theta > 0.0 else -1.0
+    tt = ROUNDING_LODE_ANGLE
+    a = math.cos(tt) / 3.0 * (3.0 + math.tan(tt) * math.tan(3.0 * tt)
+                              + sign * (math.tan(3.0 * tt) - 3.0 * math.tan(tt)) * sin_phi / SQRT3)
+    b = (sign * math.sin(tt) + sin_phi * math.cos(tt) / SQRT3) / (3.0 * math.cos(3.0 * tt))
+    c2 = a + 2.0 * b * sin3
+    c3 = 1.5 * SQRT3 * b / j2
+    # dq/dsigma = c2 d(sbar)/dsigma + c3 dJ3/dsigma; d(sbar)/dsigma = s / (2 sbar), dJ3/dsigma = s.s - 2/3 J2 I
     g = weight * c2 / (2.0 * sbar)
     h = weight * c3
     two_thirds_j2 = 2.0 / 3.0 * j2
