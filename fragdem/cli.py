@@ -1,4 +1,4 @@
-"""Command-line interface: ``fragdem run | validate | schema | render``.
+"""Command-line interface: ``fragdem run | validate | schema | render | plot``.
 
 Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer).
 Heavy modules (numba kernels, pyvista) are imported inside the command that needs them,
@@ -119,6 +119,23 @@ def render(
     except RenderError as error:
         _fail(error.errors, "Cannot render:")
     console.print(f"Wrote {path}")
+
+
+@app.command()
+def plot(
+    run_dirs: List[Path] = typer.Argument(..., help="Run directories written by 'fragdem run' (overlaid)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default RUN/plots)."),
+    label: Optional[List[str]] = typer.Option(None, "--label", help="Legend name of each run (repeat per run)."),
+) -> None:
+    """History figures as PNGs: force-displacement, energies, crack and fragment counts, fragment sizes."""
+    from fragdem.plot import PlotError, plot_runs
+
+    try:
+        paths = plot_runs(run_dirs, out=out, labels=label or [])
+    except PlotError as error:
+        _fail(error.errors, "Cannot plot:")
+    for path in paths:
+        console.print(f"Wrote {path}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -79,14 +79,19 @@ BRITTLE = ["--set", 'fracture.scheme="brittle"', "--set", 'material.friction_ang
            "--set", 'fracture.tensile_strength={law="inverse-area", coefficient="0.3125 MPa*m^2", area_limit="0.625 m^2"}',
            "--set", 'fracture.compressive_strength={law="inverse-area", coefficient="0.9375 MPa*m^2", area_limit="0.625 m^2"}',
            "--set", "solver.end_time=0.012", "--set", "solver.energy_tolerance=1.0"]
+# brittle-viscoplastic with a weak cohesion, so that the layer both flows and breaks early
+BRITTLE_VISCOPLASTIC = BRITTLE + ["--set", 'fracture.scheme="brittle-viscoplastic"',
+                                  "--set", 'material.cohesion="0.2 MPa"',
+                                  "--set", 'material.viscoplastic={fluidity="1 1/s", flow_function="power"}']
+EXTRA = {"elastic": [], "brittle": BRITTLE, "brittle-viscoplastic": BRITTLE_VISCOPLASTIC}
 
 
-@pytest.mark.parametrize("scheme", ["elastic", "brittle"])
+@pytest.mark.parametrize("scheme", ["elastic", "brittle", "brittle-viscoplastic"])
 def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
     """Parallel loops gather, never race, and crack insertion is serial: 1 and 2 threads give
-    identical bytes, with and without fragmentation."""
+    identical bytes, with and without fragmentation and viscoplastic flow."""
     outputs = []
-    extra = BRITTLE if scheme == "brittle" else []
+    extra = EXTRA[scheme]
     for threads in (1, 2):
         out = tmp_path / f"t{threads}"
         result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
@@ -101,9 +106,11 @@ def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
         for name in ma.cell_data:
             assert np.array_equal(ma.cell_data[name][0], mb.cell_data[name][0], equal_nan=True), name
     assert (a / "fragments.csv").read_bytes() == (b / "fragments.csv").read_bytes()
-    if scheme == "brittle":
+    if scheme != "elastic":
         summary = json.loads((a / "summary.json").read_text())
         assert summary["final"]["cracks_shear"] + summary["final"]["cracks_tensile"] > 0
+    if scheme == "brittle-viscoplastic":
+        assert summary["final"]["viscoplastic_energy"] > 0
 
 
 def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_path):
@@ -126,3 +133,33 @@ def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_pa
     rendered = runner.invoke(app, ["render", str(out), "--field", "fragment", "--out", str(png)])
     assert rendered.exit_code == 0, rendered.output
     assert png.stat().st_size > 10_000
+
+
+def test_brittle_viscoplastic_run_writes_the_flow_fields_and_plots(small_deck, tmp_path):
+    """A brittle-viscoplastic run writes F, eps_vp and the yielding flag; elements flow only
+    where both in-plane principal stresses are compressive (at the frame, the flag is set
+    where the rate at that stress is not zero); `fragdem plot` writes its four figures."""
+    out = tmp_path / "bvp"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
+                                 "--set", "mesh.size=0.25", *BRITTLE_VISCOPLASTIC])
+    assert result.exit_code == 0, result.output
+    frame = meshio.read(sorted((out / "frames").glob("*.vtu"))[-1])
+    data = {name: values[0] for name, values in frame.cell_data.items()}
+    assert {"yield_function", "vp_effective_strain", "vp_strain", "yielding"} <= set(data)
+    flowing = data["yielding"] == 1
+    assert flowing.any() and (data["vp_effective_strain"] > 0).any()
+    assert np.all(data["s_max"][flowing] < 0) and np.all(data["yield_function"][flowing] > 0)
+    history = (out / "history.csv").read_text().splitlines()
+    assert "viscoplastic_energy" in history[0]
+    plots = tmp_path / "plots"
+    result = runner.invoke(app, ["plot", str(out), str(out), "--out", str(plots), "--label", "a", "--label", "b"])
+    assert result.exit_code == 0, result.output
+    for name in ("force_displacement", "energies", "cracks_fragments", "fragment_sizes"):
+        assert (plots / f"{name}.png").stat().st_size > 20_000
+
+
+def test_plot_refuses_what_is_not_a_run(tmp_path):
+    result = runner.invoke(app, ["plot", str(tmp_path / "nowhere")])
+    assert result.exit_code == 1 and "run directory not found" in _plain(result.output)
+    result = runner.invoke(app, ["plot", str(tmp_path)])
+    assert result.exit_code == 1 and "no history.csv" in _plain(result.output)

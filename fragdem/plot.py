@@ -1,0 +1,217 @@
+"""History figures of one or more run directories, as PNGs (matplotlib, off-screen).
+
+:func:`plot_runs` reads ``history.csv``, ``fragments.csv`` and ``summary.json`` of each run
+and writes, overlaying the runs in each figure so two schemes or seeds can be compared:
+
+- ``force_displacement.png``: indenter force against indenter displacement;
+- ``energies.png``: external work and where it went (kinetic, strain, contact energy;
+  damping, friction and viscoplastic dissipation), with the energy-balance error;
+- ``cracks_fragments.png``: cracked edges by mode (tension, shear) and fragment count;
+- ``fragment_sizes.png``: the fragment size distribution of the last frame, as the
+  cumulative area fraction of fragments finer than d = sqrt(4 A / pi) and the number of
+  fragments per size class (logarithmic classes).
+
+Every figure carries the parameters that made it: each run's title, scheme, seed, mesh and
+fragdem version in the legend and footer. The figures only read what the run wrote.
+matplotlib is imported inside :func:`plot_runs`, so importing this module stays fast.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import textwrap
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+FIGURES = ("force_displacement", "energies", "cracks_fragments", "fragment_sizes")
+SIZE_CLASSES_PER_DECADE = 5
+"""Logarithmic size classes per decade of d in the fragment-count histogram."""
+
+ENERGY_TERMS = (
+    ("kinetic_energy", "kinetic", "-"),
+    ("strain_energy", "strain", "-"),
+    ("contact_energy", "contact", "-"),
+    ("damping_energy", "damping (dissipated)", "--"),
+    ("friction_energy", "friction (dissipated)", "--"),
+    ("viscoplastic_energy", "viscoplastic (dissipated)", "--"),
+)
+
+
+class PlotError(Exception):
+    """A run cannot be plotted; ``errors`` holds one message per problem."""
+
+    def __init__(self, errors: Sequence[str]):
+        self.errors = list(errors)
+        super().__init__("; ".join(self.errors))
+
+
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows:
+        return {}
+    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
+
+
+class RunData:
+    """What the figures need of one run directory."""
+
+    def __init__(self, run_dir: Path, label: str | None = None):
+        self.run_dir = run_dir
+        problems = [f"{run_dir}: no {name} (is this a run directory written by 'fragdem run'?)"
+                    for name in ("history.csv", "summary.json") if not (run_dir / name).is_file()]
+        if problems:
+            raise PlotError(problems)
+        self.summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+        self.history = _read_csv(run_dir / "history.csv")
+        if not self.history:
+            raise PlotError([f"{run_dir / 'history.csv'} has no rows yet"])
+        self.fragments = _read_csv(run_dir / "fragments.csv") if (run_dir / "fragments.csv").is_file() else {}
+        s = self.summary
+        self.label = label or f"{s.get('scheme', '?')} (seed {s.get('seed', '?')})"
+        status = s.get("status", "?")
+        self.caption = (f"{self.label}: {s.get('title', '')}; {s.get('mesh', '')}, {s.get('n_elements', '?')} "
+                        f"elements; fragdem {s.get('fragdem_version', '?')}; {status}"
+                        + ("" if status == "finished" else f" at t = {self.history['time'][-1]:.4g} s"))
+
+    def last_fragments(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(time, areas, sizes) of the fragments of the last frame written."""
+        if not self.fragments:
+            return float("nan"), np.zeros(0), np.zeros(0)
+        frame = self.fragments["frame"]
+        last = frame == frame.max()
+        return float(self.fragments["time"][last][0]), self.fragments["area"][last], self.fragments["size"][last]
+
+
+def _finish(fig, runs: list[RunData], path: Path) -> Path:
+    width = int(fig.get_figwidth() * 20)      # characters of 6.5 pt text across the figure
+    lines = [textwrap.fill(run.caption, width, subsequent_indent="    ") for run in runs]
+    fig.text(0.01, 0.005, "\n".join(lines), fontsize=6.5, va="bottom", ha="left", color="0.3")
+    fig.savefig(path, dpi=150)
+    return path
+
+
+def _force_displacement(plt, runs, out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4.6), layout="constrained")
+    for run in runs:
+        h = run.history
+        ax.plot(1e3 * h["indenter_displacement"], 1e-6 * h["indenter_force"], label=run.label, lw=1.2)
+    ax.set_xlabel("indenter displacement [mm]")
+    ax.set_ylabel("indenter force [MN per m thickness]")
+    ax.set_title("Indenter force against displacement")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.get_layout_engine().set(rect=(0, 0.06 + 0.02 * len(runs), 1, 0.94 - 0.02 * len(runs)))
+    return _finish(fig, runs, out / "force_displacement.png")
+
+
+def _energies(plt, runs, out: Path) -> Path:
+    fig, (ax, err) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, height_ratios=(3, 1), layout="constrained")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, run in enumerate(runs):
+        h = run.history
+        t = 1e3 * h["time"]
+        suffix = f" - {run.label}" if len(runs) > 1 else ""
+        width = 1.6 if k == 0 else 1.0
+        ax.plot(t, h["external_work"], color="k", lw=width, ls=("-", ":", "-.")[k % 3], label="external work" + suffix)
+        for j, (key, name, style) in enumerate(ENERGY_TERMS):
+            if key in h and np.any(h[key] != 0):
+                ax.plot(t, h[key], color=colours[j % len(colours)], ls=style if k == 0 else ":", lw=width,
+                        label=name + suffix)
+        err.plot(t, 100 * h["relative_energy_error"], lw=1.0, label=run.label)
+    ax.set_ylabel("energy [J per m thickness]")
+    ax.set_title("Energy balance")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    err.set_xlabel("time [ms]")
+    err.set_ylabel("balance error [%]")
+    err.grid(alpha=0.3)
+    fig.get_layout_engine().set(rect=(0, 0.04 + 0.02 * len(runs), 1, 0.96 - 0.02 * len(runs)))
+    return _finish(fig, runs, out / "energies.png")
+
+
+def _cracks_fragments(plt, runs, out: Path) -> Path:
+    fig, (ax, frag) = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
+    for run in runs:
+        h = run.history
+        t = 1e3 * h["time"]
+        line, = ax.plot(t, h["cracks_tensile"], lw=1.4, label=f"tension - {run.label}")
+        ax.plot(t, h["cracks_shear"], lw=1.4, ls="--", color=line.get_color(), label=f"shear - {run.label}")
+        frag.plot(t, h["fragments"], lw=1.4, color=line.get_color(), label=run.label)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("cracked edges")
+    ax.set_title("Cracks by mode")
+    frag.set_xlabel("time [ms]")
+    frag.set_ylabel("fragments")
+    frag.set_title("Fragment count")
+    for axis in (ax, frag):
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    fig.get_layout_engine().set(rect=(0, 0.06 + 0.025 * len(runs), 1, 0.94 - 0.025 * len(runs)))
+    return _finish(fig, runs, out / "cracks_fragments.png")
+
+
+def _fragment_sizes(plt, runs, out: Path) -> Path:
+    fig, (cumulative, counts) = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
+    sizes = [run.last_fragments() for run in runs]
+    every = np.concatenate([d for _, _, d in sizes]) if sizes else np.zeros(0)
+    if every.size:
+        low = np.floor(np.log10(every.min()) * SIZE_CLASSES_PER_DECADE) / SIZE_CLASSES_PER_DECADE
+        high = np.ceil(np.log10(every.max()) * SIZE_CLASSES_PER_DECADE) / SIZE_CLASSES_PER_DECADE + 1e-9
+        edges = 10.0 ** np.arange(low, high + 1.0 / SIZE_CLASSES_PER_DECADE, 1.0 / SIZE_CLASSES_PER_DECADE)
+    for run, (time, area, d) in zip(runs, sizes):
+        if d.size == 0:
+            continue
+        order = np.argsort(d)
+        fraction = np.cumsum(area[order]) / area.sum()
+        label = f"{run.label}, t = {time:.3g} s, {d.size} fragments"
+        cumulative.step(d[order], fraction, where="post", lw=1.4, label=label)
+        counts.hist(d, bins=edges, histtype="step", lw=1.4, label=label)
+    for axis in (cumulative, counts):
+        axis.set_xscale("log")
+        axis.set_xlabel("equivalent fragment size d = sqrt(4 A / pi) [m]")
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=7)
+    cumulative.set_ylabel("area fraction of fragments finer than d")
+    cumulative.set_title("Cumulative size distribution")
+    counts.set_ylabel(f"fragments per size class ({SIZE_CLASSES_PER_DECADE} per decade)")
+    counts.set_yscale("log")
+    counts.set_title("Fragments by size")
+    fig.get_layout_engine().set(rect=(0, 0.06 + 0.025 * len(runs), 1, 0.94 - 0.025 * len(runs)))
+    return _finish(fig, runs, out / "fragment_sizes.png")
+
+
+def plot_runs(run_dirs: Sequence[Path], out: Path | None = None, labels: Sequence[str] = ()) -> list[Path]:
+    """Write the FIGURES for the runs (overlaid) into ``out`` (default: the first run's
+    ``plots/``); return their paths. ``labels`` name the runs in legends (default: scheme and seed)."""
+    if labels and len(labels) != len(run_dirs):
+        raise PlotError([f"{len(labels)} labels for {len(run_dirs)} runs; give one --label per run or none"])
+    problems, runs = [], []
+    for k, run_dir in enumerate(run_dirs):
+        if not Path(run_dir).is_dir():
+            problems.append(f"run directory not found: {run_dir}")
+            continue
+        try:
+            runs.append(RunData(Path(run_dir), labels[k] if labels else None))
+        except PlotError as error:
+            problems += error.errors
+    if problems:
+        raise PlotError(problems)
+    out = Path(out) if out is not None else runs[0].run_dir / "plots"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise PlotError([f"cannot create the output directory {out}: {error.strerror}"]) from None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for draw in (_force_displacement, _energies, _cracks_fragments, _fragment_sizes):
+        paths.append(draw(plt, runs, out))
+        plt.close("all")
+    return paths
