@@ -298,7 +298,7 @@ class Solver:
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,
-            s.vp_history, s.vp_history[:, VH_TENSILE_FACTOR], s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
+            s.vp_history, s.vp_work, s.vp_history[:, VH_TENSILE_FACTOR], s.stress, s.elem_force, s.node_force[:n], s.contact_force[:n],
             s.reaction[:n], s.elem_damping, s.damping_stress, s.node_damping[:n], s.scalars)
 
     def snapshot_at(self, step: int) -> Snapshot:

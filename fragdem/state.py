@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fragdem.kernels.enumerations import DRIVEN, N_VH, VH_TENSILE_FACTOR
+from fragdem.kernels.enumerations import DRIVEN, N_VH, N_WORK, VH_TENSILE_FACTOR
 
 # Slots of State.scalars (named so kernels and writers agree; PyMPDATA-style enumeration)
 TIME = 0                # simulated time t_n [s]
@@ -58,6 +58,7 @@ class State:
     strain: np.ndarray          # (m, 3) total strain (xx, yy, xy) at the last force evaluation
     vp_strain: np.ndarray       # (m, 4) viscoplastic strain (xx, yy, zz, xy)
     vp_rate: np.ndarray         # (m, 4) its rate at the last stress [1/s]
+    vp_work: np.ndarray         # (m, N_WORK) scratch of the Omega > 0 update (0 rows without flow)
     vp_history: np.ndarray      # (m, N_VH) effective vp strain, vp dissipation [J/m^3], sigma_T factor (VH_*)
     # topology-dependent lists, rebuilt after every batch of crack insertions
     node_elem_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
@@ -101,4 +102,5 @@ class State:
             contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
             damping_stress=np.zeros((m, 5)),
             node_damping=np.zeros(cap), scalars=scalars, strain=np.zeros((m, 3)), vp_strain=np.zeros((m, 4)),
-            vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m))
+            vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m),
+            vp_work=np.zeros((m if model.flows else 0, N_WORK)))

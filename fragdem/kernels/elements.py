@@ -146,7 +146,7 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
 @njit(**PARALLEL_JIT_FLAGS)
 def viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, params, soft_strain,
                                 soft_cohesion, soft_friction, soft_tensile, strain, vp_strain, vp_rate,
-                                vp_history, stress, elem_force, damping_energy, damping_stress):
+                                vp_history, vp_work, stress, elem_force, damping_energy, damping_stress):
     """element_forces for an elastic-viscoplastic material: S = D (eps - eps_vp), with eps_vp
     advanced by fragdem.kernels.viscoplastic.perzyna_update in the rotated frame (so it is
     objective, as the strain is).
@@ -154,14 +154,15 @@ def viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, d
     params: (N_VP,) viscoplastic parameters; soft_*: (k,) softening tables (effective vp strain,
     c [Pa], phi [rad], tensile-strength factor); strain: (m, 3) rotated strain of the last call;
     vp_strain, vp_rate: (m, 4) rotated eps_vp and its rate at the last stress; vp_history:
-    (m, 4) effective vp strain, dissipation density [J/m^3], F [Pa], tensile-strength factor.
+    (m, N_VH) effective vp strain, dissipation density [J/m^3], tensile-strength factor;
+    vp_work: (m, N_WORK) scratch of the Omega > 0 update.
     Other arguments as element_forces.
     """
     for e in prange(triangles.shape[0]):
         c, s, exx, eyy, exy, d00, d01, d10, d11 = deformation(x, v, triangles, grad_n, e)
         sxx, syy, szz, sxy = perzyna_update(e, exx, eyy, exy, strain, vp_strain, vp_rate, vp_history,
                                             lam, mu, dt, params, soft_strain, soft_cohesion, soft_friction,
-                                            soft_tensile)
+                                            soft_tensile, vp_work)
         finish_element(e, c, s, sxx, syy, szz, sxy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt, stress,
                        elem_force, damping_energy, damping_stress)
 

@@ -49,3 +49,11 @@ FLOW_POWER = 0
 """Phi = (F/F0)^N."""
 FLOW_EXPONENTIAL = 1
 """Phi = exp(M F/F0) - 1."""
+
+# Columns of the per-element scratch rows of the Omega > 0 update (State.vp_work): rows are
+# indexed rather than arrays allocated, since heap allocation inside the parallel element loop
+# costs more than the arithmetic
+W_JAC = 0         # H, 4 x 4 row-major
+W_SYSTEM = 16     # D^-1 + Omega dt H, 4 x 4 row-major, overwritten by the elimination
+W_RHS = 32        # right-hand side, then dsigma
+N_WORK = 36

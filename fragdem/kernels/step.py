@@ -52,7 +52,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
             viscoplastic, vp_params, soft_strain, soft_cohesion, soft_friction, soft_tensile, strain, vp_strain,
-            vp_rate, vp_history, tensile_factor,
+            vp_rate, vp_history, vp_work, tensile_factor,
             stress, elem_force, node_force, contact_force, reaction, elem_damping, damping_stress, node_damping,
             scalars):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
@@ -78,7 +78,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         if viscoplastic:
             viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, vp_params, soft_strain,
                                         soft_cohesion, soft_friction, soft_tensile, strain, vp_strain, vp_rate,
-                                        vp_history, stress, elem_force, elem_damping, damping_stress)
+                                        vp_history, vp_work, stress, elem_force, elem_damping, damping_stress)
         else:
             element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, elem_force, elem_damping,
                            damping_stress)

@@ -45,7 +45,8 @@ from numba import njit
 
 from fragdem.kernels.enumerations import (FLOW_POWER, VH_DISSIPATION, VH_EFFECTIVE, VH_TENSILE_FACTOR,
                                           VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
-                                          VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
+                                          VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI, W_JAC, W_RHS,
+                                          W_SYSTEM)
 from fragdem.kernels.options import JIT_FLAGS
 
 ROUNDING_LODE_ANGLE = math.radians(29.0)
@@ -54,8 +55,8 @@ APEX_ROUNDING = 0.05
 """q0 / F0 of the apex rounding of the flow direction."""
 CUTOFF_ROUNDING = 0.05
 """Radius / F0 of the hyperbolic rounding of sigma_max in the cut-off's flow direction."""
-JACOBIAN_STEP = 1e-6
-"""Relative stress step of the central differences that give H = d(rate)/d(sigma) (eq 19)."""
+JACOBIAN_STEP = 1e-7
+"""Relative stress step of the forward differences that give H = d(rate)/d(sigma) (eq 19)."""
 SQRT3 = math.sqrt(3.0)
 
 
@@ -243,80 +244,96 @@ def elastic_stress(exx, eyy, exy, vxx, vyy, vzz, vxy, lam, mu):
 
 
 @njit(**JIT_FLAGS)
-def solve4(a, b):
-    """Solve the 4x4 system a x = b in place (b becomes x), Gaussian elimination with partial pivoting."""
+def solve4(work, e):
+    """Solve the 4x4 system work[e, W_SYSTEM:] x = work[e, W_RHS:] in place (the right-hand
+    side becomes x): Gaussian elimination with partial pivoting."""
     for col in range(4):
         pivot = col
         for row in range(col + 1, 4):
-            if abs(a[row, col]) > abs(a[pivot, col]):
+            if abs(work[e, W_SYSTEM + 4 * row + col]) > abs(work[e, W_SYSTEM + 4 * pivot + col]):
                 pivot = row
         if pivot != col:
             for k in range(4):
-                a[col, k], a[pivot, k] = a[pivot, k], a[col, k]
-            b[col], b[pivot] = b[pivot], b[col]
+                held = work[e, W_SYSTEM + 4 * col + k]
+                work[e, W_SYSTEM + 4 * col + k] = work[e, W_SYSTEM + 4 * pivot + k]
+                work[e, W_SYSTEM + 4 * pivot + k] = held
+            held = work[e, W_RHS + col]
+            work[e, W_RHS + col] = work[e, W_RHS + pivot]
+            work[e, W_RHS + pivot] = held
         for row in range(col + 1, 4):
-            factor = a[row, col] / a[col, col]
+            factor = work[e, W_SYSTEM + 4 * row + col] / work[e, W_SYSTEM + 4 * col + col]
             for k in range(col, 4):
-                a[row, k] -= factor * a[col, k]
-            b[row] -= factor * b[col]
+                work[e, W_SYSTEM + 4 * row + k] -= factor * work[e, W_SYSTEM + 4 * col + k]
+            work[e, W_RHS + row] -= factor * work[e, W_RHS + col]
     for col in range(3, -1, -1):
         for k in range(col + 1, 4):
-            b[col] -= a[col, k] * b[k]
-        b[col] /= a[col, col]
+            work[e, W_RHS + col] -= work[e, W_SYSTEM + 4 * col + k] * work[e, W_RHS + k]
+        work[e, W_RHS + col] /= work[e, W_SYSTEM + 4 * col + col]
 
 
 @njit(**JIT_FLAGS)
 def implicit_correction(e, exx, eyy, exy, previous, vp, rate, eff, lam, mu, dt, params,
-                        soft_strain, soft_cohesion, soft_friction, soft_tensile):
-    """The Omega dt H dsigma part of eq 19, (4 components), for Omega > 0 (eqs 17-19).
+                        soft_strain, soft_cohesion, soft_friction, soft_tensile, work):
+    """The Omega dt H dsigma part of eq 19 (4 components), for Omega > 0 (eqs 17-19).
 
     (D^-1 + Omega dt H) dsigma = d(eps) - dt rate_{n-1}, with H = d(rate)/d(sigma) at
-    sigma_{n-1} by central differences of the closed-form rate (relative step JACOBIAN_STEP).
+    sigma_{n-1} by forward differences of the closed-form rate from the stored rate at
+    sigma_{n-1} (relative step JACOBIAN_STEP: H is used only in the linearisation of eq 17,
+    where its O(step) error is far below the O(dt) of the scheme); work: (m, N_WORK) scratch,
+    row e used.
     """
     omega = params[VP_OMEGA]
     sin_phi, cos_phi, cohesion, cutoff, _ = softened(eff, params, soft_strain, soft_cohesion, soft_friction,
                                                      soft_tensile)
-    before = np.empty(4)
-    before[0], before[1], before[2], before[3] = elastic_stress(previous[e, 0], previous[e, 1], previous[e, 2],
-                                                                vp[e, 0], vp[e, 1], vp[e, 2], vp[e, 3], lam, mu)
-    step = JACOBIAN_STEP * (abs(before[0]) + abs(before[1]) + abs(before[2]) + abs(before[3]) + params[VP_F0])
-    jac = np.empty((4, 4))
-    probe = before.copy()
+    bxx, byy, bzz, bxy = elastic_stress(previous[e, 0], previous[e, 1], previous[e, 2],
+                                        vp[e, 0], vp[e, 1], vp[e, 2], vp[e, 3], lam, mu)
+    step = JACOBIAN_STEP * (abs(bxx) + abs(byy) + abs(bzz) + abs(bxy) + params[VP_F0])
     for j in range(4):
-        probe[j] = before[j] + step
-        plus = flow_rate(probe[0], probe[1], probe[2], probe[3], params, sin_phi, cos_phi, cohesion, cutoff)
-        probe[j] = before[j] - step
-        minus = flow_rate(probe[0], probe[1], probe[2], probe[3], params, sin_phi, cos_phi, cohesion, cutoff)
-        probe[j] = before[j]
+        plus = flow_rate(bxx + (step if j == 0 else 0.0), byy + (step if j == 1 else 0.0),
+                         bzz + (step if j == 2 else 0.0), bxy + (step if j == 3 else 0.0),
+                         params, sin_phi, cos_phi, cohesion, cutoff)
         for i in range(4):
-            jac[i, j] = (plus[i] - minus[i]) / (2.0 * step)
+            work[e, W_JAC + 4 * i + j] = (plus[i] - rate[e, i]) / step
     # D^-1 in tensor components: eps = sigma / (2 mu) - lam / (2 mu (3 lam + 2 mu)) tr(sigma) I
     compliance = lam / (2.0 * mu * (3.0 * lam + 2.0 * mu))
-    system = omega * dt * jac
-    for i in range(3):
-        for j in range(3):
-            system[i, j] -= compliance
     for i in range(4):
-        system[i, i] += 0.5 / mu
-    rhs = np.empty(4)
-    rhs[0] = exx - previous[e, 0] - dt * rate[e, 0]
-    rhs[1] = eyy - previous[e, 1] - dt * rate[e, 1]
-    rhs[2] = -dt * rate[e, 2]
-    rhs[3] = exy - previous[e, 2] - dt * rate[e, 3]
-    solve4(system, rhs)   # rhs is now dsigma
-    return omega * dt * (jac @ rhs)
+        for j in range(4):
+            entry = omega * dt * work[e, W_JAC + 4 * i + j]
+            if i < 3 and j < 3:
+                entry -= compliance
+            if i == j:
+                entry += 0.5 / mu
+            work[e, W_SYSTEM + 4 * i + j] = entry
+    work[e, W_RHS + 0] = exx - previous[e, 0] - dt * rate[e, 0]
+    work[e, W_RHS + 1] = eyy - previous[e, 1] - dt * rate[e, 1]
+    work[e, W_RHS + 2] = -dt * rate[e, 2]
+    work[e, W_RHS + 3] = exy - previous[e, 2] - dt * rate[e, 3]
+    solve4(work, e)   # the right-hand side is now dsigma
+    # Omega dt H dsigma, row by row
+    r0 = 0.0
+    r1 = 0.0
+    r2 = 0.0
+    r3 = 0.0
+    for j in range(4):
+        ds = work[e, W_RHS + j]
+        r0 += work[e, W_JAC + j] * ds
+        r1 += work[e, W_JAC + 4 + j] * ds
+        r2 += work[e, W_JAC + 8 + j] * ds
+        r3 += work[e, W_JAC + 12 + j] * ds
+    scale = omega * dt
+    return scale * r0, scale * r1, scale * r2, scale * r3
 
 
 @njit(**JIT_FLAGS, inline="always")
 def perzyna_update(e, exx, eyy, exy, previous, vp, rate, history, lam, mu, dt, params,
-                   soft_strain, soft_cohesion, soft_friction, soft_tensile):
+                   soft_strain, soft_cohesion, soft_friction, soft_tensile, work):
     """Advance material point e from t_{n-1} to t_n; return its stress (xx, yy, zz, xy) at t_n.
 
     exx, eyy, exy: total (rotated-frame) strain at t_n; row e of: previous (m, 3) in/out, the
     strain at t_{n-1}; vp (m, 4) in/out viscoplastic strain; rate (m, 4) in/out, the rate at
     sigma_{n-1}; history (m, N_VH) in/out, the VH_* columns (effective vp strain, dissipation
-    density [J/m^3], tensile-strength factor). (Rows are indexed, not sliced: a slice in a
-    parallel loop costs an atomic reference count.)
+    density [J/m^3], tensile-strength factor); work (m, N_WORK) scratch for Omega > 0. (Rows
+    are indexed, not sliced: a slice in a parallel loop costs an atomic reference count.)
 
     Eq 15 linearised as in eqs 17-19: d(eps_vp) = dt rate_{n-1} + Omega dt H dsigma (the
     second term only for Omega > 0 and a point that flows). The stress is then
@@ -332,7 +349,7 @@ def perzyna_update(e, exx, eyy, exy, previous, vp, rate, history, lam, mu, dt, p
     flowing = rate[e, 0] != 0.0 or rate[e, 1] != 0.0 or rate[e, 2] != 0.0 or rate[e, 3] != 0.0
     if params[VP_OMEGA] > 0.0 and flowing:
         extra = implicit_correction(e, exx, eyy, exy, previous, vp, rate, history[e, VH_EFFECTIVE], lam, mu, dt, params,
-                                    soft_strain, soft_cohesion, soft_friction, soft_tensile)
+                                    soft_strain, soft_cohesion, soft_friction, soft_tensile, work)
         dxx += extra[0]
         dyy += extra[1]
         dzz += extra[2]

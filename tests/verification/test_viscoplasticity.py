@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from fragdem.kernels.elements import viscoplastic_element_forces
-from fragdem.kernels.enumerations import N_VH, VH_DISSIPATION, VH_TENSILE_FACTOR, VP_F0
+from fragdem.kernels.enumerations import N_VH, N_WORK, VH_DISSIPATION, VH_TENSILE_FACTOR, VP_F0
 from fragdem.kernels.viscoplastic import (APEX_ROUNDING, ROUNDING_LODE_ANGLE, flow_rate, mohr_coulomb,
                                           tension_cutoff)
 from fragdem.model import shape_gradients, viscoplastic_vector
@@ -168,7 +168,7 @@ class Element:
         self.params = params
         self.softening = softening or (np.zeros(1), np.array([COHESION]), np.array([PHI]), np.ones(1))
         self.strain, self.vp, self.rate = np.zeros((1, 3)), np.zeros((1, 4)), np.zeros((1, 4))
-        self.history = np.zeros((1, N_VH))
+        self.history, self.work = np.zeros((1, N_VH)), np.zeros((1, N_WORK))
         self.history[0, VH_TENSILE_FACTOR] = 1.0
         self.stress, self.force = np.zeros((1, 4)), np.zeros((1, 3, 2))
         self.damping, self.damping_stress = np.zeros(1), np.zeros((1, 5))
@@ -178,7 +178,7 @@ class Element:
         x = self.nodes + self.nodes @ h.T
         viscoplastic_element_forces(x, np.zeros_like(x), self.triangles, self.grad_n, self.area, LAM, MU, 0.0, dt,
                                     self.params, *self.softening, self.strain, self.vp, self.rate, self.history,
-                                    self.stress, self.force, self.damping, self.damping_stress)
+                                    self.work, self.stress, self.force, self.damping, self.damping_stress)
         return self.stress[0].copy()
 
 
