@@ -76,7 +76,7 @@ class Snapshot:
     fragment: np.ndarray          # (m,) int64 fragment id of each element
     n_fragments: int
     fragment_area: np.ndarray     # (n_fragments,) reference areas [m^2]
-    tensile_strength: np.ndarray  # (m,) current sigma_T [Pa] (nan for non-fragmenting schemes)
+    tensile_strength: np.ndarray  # (m,) current sigma_T [Pa], softened after flow (nan for non-fragmenting schemes)
     compressive_strength: np.ndarray  # (m,) current sigma_c [Pa]
     element_state: np.ndarray     # (m,) int8: 0 intact, 1 cracked in tension, 2 in shear, 3 both
     cracks: dict                  # edge arrays of the cracked edges: nodes (c,2), mode, time, misfit
@@ -357,7 +357,8 @@ class Solver:
             damping_energy=damping, friction_energy=friction, viscoplastic_energy=viscoplastic, external_work=external,
             energy_error=error, relative_energy_error=relative, finite=finite,
             fragment=self.fragment.copy(), n_fragments=int(self.n_fragments),
-            fragment_area=self.fragment_area.copy(), tensile_strength=self.tensile_strength.copy(),
+            fragment_area=self.fragment_area.copy(),
+            tensile_strength=self.tensile_strength * s.vp_history[:, VH_TENSILE_FACTOR],
             compressive_strength=self.compressive_strength.copy(), element_state=state_flags,
             cracks={"nodes": crack_nodes, "mode": modes.copy(), "time": topo.edge_time[cracked].copy(),
                     "misfit": topo.edge_misfit[cracked].copy()},
