@@ -64,6 +64,7 @@ def _history_row(snap) -> dict:
         "kinetic_energy": snap.kinetic_energy, "strain_energy": snap.strain_energy,
         "contact_energy": snap.contact_energy, "damping_energy": snap.damping_energy,
         "friction_energy": snap.friction_energy, "viscoplastic_energy": snap.viscoplastic_energy,
+        "insertion_energy": snap.insertion_energy,
         "external_work": snap.external_work,
         "energy_error": snap.energy_error, "relative_energy_error": snap.relative_energy_error,
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),

@@ -4,7 +4,7 @@ A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
     W_ext = W_indenter + W_gravity + E_kinetic(t = 0)
-    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic)
+    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion)
 
 with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
 central differences conserve the energy of a linear system exactly (it differs from
@@ -28,6 +28,8 @@ import numpy as np
 from fragdem.contact.faces import face_neighbours, node_face_incidence, remap_shear_history
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
+from fragdem.contact.indenter import indenter_contact
+from fragdem.contact.pairs import face_contact
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
@@ -41,7 +43,7 @@ from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, F
 from fragdem.kernels.incidence import node_element_csr
 from fragdem.kernels.stress import element_rotations
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
-                           INDENTER_SPEED, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
+                           INDENTER_SPEED, INSERTION_ENERGY, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
 
 ROUNDOFF_STRAIN = 1e-8
 """Energy scales below that of this uniform strain over the body are round-off: the relative
@@ -69,6 +71,7 @@ class Snapshot:
     damping_energy: float
     friction_energy: float
     viscoplastic_energy: float    # viscoplastic dissipation
+    insertion_energy: float       # contact energy removed by crack insertions at fixed positions
     external_work: float
     energy_error: float           # W_ext - sum of the energies above
     relative_energy_error: float  # |error| / max(|W_ext|, sum of energies)
@@ -235,6 +238,7 @@ class Solver:
         old_n = s.n_nodes
         was_intact = topo.edge_state == INTACT
         now = float(s.scalars[TIME])
+        before = self._contact_energy_now()
         inserted = insert_cracks_into(
             topo, order.astype(np.int64), self.mode[order], self.plane_angle[order],
             now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
@@ -250,6 +254,34 @@ class Solver:
             s.n_nodes = self.topology.n_nodes
             self._relabel()
             self._rebuild_lists(split_parents=self._split_parents(old_n))
+            s.scalars[INSERTION_ENERGY] += before - self._contact_energy_now()
+
+    def _contact_energy_now(self) -> float:
+        """Energy stored in all contact springs at the current positions and contact lists,
+        evaluated on copies of the shear histories (nothing in the state changes). Crack
+        insertion compares it before and after: node-to-face contact is not continuous across
+        a topology change (a new crack face beside a node pressed into the surface can be
+        nearer than the face it pressed on), and the difference is booked as insertion energy."""
+        s, m = self.state, self.model
+        n = s.n_nodes
+        scratch = np.zeros((n, 2))
+        stored = 0.0
+        if self.indenter[IND_PRESENT] > 0.0 and self.indenter[IND_BONDED] == 0.0:
+            bottom = self.indenter[IND_BOTTOM] - s.scalars[TRAVEL]
+            box = np.array([self.indenter[IND_XMIN], self.indenter[IND_XMAX], bottom,
+                            bottom + self.indenter[IND_HEIGHT]])
+            stored += indenter_contact(s.x[:n], s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
+                                       s.indenter_face_length, box, m.normal_stiffness, m.shear_stiffness,
+                                       m.friction, m.adhesion, s.indenter_shear.copy(), scratch)[2]
+        if self.face_contact_on:
+            c = self.candidates
+            stored += face_contact(s.x[:n], s.v[:n], s.faces, self.topology.triangles, s.node_elem_ptr,
+                                   s.node_elem_id, s.face_prev, s.face_next, s.face_body, s.boundary_nodes,
+                                   s.node_face_ptr, s.node_face_ids, s.face_length, c.ptr, c.face_ids,
+                                   m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
+                                   m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_anchor.copy(),
+                                   scratch)[0]
+        return float(stored)
 
     def _split_parents(self, old_n: int) -> np.ndarray:
         """(new,) int64 parent of each node created by the last insertion (ids old_n..n-1):
@@ -332,7 +364,8 @@ class Solver:
         gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))
         indenter_work = float(sc[EXTERNAL_WORK] - 0.5 * m.dt * sc[POWER_PLUS])
         external = indenter_work + gravity_work + self.initial_energy
-        held = kinetic + strain + contact + damping + friction + viscoplastic
+        insertion = float(sc[INSERTION_ENERGY])
+        held = kinetic + strain + contact + damping + friction + viscoplastic + insertion
         error = external - held
         scale = max(abs(external), held)
         relative = abs(error) / scale if scale > self.energy_floor else 0.0
@@ -354,7 +387,8 @@ class Solver:
             indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
             kinetic_energy=kinetic, strain_energy=strain, contact_energy=contact,
-            damping_energy=damping, friction_energy=friction, viscoplastic_energy=viscoplastic, external_work=external,
+            damping_energy=damping, friction_energy=friction, viscoplastic_energy=viscoplastic,
+            insertion_energy=insertion, external_work=external,
             energy_error=error, relative_energy_error=relative, finite=finite,
             fragment=self.fragment.copy(), n_fragments=int(self.n_fragments),
             fragment_area=self.fragment_area.copy(),

@@ -24,7 +24,8 @@ INDENTER_FY = 5
 CONTACT_ENERGY = 6      # energy stored in contact springs at the last step [J/m]
 POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W - dt/2 POWER_PLUS
 INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
-N_SCALARS = 9
+INSERTION_ENERGY = 9    # contact energy removed by crack insertions at fixed positions [J/m]
+N_SCALARS = 10
 
 SHEAR_SLOTS = 4
 """Contacts (one per touched body) and shear-history slots per boundary node for node-to-face

@@ -309,6 +309,10 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c2_nx = np.empty(n_slots)
     c2_ny = np.empty(n_slots)
     c2_xi = np.empty(n_slots)
+    c2_taper = np.empty(n_slots)   # span_taper of the runner-up (1 for a wedge vertex contact)
+    c2_xs = np.empty(n_slots)
+    c_taper = np.empty(n_slots)
+    c_fades = np.zeros(n_slots, np.bool_)  # the shallowest contact fades out in the band (convex end)
     c2_corner = np.zeros(n_slots, np.bool_)
     for k in range(boundary_nodes.shape[0]):
         i = boundary_nodes[k]
@@ -358,6 +362,32 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 mny = ny
                 across = 0.0
                 corner = False
+                taper, taper_slope = span_taper(xs)
+                fades = False
+                if xs != xi:
+                    # in the tolerance band beyond an end the nearest point of the face is its
+                    # end vertex: depth and normal are taken to it, which is continuous with the
+                    # line value at the end and with a vertex contact beyond the band, and is
+                    # deeper than the next face's line near a convex vertex, so that face takes
+                    # over smoothly (the line depth, shallower, made the energy jump at the edge)
+                    vertex = b if xs > 1.0 else a
+                    vx = x[vertex, 0] - x[i, 0]
+                    vy = x[vertex, 1] - x[i, 1]
+                    depth = math.sqrt(vx * vx + vy * vy)
+                    if not depth > 0.0:
+                        continue
+                    nx = vx / depth
+                    ny = vy / depth
+                    corner = True
+                    # as the shallowest contact it fades out only at a convex end; at a reflex
+                    # vertex the vertex contact of the wedge beyond takes over, at this depth
+                    neighbour = face_next[f] if xs > 1.0 else face_prev[f]
+                    fades = True
+                    if neighbour >= 0:
+                        gx = x[faces[neighbour, 1], 0] - x[faces[neighbour, 0], 0]
+                        gy = x[faces[neighbour, 1], 1] - x[faces[neighbour, 0], 1]
+                        turn = dx * gy - dy * gx if xs > 1.0 else gx * dy - gy * dx
+                        fades = not turn < 0.0
             else:
                 # beyond an end: in the wedge of a reflex vertex of the target beyond both faces'
                 # spans (tested below), inside the target, the nearest boundary point is the
@@ -422,6 +452,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 total = max(beyond_in, 0.0) + max(before_out, 0.0)
                 across = max(beyond_in, 0.0) / total if total > 0.0 else 0.5
                 corner = True
+                taper = 1.0
+                fades = False
             if not depth < depth_limit:
                 continue
             body = face_body[f]
@@ -453,6 +485,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     c2_nx[slot] = c_nx[slot]
                     c2_ny[slot] = c_ny[slot]
                     c2_xi[slot] = c_xi[slot]
+                    c2_taper[slot] = c_taper[slot]
+                    c2_xs[slot] = c_xs[slot]
                     c2_corner[slot] = c_corner[slot]
                     c2_lnx[slot] = c_lnx[slot]
                     c2_lny[slot] = c_lny[slot]
@@ -463,6 +497,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c_depth[slot] = depth
                 c_xi[slot] = xi
                 c_xs[slot] = xs
+                c_taper[slot] = taper
+                c_fades[slot] = fades
                 c_corner[slot] = corner
                 c_lnx[slot] = lnx
                 c_lny[slot] = lny
@@ -478,6 +514,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c2_nx[slot] = nx
                 c2_ny[slot] = ny
                 c2_xi[slot] = xi
+                c2_taper[slot] = taper
+                c2_xs[slot] = xs
                 c2_corner[slot] = corner
                 c2_lnx[slot] = lnx
                 c2_lny[slot] = lny
@@ -507,33 +545,52 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             second = c2_face[c]
             w2 = 0.0
             blend_force = 0.0
+            own = 1.0
+            # a face contact fades out over the projection tolerance at the ends of its span,
+            # where it stops being a candidate (span_taper): into the runner-up at a shared
+            # vertex if there is one, to nothing otherwise, so l does not jump there
+            t1 = c_taper[c] if c_fades[c] else 1.0
             if (second >= 0 and second != c_face[c] and c2_depth[c] > 0.0
-                    and p1 > BLEND_FROM * c2_depth[c] and _shares_node(faces, c_face[c], second)):
+                    and (p1 > BLEND_FROM * c2_depth[c] or t1 < 1.0) and _shares_node(faces, c_face[c], second)):
                 p2 = c2_depth[c]
                 length2, energy_length2 = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
                                                      p1, c2_lnx[c], c2_lny[c], c2_mnx[c], c2_mny[c], c2_across[c])
+                # the fades move with the nodes: dU/dt1 and dU/dt2 through w2
+                t2 = c2_taper[c]
+                rr = blend_ramp(p1, p2)[0]
+                du_dw = 0.5 * kn * p1 * p1 * (energy_length2 - energy_length)
+                if c_fades[c]:
+                    _add_taper_gradient(x, faces, i, c_face[c], c_xs[c], du_dw * (t2 * rr - 1.0), contact_force)
+                _add_taper_gradient(x, faces, i, second, c2_xs[c], du_dw * t1 * rr, contact_force)
                 length, energy_length, w2, blend_force = blend_tributary(
-                    p1, p2, length, energy_length, length2, energy_length2, kn)
+                    p1, p2, length, energy_length, length2, energy_length2, kn, t1, t2)
+            elif t1 < 1.0:
+                _add_taper_gradient(x, faces, i, c_face[c], c_xs[c], 0.5 * kn * p1 * p1 * energy_length,
+                                    contact_force)
+                own = t1
+                length *= t1
+                energy_length *= t1
             e_stored, e_dissipated, anchor = _apply_contact(
                 x, faces, k, i, c_face[c], p1, c_xi[c], c_xs[c], c_nx[c], c_ny[c], c_anchor[c],
                 length, energy_length, kn, ks, cf, friction, contact_force)
             # the rest of the gradient of U: the tributary length moves with the node's own
             # faces and with the touched surface's normal (contact_length_gradient)
             gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                             c_lnx[c], c_lny[c], kn * (1.0 - w2) * (1.0 - c_across[c]), contact_force)
-            if c_corner[c]:
+                                             c_lnx[c], c_lny[c], kn * own * (1.0 - w2) * (1.0 - c_across[c]),
+                                             contact_force)
+            if c_corner[c] and c_xs[c] == c_xi[c]:     # a wedge vertex contact
                 contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                        c_mnx[c], c_mny[c], kn * (1.0 - w2) * c_across[c], contact_force)
-            else:
-                _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], gx, gy, contact_force)
+                                        c_mnx[c], c_mny[c], kn * own * (1.0 - w2) * c_across[c], contact_force)
+            else:       # l is taken against the face's normal (also in the tolerance band)
+                _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_lnx[c], c_lny[c], gx, gy, contact_force)
             if w2 > 0.0:
                 gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
                                                  c2_lnx[c], c2_lny[c], kn * w2 * (1.0 - c2_across[c]), contact_force)
-                if c2_corner[c]:
+                if c2_corner[c] and c2_xs[c] == c2_xi[c]:
                     contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
                                             c2_mnx[c], c2_mny[c], kn * w2 * c2_across[c], contact_force)
                 else:
-                    _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_nx[c], c2_ny[c], gx, gy, contact_force)
+                    _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_lnx[c], c2_lny[c], gx, gy, contact_force)
                 # dw2/dx = ramp (dp1/dx / p2 - p1 dp2/dx / p2^2), with dp/dx_i = -n and
                 # (1 - xi) n, xi n at the face's ends a, b (the vertex for a corner contact)
                 _add_depth_gradient(faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], -blend_force, contact_force)
@@ -560,15 +617,56 @@ def capped_spring(stretch, stiffness, cap):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def blend_tributary(p1, p2, length1, energy_length1, length2, energy_length2, stiffness):
+def smoothstep(u):
+    """(S, dS/du) of S = 3u^2 - 2u^3 on [0, 1] (0 below, 1 above): a ramp with zero slope at both
+    ends, so weights built from it have continuous forces (a kink in the potential is a jump in
+    the force, which central differences integrate with an error at every crossing)."""
+    if u <= 0.0:
+        return 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0
+    return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
+
+
+@njit(inline="always", **JIT_FLAGS)
+def span_taper(xs):
+    """(t, dt/dxs): t = 1 within a face's span (0 <= xs <= 1), falling smoothly to 0 at the
+    edge of the tolerance band beyond its ends (xs = -PROJECTION_TOLERANCE or
+    1 + PROJECTION_TOLERANCE)."""
+    if 0.0 <= xs <= 1.0:
+        return 1.0, 0.0
+    overshoot = xs - 1.0 if xs > 1.0 else -xs
+    step, slope = smoothstep(overshoot / PROJECTION_TOLERANCE)
+    sign = -1.0 if xs > 1.0 else 1.0
+    return 1.0 - step, sign * slope / PROJECTION_TOLERANCE
+
+
+@njit(inline="always", **JIT_FLAGS)
+def blend_ramp(p1, p2):
+    """(r, dr/d(p1/p2)) of the depth part of the blend weight, r = S((p1/p2 - BLEND_FROM) /
+    (1 - BLEND_FROM)) / 2: none below BLEND_FROM, a half where the depths are equal."""
+    step, slope = smoothstep((p1 / p2 - BLEND_FROM) / (1.0 - BLEND_FROM))
+    return 0.5 * step, 0.5 * slope / (1.0 - BLEND_FROM)
+
+
+@njit(inline="always", **JIT_FLAGS)
+def blend_tributary(p1, p2, length1, energy_length1, length2, energy_length2, stiffness, span1, span2):
     """Tributary length blended between the shallowest contact (depth p1) and the runner-up
-    at the same corner (p2 >= p1), with w2 = (p1 / p2 - BLEND_FROM) / (2 (1 - BLEND_FROM))
-    (a half where the depths are equal): returns (length, energy_length, w2, blend_force).
+    at the same corner (p2 >= p1): returns (length, energy_length, w2, blend_force) with
+
+        w2 = (1 - span1) + span1 span2 r(p1 / p2)      (``blend_ramp``: a half where the depths
+                                                        are equal and the shallowest switches)
+
     U = (k p1^2 / 2) ((1 - w2) le_1 + w2 le_2): the force along p1 is k l p1, and w2 moving
-    with both depths adds -(U_2 - U_1) dw2/dx = -blend_force (dp1/dx - (p1 / p2) dp2/dx)."""
-    ramp = 0.5 / (1.0 - BLEND_FROM)
-    w2 = ramp * (p1 / p2 - BLEND_FROM)
-    blend_force = 0.5 * stiffness * p1 * p1 * (energy_length2 - energy_length1) * ramp / p2
+    with both depths adds -(U_2 - U_1) dw2/dx = -blend_force (dp1/dx - (p1 / p2) dp2/dx).
+    span1, span2 (1 inside the spans) fade each contact out where it stops being a candidate,
+    over the projection tolerance beyond the ends of its face (``span_taper``): the shallowest
+    into the runner-up, the runner-up into nothing (their gradients are added by the caller,
+    ``_add_taper_gradient``). Without the fades the contact energy jumped by up to ~6 J there,
+    back and forth, as a node sat on the edge of a span."""
+    r, dr = blend_ramp(p1, p2)
+    w2 = (1.0 - span1) + span1 * span2 * r
+    blend_force = 0.5 * stiffness * p1 * p1 * (energy_length2 - energy_length1) * span1 * span2 * dr / p2
     return ((1.0 - w2) * length1 + w2 * length2, (1.0 - w2) * energy_length1 + w2 * energy_length2,
             w2, blend_force)
 
@@ -661,6 +759,34 @@ def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
     contact_force[b, 1] += gt * ny
     contact_force[a, 0] -= gt * nx
     contact_force[a, 1] -= gt * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_taper_gradient(x, faces, i, f, xs, scale, contact_force):
+    """contact_force -= scale * d(span_taper)/dx for node i's projection xs on face f = (a, b)
+    (nonzero only in the tolerance band beyond an end): xs = r.d / d.d with r = x_i - x_a and
+    d = x_b - x_a, so dxs/dx_i = d / d.d, dxs/dx_b = (r - 2 xs d) / d.d, dxs/dx_a = -(both)."""
+    slope = span_taper(xs)[1]
+    if slope == 0.0:
+        return
+    a = faces[f, 0]
+    b = faces[f, 1]
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
+    rx = x[i, 0] - x[a, 0]
+    ry = x[i, 1] - x[a, 1]
+    dd = dx * dx + dy * dy
+    c = scale * slope / dd
+    ix = c * dx
+    iy = c * dy
+    bx = c * (rx - 2.0 * xs * dx)
+    by = c * (ry - 2.0 * xs * dy)
+    contact_force[i, 0] -= ix
+    contact_force[i, 1] -= iy
+    contact_force[b, 0] -= bx
+    contact_force[b, 1] -= by
+    contact_force[a, 0] += ix + bx
+    contact_force[a, 1] += iy + by
 
 
 @njit(inline="always", **JIT_FLAGS)

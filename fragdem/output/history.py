@@ -17,6 +17,8 @@ HISTORY_COLUMNS = (
     ("damping_energy", "J/m", "dissipated by Rayleigh damping"),
     ("friction_energy", "J/m", "dissipated by Coulomb friction"),
     ("viscoplastic_energy", "J/m", "dissipated by viscoplastic flow (0 for schemes without flow)"),
+    ("insertion_energy", "J/m", "contact energy removed by crack insertions at fixed positions "
+     "(node-to-face contact is not continuous across a topology change)"),
     ("external_work", "J/m", "work of the indenter and of gravity, plus the kinetic energy given at t = 0"),
     ("energy_error", "J/m", "external_work minus all the energies"),
     ("relative_energy_error", "", "|energy_error| / max(|external_work|, sum of energies)"),
