@@ -91,7 +91,7 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
             # near a corner: blend with the other side as body-to-body contact does at a vertex
             length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
                                                      side_nx[second], side_ny[second])
-            length, energy_length, w2, blend_force = blend_tributary(
+            length, energy_length, _, w2, blend_force, _, _ = blend_tributary(
                 p, p2, length, energy_length, length2, energy_length2, normal_stiffness, 1.0, 1.0)
         sigma_n = normal_stiffness * p
         # shear spring from the node to its stick point (anchor) on the side, as a coordinate

@@ -311,8 +311,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
     c2_xi = np.empty(n_slots)
     c2_taper = np.empty(n_slots)   # span_taper of the runner-up (1 for a wedge vertex contact)
     c2_xs = np.empty(n_slots)
+    c2_fades = np.zeros(n_slots, np.bool_)
     c_taper = np.empty(n_slots)
-    c_fades = np.zeros(n_slots, np.bool_)  # the shallowest contact fades out in the band (convex end)
+    c_fades = np.zeros(n_slots, np.bool_)  # a band contact that fades out (span_taper) towards the edge
     c2_corner = np.zeros(n_slots, np.bool_)
     for k in range(boundary_nodes.shape[0]):
         i = boundary_nodes[k]
@@ -379,15 +380,24 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     nx = vx / depth
                     ny = vy / depth
                     corner = True
-                    # as the shallowest contact it fades out only at a convex end; at a reflex
-                    # vertex the vertex contact of the wedge beyond takes over, at this depth
+                    # it fades out towards the edge of the band, unless the vertex is reflex and
+                    # the node lies beyond the neighbour's span too: there the wedge's vertex
+                    # contact takes over beyond the band, at the same depth and normal
                     neighbour = face_next[f] if xs > 1.0 else face_prev[f]
                     fades = True
                     if neighbour >= 0:
-                        gx = x[faces[neighbour, 1], 0] - x[faces[neighbour, 0], 0]
-                        gy = x[faces[neighbour, 1], 1] - x[faces[neighbour, 0], 1]
+                        na = faces[neighbour, 0]
+                        nb = faces[neighbour, 1]
+                        gx = x[nb, 0] - x[na, 0]
+                        gy = x[nb, 1] - x[na, 1]
                         turn = dx * gy - dy * gx if xs > 1.0 else gx * dy - gy * dx
-                        fades = not turn < 0.0
+                        if turn < 0.0:
+                            if xs > 1.0:
+                                fades = not (x[i, 0] - x[b, 0]) * gx + (x[i, 1] - x[b, 1]) * gy < 0.0
+                            else:
+                                fades = not (x[i, 0] - x[a, 0]) * gx + (x[i, 1] - x[a, 1]) * gy > 0.0
+                    if not fades:
+                        taper = 1.0
             else:
                 # beyond an end: in the wedge of a reflex vertex of the target beyond both faces'
                 # spans (tested below), inside the target, the nearest boundary point is the
@@ -486,6 +496,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     c2_ny[slot] = c_ny[slot]
                     c2_xi[slot] = c_xi[slot]
                     c2_taper[slot] = c_taper[slot]
+                    c2_fades[slot] = c_fades[slot]
                     c2_xs[slot] = c_xs[slot]
                     c2_corner[slot] = c_corner[slot]
                     c2_lnx[slot] = c_lnx[slot]
@@ -515,6 +526,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 c2_ny[slot] = ny
                 c2_xi[slot] = xi
                 c2_taper[slot] = taper
+                c2_fades[slot] = fades
                 c2_xs[slot] = xs
                 c2_corner[slot] = corner
                 c2_lnx[slot] = lnx
@@ -543,31 +555,30 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             length, energy_length = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
                                                c_lnx[c], c_lny[c], c_mnx[c], c_mny[c], c_across[c])
             second = c2_face[c]
-            w2 = 0.0
+            a1 = 1.0            # weights of the two contacts' tributary lengths
+            a2 = 0.0
             blend_force = 0.0
-            own = 1.0
             # a face contact fades out over the projection tolerance at the ends of its span,
             # where it stops being a candidate (span_taper): into the runner-up at a shared
             # vertex if there is one, to nothing otherwise, so l does not jump there
-            t1 = c_taper[c] if c_fades[c] else 1.0
+            t1 = c_taper[c]
             if (second >= 0 and second != c_face[c] and c2_depth[c] > 0.0
                     and (p1 > BLEND_FROM * c2_depth[c] or t1 < 1.0) and _shares_node(faces, c_face[c], second)):
                 p2 = c2_depth[c]
+                t2 = c2_taper[c]
                 length2, energy_length2 = _tributary(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
                                                      p1, c2_lnx[c], c2_lny[c], c2_mnx[c], c2_mny[c], c2_across[c])
-                # the fades move with the nodes: dU/dt1 and dU/dt2 through w2
-                t2 = c2_taper[c]
-                rr = blend_ramp(p1, p2)[0]
-                du_dw = 0.5 * kn * p1 * p1 * (energy_length2 - energy_length)
-                if c_fades[c]:
-                    _add_taper_gradient(x, faces, i, c_face[c], c_xs[c], du_dw * (t2 * rr - 1.0), contact_force)
-                _add_taper_gradient(x, faces, i, second, c2_xs[c], du_dw * t1 * rr, contact_force)
-                length, energy_length, w2, blend_force = blend_tributary(
+                length, energy_length, a1, a2, blend_force, du_dt1, du_dt2 = blend_tributary(
                     p1, p2, length, energy_length, length2, energy_length2, kn, t1, t2)
+                # the fades move with the nodes
+                if c_fades[c]:
+                    _add_taper_gradient(x, faces, i, c_face[c], c_xs[c], du_dt1, contact_force)
+                if c2_fades[c]:
+                    _add_taper_gradient(x, faces, i, second, c2_xs[c], du_dt2, contact_force)
             elif t1 < 1.0:
                 _add_taper_gradient(x, faces, i, c_face[c], c_xs[c], 0.5 * kn * p1 * p1 * energy_length,
                                     contact_force)
-                own = t1
+                a1 = t1
                 length *= t1
                 energy_length *= t1
             e_stored, e_dissipated, anchor = _apply_contact(
@@ -576,22 +587,22 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             # the rest of the gradient of U: the tributary length moves with the node's own
             # faces and with the touched surface's normal (contact_length_gradient)
             gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                             c_lnx[c], c_lny[c], kn * own * (1.0 - w2) * (1.0 - c_across[c]),
-                                             contact_force)
+                                             c_lnx[c], c_lny[c], kn * a1 * (1.0 - c_across[c]), contact_force)
             if c_corner[c] and c_xs[c] == c_xi[c]:     # a wedge vertex contact
                 contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                        c_mnx[c], c_mny[c], kn * own * (1.0 - w2) * c_across[c], contact_force)
+                                        c_mnx[c], c_mny[c], kn * a1 * c_across[c], contact_force)
             else:       # l is taken against the face's normal (also in the tolerance band)
                 _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_lnx[c], c_lny[c], gx, gy, contact_force)
-            if w2 > 0.0:
+            if a2 > 0.0:
                 gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                                 c2_lnx[c], c2_lny[c], kn * w2 * (1.0 - c2_across[c]), contact_force)
+                                                 c2_lnx[c], c2_lny[c], kn * a2 * (1.0 - c2_across[c]), contact_force)
                 if c2_corner[c] and c2_xs[c] == c2_xi[c]:
                     contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                            c2_mnx[c], c2_mny[c], kn * w2 * c2_across[c], contact_force)
+                                            c2_mnx[c], c2_mny[c], kn * a2 * c2_across[c], contact_force)
                 else:
                     _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_lnx[c], c2_lny[c], gx, gy, contact_force)
-                # dw2/dx = ramp (dp1/dx / p2 - p1 dp2/dx / p2^2), with dp/dx_i = -n and
+            if blend_force != 0.0:
+                # the ramp's d(p1 / p2)/dx = dp1/dx / p2 - p1 dp2/dx / p2^2, with dp/dx_i = -n and
                 # (1 - xi) n, xi n at the face's ends a, b (the vertex for a corner contact)
                 _add_depth_gradient(faces, i, c_face[c], c_xi[c], c_nx[c], c_ny[c], -blend_force, contact_force)
                 _add_depth_gradient(faces, i, second, c2_xi[c], c2_nx[c], c2_ny[c], blend_force * p1 / c2_depth[c],
@@ -651,24 +662,31 @@ def blend_ramp(p1, p2):
 
 @njit(inline="always", **JIT_FLAGS)
 def blend_tributary(p1, p2, length1, energy_length1, length2, energy_length2, stiffness, span1, span2):
-    """Tributary length blended between the shallowest contact (depth p1) and the runner-up
-    at the same corner (p2 >= p1): returns (length, energy_length, w2, blend_force) with
+    """Tributary length blended between the shallowest contact (depth p1, presence span1) and
+    the runner-up at the same corner (p2 >= p1, presence span2):
 
-        w2 = (1 - span1) + span1 span2 r(p1 / p2)      (``blend_ramp``: a half where the depths
-                                                        are equal and the shallowest switches)
+        l = a1 l_1 + a2 l_2,   a1 = span1 (1 - span2 r),   a2 = span2 ((1 - span1) + span1 r)
 
-    U = (k p1^2 / 2) ((1 - w2) le_1 + w2 le_2): the force along p1 is k l p1, and w2 moving
-    with both depths adds -(U_2 - U_1) dw2/dx = -blend_force (dp1/dx - (p1 / p2) dp2/dx).
-    span1, span2 (1 inside the spans) fade each contact out where it stops being a candidate,
-    over the projection tolerance beyond the ends of its face (``span_taper``): the shallowest
-    into the runner-up, the runner-up into nothing (their gradients are added by the caller,
-    ``_add_taper_gradient``). Without the fades the contact energy jumped by up to ~6 J there,
-    back and forth, as a node sat on the edge of a span."""
+    with r = ``blend_ramp``(p1, p2) (a half where the depths are equal and the shallowest
+    switches, none below BLEND_FROM). The presences (1 inside the spans, ``span_taper``) fade a
+    contact out where it stops being a candidate, over the projection tolerance beyond the
+    ends of its face: the shallowest into the runner-up (where both are at the same vertex, at
+    the same depth), the runner-up into nothing; with both present this is the plain blend
+    (1 - r, r). Without the fades the contact energy jumped by up to ~6 J there, back and forth,
+    as a node sat on the edge of a span.
+
+    U = (k p1^2 / 2) (a1 le_1 + a2 le_2). Returns (l, l_energy, a1, a2, blend_force, dU/dspan1,
+    dU/dspan2): the force along p1 is k l p1; r moving with both depths adds -blend_force
+    (dp1/dx - (p1 / p2) dp2/dx), and the caller adds dU/dspan dspan/dx (``_add_taper_gradient``)."""
     r, dr = blend_ramp(p1, p2)
-    w2 = (1.0 - span1) + span1 * span2 * r
-    blend_force = 0.5 * stiffness * p1 * p1 * (energy_length2 - energy_length1) * span1 * span2 * dr / p2
-    return ((1.0 - w2) * length1 + w2 * length2, (1.0 - w2) * energy_length1 + w2 * energy_length2,
-            w2, blend_force)
+    a1 = span1 * (1.0 - span2 * r)
+    a2 = span2 * ((1.0 - span1) + span1 * r)
+    half_k = 0.5 * stiffness * p1 * p1
+    blend_force = half_k * (energy_length2 - energy_length1) * span1 * span2 * dr / p2
+    du_dspan1 = half_k * ((1.0 - span2 * r) * energy_length1 + span2 * (r - 1.0) * energy_length2)
+    du_dspan2 = half_k * (-span1 * r * energy_length1 + ((1.0 - span1) + span1 * r) * energy_length2)
+    return (a1 * length1 + a2 * length2, a1 * energy_length1 + a2 * energy_length2, a1, a2, blend_force,
+            du_dspan1, du_dspan2)
 
 
 @njit(inline="always", **JIT_FLAGS)
