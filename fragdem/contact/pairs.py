@@ -65,11 +65,18 @@ meeting there switches, l is blended between the two by depth, so it does not ju
 Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - separated and coincident faces (g >= 0, e.g. a crack just inserted) carry no force;
 - the contact set still changes discontinuously in places: a crack inserted beside a node
-  pressed into the surface gives it a much nearer face (its contact energy vanishes), a node
-  sliding off the end of a face it lies along leaves the projection tolerance, the choice
-  among the bodies a node touches, a node reaching depth_limit. A brittle run with hundreds
-  of fragments therefore gains or loses energy now and then where fragments meet; the Fig. 3
-  case stops on its energy check between about 8 and 32 ms depending on the seed.
+  pressed into the surface gives it a much nearer face (the solver books that change as
+  insertion energy), the choice among the bodies a node touches (S slots), a node reaching
+  depth_limit. A brittle run with hundreds of fragments therefore gains or loses a little
+  energy now and then where fragments meet.
+
+Projection tolerance band: a face's contact extends PROJECTION_TOLERANCE beyond its ends.
+There the nearest point of the face is its end vertex, so depth and normal are taken to it,
+and the contact fades out (``span_taper``, a smoothstep of the overshoot) towards the band's
+edge: into the runner-up face at the same vertex, or to nothing at a convex end. At a
+reflex vertex with the node beyond the neighbour's span too it does not fade, since the
+wedge's vertex contact continues it beyond the band at the same depth and normal. The fade
+is part of U, and its gradient part of the forces (``_add_taper_gradient``).
 """
 
 from __future__ import annotations
@@ -183,8 +190,8 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 BLEND_FROM = 0.5
 """Depth ratio (shallowest / runner-up, two faces meeting at a vertex of the target) above
-which the tributary length is blended between the two faces: linearly from none at this
-ratio to half each at 1, where the shallowest face switches."""
+which the tributary length is blended between the two faces: from none at this ratio to half
+each at 1, where the shallowest face switches, along a smoothstep (``blend_ramp``)."""
 
 
 @njit(inline="always", **JIT_FLAGS)

@@ -813,3 +813,55 @@ def test_indenter_forces_are_the_gradient_of_its_contact_energy():
     np.testing.assert_allclose(force, numeric, atol=1e-6 * np.abs(force).max())
     # the indenter's reaction is minus the sum of the forces on the layer
     assert fy == pytest.approx(force[:, 1].sum(), rel=1e-12)
+
+
+@pytest.mark.parametrize("apex_y", [1.2, 0.8])
+def test_contact_energy_is_continuous_through_the_projection_tolerance_band(apex_y):
+    """Reference: pairs.py, "Projection tolerance band": a node pressed 1 mm into a target
+    just below a vertex of its surface is moved across the vertex, through the band beyond
+    each face's end. The vertex is convex and obtuse (apex_y = 1.2: the band beyond each face
+    lies inside the target) or reflex (0.8: between the bands lies the wedge of the vertex
+    contact). Along the path the contact energy U has no jump (the largest change between
+    samples 10 um apart stays within a few times the smooth part's), and in the band the
+    forces are -dU/dx by central differences. Before the band took the vertex's distance and
+    faded out, U jumped there by ~10% as the contact switched faces."""
+    target = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, apex_y], [0.0, 1.0]])
+    triangles = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [5, 6, 7]], dtype=np.int64)
+    faces = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0], [5, 6], [6, 7], [7, 5]], dtype=np.int64)
+    face_body = np.array([0] * 5 + [1] * 3, dtype=np.int64)
+    face_prev, face_next = face_neighbours(faces)
+    nodes = np.array([5], dtype=np.int64)           # the probe's tip against the target's faces
+    ids = np.arange(5, dtype=np.int64)
+    ptr = np.array([0, 5], dtype=np.int64)
+    depth = 1e-3
+
+    def place(s):
+        """The probe's lowest node 1 mm below the vertex, shifted by s along the surface."""
+        tip = np.array([1.0 + s, apex_y - depth])
+        return np.vstack([target, tip, tip + [0.04, 0.1], tip + [-0.04, 0.1]])
+
+    x0 = place(0.0)
+    reference = face_lengths(x0, faces)
+    nf_ptr, nf_ids = node_face_incidence(faces, np.arange(8, dtype=np.int64))
+    nf_ptr = nf_ptr[5:7]                            # the tip's row (CSR offsets stay valid)
+
+    def contact(x):
+        force = np.zeros_like(x)
+        stored, _ = face_contact(x, np.zeros_like(x), faces, *elements(triangles, 8), face_prev, face_next,
+                                 face_body, nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, 0.0, 0.0, 0.0, 0.02,
+                                 1e-6, *empty_shear_history(1), force)
+        return stored, force
+
+    shifts = np.linspace(-0.003, 0.003, 601)
+    energies = np.array([contact(place(s))[0] for s in shifts])
+    assert energies.min() > 0.0
+    jumps = np.abs(np.diff(energies))
+    smooth = np.median(jumps)
+    assert jumps.max() < 10.0 * smooth + 1e-9 * energies.max(), (jumps.max(), smooth)
+    # inside the bands beyond the two faces' ends at the vertex (overshoot up to 1e-3 L)
+    band = 1e-3 * np.linalg.norm(target[3] - target[2])
+    for s in (0.3 * band, 0.7 * band, -0.3 * band, -0.7 * band):
+        x = place(s + (0.0 if apex_y > 1.0 else 0.0))
+        stored, force = contact(x)
+        numeric = minus_energy_gradient(lambda y: contact(y)[0], x, h=1e-10)
+        np.testing.assert_allclose(force, numeric, atol=1e-5 * np.abs(force).max())
