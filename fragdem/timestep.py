@@ -17,7 +17,8 @@ Numpy only: ``fragdem validate`` reports the step without compiling any kernel.
   dt <= 4 (1+nu)(1-2nu) F0 / (gamma (1 - 2nu + sin^2 phi) E), F0 = c cos phi. (The paper
   prints nu where the fluidity gamma belongs.) The limit is derived for the linear flow
   function Phi = F/F0; for the others it is divided by the slope F0 Phi'(F) at F = F0 (N for
-  the power law, M e^M for the exponential), so it holds up to an overstress equal to F0.
+  the power law, M e^M for the exponential; never by less than 1), so it holds up to an
+  overstress equal to F0.
 """
 
 from __future__ import annotations

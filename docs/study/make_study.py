@@ -59,6 +59,35 @@ def side_by_side(images: list[Path], titles: list[str], out: Path) -> Path:
     return out
 
 
+def misfit_histogram(runs: list[RunData], out: Path) -> Path:
+    """Distribution of the mesh misfit of the cracked edges (angle between each cracked edge and
+    its ideal plane, eqs 9 and 11) at the last frame, by mode, from cracks/*.vtu."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import meshio
+
+    fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.8), layout="constrained", squeeze=False)
+    for ax, run in zip(axes[0], runs):
+        cracks = meshio.read(sorted((run.run_dir / "cracks").glob("*.vtu"))[-1])
+        misfit = np.degrees(np.abs(cracks.cell_data["misfit"][0]))
+        mode = cracks.cell_data["mode"][0]
+        bins = np.linspace(0.0, 90.0, 31)
+        for value, name in ((1, "tension"), (2, "shear")):
+            chosen = misfit[mode == value]
+            ax.hist(chosen, bins=bins, histtype="step", lw=1.4,
+                    label=f"{name}: {chosen.size} edges, median {np.median(chosen) if chosen.size else float('nan'):.1f} deg")
+        ax.set_xlabel("misfit between cracked edge and ideal plane [deg]")
+        ax.set_ylabel("cracked edges")
+        ax.set_title(run.label)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
+
+
 def final_table(runs: list[RunData]) -> str:
     rows = [("time reached [s]", lambda r: f"{r.history['time'][-1]:.4g}"),
             ("status", lambda r: r.summary["status"]),
@@ -99,6 +128,7 @@ def main() -> None:
               for run in runs]
     side_by_side(renders, titles, args.out / "fragments_side_by_side.png")
     figures = plot_runs(run_dirs, out=args.out, labels=labels)
+    figures.append(misfit_histogram(runs, args.out / "misfit.png"))
     lines = [
         "# Brittle versus brittle-viscoplastic indentation (paper Figs 3 and 4)",
         "",
@@ -109,6 +139,8 @@ def main() -> None:
     ]
     for run, message in zip(runs, messages):
         if message:
+            # name the run directory relative to the study, not by where it was generated
+            message = message.replace(str(args.out.resolve()), ".").replace(str(args.out), ".")
             lines += [f"**{run.label} stopped early**: {message}", ""]
     lines += ["![fragments](fragments_side_by_side.png)", "", final_table(runs), ""]
     lines += [f"![{path.stem}]({path.name})" for path in figures]
