@@ -451,8 +451,8 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 # all of the second's at the other), not taken against n: n swings round the
                 # vertex as the node moves past it (1 rad over a distance p), and the part of a
                 # face in contact (2p / r) follows the normal so steeply that its gradient made
-                # contacts at corners blow up. The blend weight's own gradient is left out: the
-                # force is not exactly conservative inside the wedge, but continuous at its edges
+                # contacts at corners blow up. The blend weight's own gradient is part of the
+                # forces (_add_across_gradient), with the turning of both faces' normals
                 glen = math.sqrt(gx * gx + gy * gy)
                 rvx = x[i, 0] - x[vertex, 0]
                 rvy = x[i, 1] - x[vertex, 1]
@@ -596,16 +596,27 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
             gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
                                              c_lnx[c], c_lny[c], kn * a1 * (1.0 - c_across[c]), contact_force)
             if c_corner[c] and c_xs[c] == c_xi[c]:     # a wedge vertex contact
-                contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                        c_mnx[c], c_mny[c], kn * a1 * c_across[c], contact_force)
+                gmx, gmy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
+                                                   c_mnx[c], c_mny[c], kn * a1 * c_across[c], contact_force)
+                face_l, face_m = _wedge_faces(face_prev, face_next, c_face[c], c_xi[c])
+                _add_normal_gradient(x, faces, i, face_l, 0.0, c_lnx[c], c_lny[c], gx, gy, contact_force)
+                _add_normal_gradient(x, faces, i, face_m, 0.0, c_mnx[c], c_mny[c], gmx, gmy, contact_force)
+                _add_across_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, face_l, face_m,
+                                     p1, c_lnx[c], c_lny[c], c_mnx[c], c_mny[c], kn * a1, contact_force)
             else:       # l is taken against the face's normal (also in the tolerance band)
                 _add_normal_gradient(x, faces, i, c_face[c], c_xi[c], c_lnx[c], c_lny[c], gx, gy, contact_force)
             if a2 > 0.0:
                 gx, gy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
                                                  c2_lnx[c], c2_lny[c], kn * a2 * (1.0 - c2_across[c]), contact_force)
                 if c2_corner[c] and c2_xs[c] == c2_xi[c]:
-                    contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p1,
-                                            c2_mnx[c], c2_mny[c], kn * a2 * c2_across[c], contact_force)
+                    gmx, gmy = contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i,
+                                                       p1, c2_mnx[c], c2_mny[c], kn * a2 * c2_across[c],
+                                                       contact_force)
+                    face_l, face_m = _wedge_faces(face_prev, face_next, second, c2_xi[c])
+                    _add_normal_gradient(x, faces, i, face_l, 0.0, c2_lnx[c], c2_lny[c], gx, gy, contact_force)
+                    _add_normal_gradient(x, faces, i, face_m, 0.0, c2_mnx[c], c2_mny[c], gmx, gmy, contact_force)
+                    _add_across_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, face_l, face_m,
+                                         p1, c2_lnx[c], c2_lny[c], c2_mnx[c], c2_mny[c], kn * a2, contact_force)
                 else:
                     _add_normal_gradient(x, faces, i, second, c2_xi[c], c2_lnx[c], c2_lny[c], gx, gy, contact_force)
             if blend_force != 0.0:
@@ -775,7 +786,7 @@ def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length,
 def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
     """contact_force -= G . dn/dx for the normal n of face f (node i's contact): it turns with
     the face's ends, dn = t (-n . d(x_b - x_a)) / L. (At a reflex vertex the tributary length
-    is blended across the wedge between the two faces' normals; their turning is left out.)"""
+    is blended across the wedge between the two faces' normals, and it is called for each.)"""
     a = faces[f, 0]
     b = faces[f, 1]
     length = math.sqrt((x[b, 0] - x[a, 0]) ** 2 + (x[b, 1] - x[a, 1]) ** 2)
@@ -784,6 +795,67 @@ def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
     contact_force[b, 1] += gt * ny
     contact_force[a, 0] -= gt * nx
     contact_force[a, 1] -= gt * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _wedge_faces(face_prev, face_next, f, xi):
+    """(face of normal l, face of normal m) of a wedge vertex contact at the end xi (0 or 1) of
+    face f: the face that ends at the vertex and the one that starts there."""
+    if xi >= 1.0:
+        return f, face_next[f]
+    return face_prev[f], f
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_across_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, face_l, face_m, p, lnx, lny,
+                         mnx, mny, scale, contact_force):
+    """contact_force -= dU/d(across) d(across)/dx for a wedge vertex contact of node i (row k)
+    at the vertex v where face_l ends and face_m starts, U = scale (p^2 / 2)
+    ((1 - across) le(l) + across le(m)), l and m those faces' normals.
+
+    across = u / (u + w), u = r . t_l how far the node lies beyond the end of face_l, w = -r . t_m
+    how far before the start of face_m, r = x_i - x_v, t = (-n_y, n_x); d(across) =
+    (w du - u dw) / (u + w)^2 with du = t_l . (dx_i - dx_v) + (r . l) l . (dx_v - dx_a) / L_l
+    (t_l turns with face_l = (a, v)) and dw likewise with face_m = (v, b). Without this term the
+    force in the wedge was off by up to half, and it created energy as nodes moved across a
+    reflex corner of a crushed packing."""
+    vertex = faces[face_l, 1]
+    rx = x[i, 0] - x[vertex, 0]
+    ry = x[i, 1] - x[vertex, 1]
+    tlx, tly = -lny, lnx
+    tmx, tmy = -mny, mnx
+    u = rx * tlx + ry * tly
+    w = -(rx * tmx + ry * tmy)
+    if not (u > 0.0 and w > 0.0):
+        return              # on an edge of the wedge across is 0 or 1 and flat (max(., 0) in its definition)
+    le_l = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, lnx, lny)[1]
+    le_m = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, mnx, mny)[1]
+    du = scale * 0.5 * p * p * (le_m - le_l) / ((u + w) * (u + w))
+    cu = du * w             # dU/du
+    cw = -du * u            # dU/dw
+    # node i and the vertex through r
+    gx = cu * tlx - cw * tmx
+    gy = cu * tly - cw * tmy
+    contact_force[i, 0] -= gx
+    contact_force[i, 1] -= gy
+    contact_force[vertex, 0] += gx
+    contact_force[vertex, 1] += gy
+    # face_l's far end a and the vertex through t_l: du = (r . l) l . (dx_v - dx_a) / L_l
+    a = faces[face_l, 0]
+    length_l = math.sqrt((x[vertex, 0] - x[a, 0]) ** 2 + (x[vertex, 1] - x[a, 1]) ** 2)
+    ql = cu * (rx * lnx + ry * lny) / length_l
+    contact_force[vertex, 0] -= ql * lnx
+    contact_force[vertex, 1] -= ql * lny
+    contact_force[a, 0] += ql * lnx
+    contact_force[a, 1] += ql * lny
+    # face_m's far end b and the vertex through t_m: dw = -(r . m) m . (dx_b - dx_v) / L_m
+    b = faces[face_m, 1]
+    length_m = math.sqrt((x[b, 0] - x[vertex, 0]) ** 2 + (x[b, 1] - x[vertex, 1]) ** 2)
+    qm = -cw * (rx * mnx + ry * mny) / length_m
+    contact_force[b, 0] -= qm * mnx
+    contact_force[b, 1] -= qm * mny
+    contact_force[vertex, 0] += qm * mnx
+    contact_force[vertex, 1] += qm * mny
 
 
 @njit(inline="always", **JIT_FLAGS)
