@@ -67,8 +67,10 @@ Known limitations (tests/unit/test_contact_pairs.py, tests/verification):
 - the contact set still changes discontinuously in places: a crack inserted beside a node
   pressed into the surface gives it a much nearer face (the solver books that change as
   insertion energy), the choice among the bodies a node touches (S slots), a node reaching
-  depth_limit. A brittle run with hundreds of fragments therefore gains or loses a little
-  energy now and then where fragments meet.
+  depth_limit, and at a reflex vertex the band contact (tributary length against its face's
+  normal) meeting the wedge's vertex contact (blended across the wedge) at the band's edge,
+  where the two lengths differ. A brittle run with hundreds of fragments therefore gains a
+  little energy now and then where fragments meet (~5% of the work over the Fig. 3 case).
 
 Projection tolerance band: a face's contact extends PROJECTION_TOLERANCE beyond its ends.
 There the nearest point of the face is its end vertex, so depth and normal are taken to it,
