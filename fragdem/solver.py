@@ -169,7 +169,7 @@ class Solver:
         ``split_parents`` (new,) int64: the parent of each node just created by splitting
         (ids n_old..n-1); a copy inherits its parent's contact history, since it sits where
         the parent was and touches what the parent touched."""
-        s, topo, model = self.state, self.topology, self.model
+        s, topo = self.state, self.topology
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
         self.driven_nodes = np.flatnonzero((s.dof_kind[:n] == DRIVEN).any(axis=1)).astype(np.int64)
@@ -221,7 +221,7 @@ class Solver:
         self._rebuild_candidates()
 
     def _rebuild_candidates(self) -> None:
-        s, model = self.state, self.model
+        s = self.state
         if not self.face_contact_on:
             return
         self.candidates.build(s.x[: s.n_nodes], s.faces, s.face_element, self.topology.triangles,

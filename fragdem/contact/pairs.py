@@ -372,7 +372,7 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                 mny = ny
                 across = 0.0
                 corner = False
-                taper, taper_slope = span_taper(xs)
+                taper = span_taper(xs)[0]
                 fades = False
                 if xs != xi:
                     # in the tolerance band beyond an end the nearest point of the face is its
