@@ -32,7 +32,9 @@ from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from fragdem.kernels.viscoplastic import perzyna_update
 
 
-@njit(**JIT_FLAGS)
+# inline="always" on helpers that take arrays: a real call in the parallel loop would
+# incref/decref every array it is passed (atomic operations on shared counters)
+@njit(inline="always", **JIT_FLAGS)
 def deformation(x, v, triangles, grad_n, e):
     """Element e's rotation and strain: (cos, sin, exx, eyy, exy, Fdot00, Fdot01, Fdot10, Fdot11),
     with (exx, eyy, exy) the Biot strain U - I in the rotated frame and Fdot the velocity
@@ -69,7 +71,7 @@ def deformation(x, v, triangles, grad_n, e):
     return c, s, u00 - 1.0, u11 - 1.0, u_shear, d00, d01, d10, d11
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def finish_element(e, c, s, sxx, syy, szz, sxy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt,
                    stress, elem_force, damping_energy, damping_stress):
     """Store the stress R S R^T of element e, add its stiffness damping and write its corner forces

@@ -57,10 +57,12 @@ CUTOFF_ROUNDING = 0.05
 """Radius / F0 of the hyperbolic rounding of sigma_max in the cut-off's flow direction."""
 JACOBIAN_STEP = 1e-7
 """Relative stress step of the forward differences that give H = d(rate)/d(sigma) (eq 19)."""
+# Helpers that take arrays are inlined: a real call inside the parallel element loop would
+# incref/decref each array it is passed, atomically, on counters shared by the threads.
 SQRT3 = math.sqrt(3.0)
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def interpolate(points, values, x):
     """Piecewise-linear values(x) through (points, values), constant beyond the ends."""
     k = points.shape[0]
@@ -75,7 +77,7 @@ def interpolate(points, values, x):
     return values[j - 1] + t * (values[j] - values[j - 1])
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def softened(eff, params, soft_strain, soft_cohesion, soft_friction, soft_tensile):
     """(sin phi, cos phi, c, cut-off sigma_T, tensile factor) at effective vp strain eff; the
     peak values (no interpolation, no trigonometry) before any flow."""
@@ -191,7 +193,7 @@ def overstress(value, f0, flow, exponent):
     return math.exp(exponent * value / f0) - 1.0
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def flow_rate(sxx, syy, szz, sxy, params, sin_phi, cos_phi, cohesion, cutoff):
     """(r_xx, r_yy, r_zz, r_xy): the viscoplastic strain rate gamma [<Phi(F)> N + <Phi(F_T)> N_T] [1/s].
 
@@ -243,7 +245,7 @@ def elastic_stress(exx, eyy, exy, vxx, vyy, vzz, vxy, lam, mu):
             2.0 * mu * (exy - vxy))
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def solve4(work, e):
     """Solve the 4x4 system work[e, W_SYSTEM:] x = work[e, W_RHS:] in place (the right-hand
     side becomes x): Gaussian elimination with partial pivoting."""
@@ -271,7 +273,7 @@ def solve4(work, e):
         work[e, W_RHS + col] /= work[e, W_SYSTEM + 4 * col + col]
 
 
-@njit(**JIT_FLAGS)
+@njit(inline="always", **JIT_FLAGS)
 def implicit_correction(e, exx, eyy, exy, previous, vp, rate, eff, lam, mu, dt, params,
                         soft_strain, soft_cohesion, soft_friction, soft_tensile, work):
     """The Omega dt H dsigma part of eq 19 (4 components), for Omega > 0 (eqs 17-19).
