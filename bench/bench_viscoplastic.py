@@ -13,8 +13,6 @@ flowing element. Medians of several batches; the ratios are measured in the same
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,20 +21,9 @@ from fragdem.deck import load_deck
 from fragdem.model import build_model
 from fragdem.solver import Solver
 
+from bench_elastic import measure       # median element-steps per second over timed batches
+
 CASE = Path(__file__).resolve().parents[1] / "cases" / "indentation-viscoplastic.toml"
-
-
-def measure(solver: Solver, n_elements: int, seconds: float, repeats: int) -> float:
-    """Median element-steps per second over ``repeats`` timed batches of about ``seconds``."""
-    t0 = time.perf_counter()
-    solver._advance(5)
-    batch = max(5, int(seconds / ((time.perf_counter() - t0) / 5)))
-    rates = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        solver._advance(batch)
-        rates.append(n_elements * batch / (time.perf_counter() - t0))
-    return statistics.median(rates)
 
 
 def main() -> None:

@@ -395,16 +395,9 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     neighbour = face_next[f] if xs > 1.0 else face_prev[f]
                     fades = True
                     if neighbour >= 0:
-                        na = faces[neighbour, 0]
-                        nb = faces[neighbour, 1]
-                        gx = x[nb, 0] - x[na, 0]
-                        gy = x[nb, 1] - x[na, 1]
-                        turn = dx * gy - dy * gx if xs > 1.0 else gx * dy - gy * dx
-                        if turn < 0.0:
-                            if xs > 1.0:
-                                fades = not (x[i, 0] - x[b, 0]) * gx + (x[i, 1] - x[b, 1]) * gy < 0.0
-                            else:
-                                fades = not (x[i, 0] - x[a, 0]) * gx + (x[i, 1] - x[a, 1]) * gy > 0.0
+                        gx = x[faces[neighbour, 1], 0] - x[faces[neighbour, 0], 0]
+                        gy = x[faces[neighbour, 1], 1] - x[faces[neighbour, 0], 1]
+                        fades = not _in_reflex_wedge(x, i, vertex, dx, dy, gx, gy, xs > 1.0)
                     if not fades:
                         taper = 1.0
             else:
@@ -419,23 +412,10 @@ def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev,
                     continue
                 na = faces[neighbour, 0]
                 nb = faces[neighbour, 1]
-                # only at a reflex vertex (the boundary turns right, cross(first, second) < 0):
-                # where the two faces are in line the neighbour's own span covers the node,
-                # and the distance to the vertex, with its normal pointing at it, differed
-                # from the distance to the line (the contact energy jumped at the switch)
+                # only at a reflex vertex and beyond the neighbour's span too (_in_reflex_wedge)
                 gx = x[nb, 0] - x[na, 0]
                 gy = x[nb, 1] - x[na, 1]
-                turn = dx * gy - dy * gx if dot > 0.0 else gx * dy - gy * dx
-                if not turn < 0.0:
-                    continue
-                # and only beyond the neighbour's span too, in the wedge between the two faces'
-                # normals at the vertex: elsewhere the nearest boundary point lies on the
-                # neighbour, and a vertex contact there jumped in with a depth and normal unlike it
-                if dot > 0.0:
-                    beyond = (x[i, 0] - x[b, 0]) * gx + (x[i, 1] - x[b, 1]) * gy < 0.0
-                else:
-                    beyond = (x[i, 0] - x[a, 0]) * gx + (x[i, 1] - x[a, 1]) * gy > 0.0
-                if not beyond:
+                if not _in_reflex_wedge(x, i, vertex, dx, dy, gx, gy, dot > 0.0):
                     continue
                 if not _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
                     continue
@@ -797,6 +777,23 @@ def _add_normal_gradient(x, faces, i, f, xi, nx, ny, gx, gy, contact_force):
     contact_force[b, 1] += gt * ny
     contact_force[a, 0] -= gt * nx
     contact_force[a, 1] -= gt * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _in_reflex_wedge(x, i, vertex, dx, dy, gx, gy, ends_here):
+    """Whether node i lies in the wedge of a reflex vertex: face f (direction (dx, dy)) and its
+    neighbour g ((gx, gy)) meet at ``vertex`` (f ends there if ``ends_here``, else starts), the
+    boundary turns right there (cross(first, second) < 0), and i lies beyond g's span too.
+    Only there is the nearest boundary point the vertex: where the two faces are in line the
+    neighbour's own span covers the node (the distance to the vertex, with its normal pointing
+    at it, differed from the distance to the line and the contact energy jumped at the
+    switch), and elsewhere the nearest point lies on the neighbour (a vertex contact there
+    jumped in with a depth and normal unlike it)."""
+    turn = dx * gy - dy * gx if ends_here else gx * dy - gy * dx
+    if not turn < 0.0:
+        return False
+    along = (x[i, 0] - x[vertex, 0]) * gx + (x[i, 1] - x[vertex, 1]) * gy
+    return along < 0.0 if ends_here else along > 0.0
 
 
 @njit(inline="always", **JIT_FLAGS)
