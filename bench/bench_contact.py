@@ -24,7 +24,8 @@ import numpy as np
 from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
-from fragdem.contact.pairs import empty_shear_history, face_contact
+from fragdem.contact.nearest import face_contact
+from fragdem.contact.pairs import empty_shear_history
 from fragdem.mesh import layer_mesh
 from fragdem.model import node_element_incidence
 
@@ -80,14 +81,14 @@ def main() -> None:
             builds[threads] = median_time(build, args.repeats)
         ptr, face_ids, overflow = build()
         assert not overflow
-        slot_face, slot_anchor = empty_shear_history(nodes.shape[0])
+        slot_face, slot_spring = empty_shear_history(nodes.shape[0])
         force = np.zeros_like(x)
         v = np.zeros_like(x)
 
         def narrow():
             force[:] = 0.0
             return face_contact(x, v, faces, tri, node_elem_ptr, node_elem_id, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
-                                1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_anchor, force)
+                                1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_spring, force)
 
         t_narrow = median_time(narrow, args.repeats)
         reference = x[nodes].copy()

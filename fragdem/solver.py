@@ -29,7 +29,7 @@ from fragdem.contact.faces import face_neighbours, node_face_incidence, remap_sh
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.pairs import face_contact
+from fragdem.contact.nearest import face_contact
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
@@ -114,7 +114,9 @@ class Solver:
         self.ratio = np.zeros(m)
         self.plane_angle = np.zeros(m)
         self.pending_failures = False
-        self.candidates = CandidateList(cutoff=model.contact_depth_limit + model.contact_skin)
+        # faces up to twice the deepest accepted depth weigh in a contact's tributary length
+        # (fragdem.contact.nearest), hence cutoff >= 2 depth_limit + skin
+        self.candidates = CandidateList(cutoff=2.0 * model.contact_depth_limit + model.contact_skin)
         if model.fragmenting:
             self.fracture[FR_ACTIVE] = 1.0
             phi = model.friction_angle
@@ -181,7 +183,7 @@ class Solver:
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge
         old_nodes, old_shear = s.boundary_nodes, s.indenter_shear
-        old_slot_face, old_slot_anchor = s.slot_face, s.slot_anchor
+        old_slot_face, old_slot_spring = s.slot_face, s.slot_spring
         if split_parents is not None and old_nodes.size:
             # copies of split nodes inherit their parents' rows
             row = np.searchsorted(old_nodes, split_parents)
@@ -191,11 +193,11 @@ class Solver:
             old_nodes = np.concatenate([old_nodes, copies])
             old_shear = np.concatenate([old_shear, old_shear[row[found]]])
             old_slot_face = np.concatenate([old_slot_face, old_slot_face[row[found]]])
-            old_slot_anchor = np.concatenate([old_slot_anchor, old_slot_anchor[row[found]]])
+            old_slot_spring = np.concatenate([old_slot_spring, old_slot_spring[row[found]]])
             order = np.argsort(old_nodes, kind="stable")
             old_nodes, old_shear = old_nodes[order], old_shear[order]
-            old_slot_face, old_slot_anchor = old_slot_face[order], old_slot_anchor[order]
-        indenter_shear = np.zeros((boundary.shape[0], 2))
+            old_slot_face, old_slot_spring = old_slot_face[order], old_slot_spring[order]
+        indenter_shear = np.zeros((boundary.shape[0], 3))
         indenter_shear[:, 1] = -1.0       # no side yet (fragdem.contact.indenter)
         if old_nodes.size:
             where = np.searchsorted(boundary, old_nodes)
@@ -203,9 +205,9 @@ class Solver:
             indenter_shear[where[keep]] = old_shear[keep]
         s.indenter_shear = indenter_shear
         if old_slot_face.shape[0] == 0:
-            s.slot_face, s.slot_anchor = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
+            s.slot_face, s.slot_spring = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
         else:
-            s.slot_face, s.slot_anchor = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_anchor,
+            s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
                                                           boundary, keys)
         s.boundary_nodes, s.face_id = boundary, keys
         s.face_body = self.fragment[face_element]
@@ -279,7 +281,7 @@ class Solver:
                                    s.node_elem_id, s.face_prev, s.face_next, s.face_body, s.boundary_nodes,
                                    s.node_face_ptr, s.node_face_ids, s.face_length, c.ptr, c.face_ids,
                                    m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
-                                   m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_anchor.copy(),
+                                   m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_spring.copy(),
                                    scratch)[0]
         return float(stored)
 
@@ -326,7 +328,7 @@ class Solver:
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
             s.face_prev, s.face_next, s.face_body, s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_anchor, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,

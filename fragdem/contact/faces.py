@@ -48,7 +48,7 @@ def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
     return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
 
 
-def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_anchor,
+def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_spring,
                         new_boundary_nodes, new_face_keys):
     """Carry shear history across a change of the face set (e.g. after crack insertion).
 
@@ -57,9 +57,9 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_ancho
     its key 3 * element + local edge; node ids of existing nodes do not change on splitting.
 
     old_boundary_nodes (B0,), new_boundary_nodes (B1,) int64; old_face_keys (F0,),
-    new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_anchor (B0, S) float64
-    (the shear springs' anchor parameters along their faces, fragdem.contact.pairs).
-    Returns (slot_face (B1, S) int64, slot_anchor (B1, S) float64): the old entries of nodes still
+    new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_spring (B0, S, ...)
+    float64 (per slot the shear spring's anchor along its face and stretch, fragdem.contact.nearest).
+    Returns (slot_face (B1, S) int64, slot_spring (B1, S, ...) float64): the old entries of nodes still
     on the boundary whose face still exists, -1 / 0 elsewhere (new nodes start without history).
     """
     old_nodes = np.asarray(old_boundary_nodes, dtype=np.int64)
@@ -68,7 +68,7 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_ancho
     new_keys = np.asarray(new_face_keys, dtype=np.int64)
     n_slots = slot_face.shape[1]
     out_face = np.full((new_nodes.shape[0], n_slots), -1, np.int64)
-    out_anchor = np.zeros((new_nodes.shape[0], n_slots))
+    out_anchor = np.zeros((new_nodes.shape[0],) + slot_spring.shape[1:])
     if old_nodes.size == 0 or new_nodes.size == 0:
         return out_face, out_anchor
 
@@ -92,7 +92,7 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_ancho
     valid = faces >= 0
     mapped = np.where(valid, old_to_new[np.where(valid, faces, 0)], -1)
     out_face[rows] = mapped
-    out_anchor[rows] = np.where(mapped >= 0, slot_anchor[src], 0.0)
+    out_anchor[rows] = np.where((mapped >= 0).reshape(mapped.shape + (1,) * (slot_spring.ndim - 2)), slot_spring[src], 0.0)
     return out_face, out_anchor
 
 

@@ -18,8 +18,9 @@ had slipped into the indenter beside its corner, where its faces did not face th
 was pushed through, otherwise met the bottom face at full depth when the nearest side
 switched (+67 J in one step in the brittle indentation). The shear history is one slot per
 node (a rigid indenter is the only partner): (stick point u_0 along the side, in the
-indenter's frame; side), reset when the node separates or is pushed out through another side
-(the tangent turns by 90 deg there). Being position-based, the shear spring conserves energy
+indenter's frame; side), reset when the node separates; when it is pushed out through another side (round a corner)
+its stretch carries over to that side, so the spring keeps its energy (a reset discarded
+it, and the crushed zone under the indenter lost energy from the balance that way). Being position-based, the shear spring conserves energy
 exactly while sticking, and its slip dissipation is the work the capped force does (an
 increment by the lagged velocity, used before, drifted).
 """
@@ -42,8 +43,9 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
     (F,) float64 reference lengths [m] (zero for crack faces: only the outer surface counts
     in a node's tributary length, fragdem.contact.pairs.contact_length)
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
-    shear_traction: (k, 2) float64 in/out shear history: stick point u_0 [m] along the side
-        (in the indenter's frame) and the side (0 bottom, 1 top, 2 left, 3 right; -1 none)
+    shear_traction: (k, 3) float64 in/out shear history: stick point u_0 [m] along the side
+        (in the indenter's frame), the side (0 bottom, 1 top, 2 left, 3 right; -1 none) and the
+        spring's stretch after the step [m] (for the slip dissipation, as in body contact)
     contact_force: (n, 2) float64, ACCUMULATED (+=) at the touching nodes [N/m]; the caller
         zeroes it once per step
     Returns (fx, fy, stored_energy, friction_dissipation): total force of the indenter on the
@@ -65,6 +67,7 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
         if not (xmin < px < xmax and ymin < py < ymax):
             shear_traction[k, 0] = 0.0
             shear_traction[k, 1] = -1.0
+            shear_traction[k, 2] = 0.0
             continue
         depth[0] = py - ymin
         depth[1] = ymax - py
@@ -97,16 +100,27 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
         # shear spring from the node to its stick point (anchor) on the side, as a coordinate
         # along the side's tangent in the indenter's frame (it moves vertically only)
         along = px * tx + (py - ymin) * ty
-        if shear_traction[k, 1] != first:
-            shear_traction[k, 0] = along        # a new side: the shear spring starts unstretched
+        last = int(shear_traction[k, 1])
+        if last != first:
+            if last >= 0:
+                # pushed out through another side now (round a corner of the indenter): the
+                # stretch on the last side, at the current position, carries over, so the spring
+                # keeps its energy (the sides' tangents (-n_y, n_x) run the same way round)
+                along_last = px * -side_ny[last] + (py - ymin) * side_nx[last]
+                shear_traction[k, 0] = along - (along_last - shear_traction[k, 0])
+            else:
+                shear_traction[k, 0] = along        # a new contact starts unstretched
+                shear_traction[k, 2] = 0.0
             shear_traction[k, 1] = first
         tau = 0.0
         if shear_stiffness > 0.0:
             stretch = along - shear_traction[k, 0]
             tau, new_stretch, slipping = capped_spring(stretch, shear_stiffness, adhesion + friction * sigma_n)
             if slipping:
-                dissipated += abs(tau) * abs(stretch - new_stretch) * length
+                # trapezoid-rule work less the change of the spring's energy (fragdem.contact.nearest)
+                dissipated += 0.5 * shear_stiffness * (shear_traction[k, 2] + new_stretch) * (stretch - new_stretch) * length
                 shear_traction[k, 0] = along - new_stretch
+            shear_traction[k, 2] = new_stretch
         # normal force k l p n with -(U_2 - U_1) dw2/dx near a corner (dp/dx = -n for a side)
         fx = length * (sigma_n * nx + tau * tx) + blend_force * (nx - side_nx[second] * p / p2)
         fy = length * (sigma_n * ny + tau * ty) + blend_force * (ny - side_ny[second] * p / p2)

@@ -17,7 +17,7 @@ from numba import njit
 
 from fragdem.contact.grid import moved_more_than
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.pairs import face_contact
+from fragdem.contact.nearest import face_contact
 from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
 from fragdem.kernels.enumerations import DRIVEN
@@ -48,7 +48,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             indenter_face_length,
             face_contact_on,
             indenter_shear, candidate_ptr, candidate_face,
-            slot_face, slot_anchor, build_x, skin, depth_limit,
+            slot_face, slot_spring, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
             viscoplastic, vp_params, soft_strain, soft_cohesion, soft_friction, soft_tensile, strain, vp_strain,
@@ -104,7 +104,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
                 x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
                 boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
                 candidate_face, normal_stiffness,
-                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_anchor, contact_force)
+                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_spring, contact_force)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
         scalars[CONTACT_ENERGY] = stored

@@ -16,7 +16,8 @@ import pytest
 from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary, face_lengths,
                                    faces_from_local_edges, node_face_incidence, remap_shear_history)
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
-from fragdem.contact.pairs import empty_shear_history, face_contact, facing_length
+from fragdem.contact.nearest import face_contact, facing_length
+from fragdem.contact.pairs import empty_shear_history
 from fragdem.mesh import layer_mesh
 from fragdem.model import node_element_incidence
 
@@ -92,14 +93,14 @@ def elements(triangles, n_nodes):
     return triangles, node_elem_ptr, node_elem_id
 
 
-def shear_traction(x, faces, boundary_nodes, slot_face, slot_anchor, k, shear_stiffness):
+def shear_traction(x, faces, boundary_nodes, slot_face, slot_spring, k, shear_stiffness):
     """Shear traction tau [Pa] of boundary node k's contact (slot 0) from its anchor, as
     pairs.py defines it: tau = -(k_s / 2) (xi - xi_0) L on the slot's face (elastic state)."""
     a, b = faces[slot_face[k, 0]]
     d = x[b] - x[a]
     length = np.hypot(d[0], d[1])
     xi = np.dot(x[boundary_nodes[k]] - x[a], d) / (length * length)
-    return -0.5 * shear_stiffness * (xi - slot_anchor[k, 0]) * length
+    return -0.5 * shear_stiffness * (xi - slot_spring[k, 0, 0]) * length
 
 
 def pair_set(ptr, face_ids, boundary_nodes):
@@ -326,12 +327,12 @@ class Interface:
         self.faces, self.face_element = faces, face_element
         self.face_length = face_lengths(self.x0, faces)
         self.nodes, self.nf_ptr, self.nf_ids = contact_nodes(faces, self.face_length, self.x0.shape[0])
-        self.slot_face, self.slot_anchor = empty_shear_history(len(self.nodes))
+        self.slot_face, self.slot_spring = empty_shear_history(len(self.nodes))
         self.clist = None
 
     def tau(self, k):
         """Shear traction [Pa] of boundary node k's contact, from its anchor."""
-        return shear_traction(self.x, self.faces, self.nodes, self.slot_face, self.slot_anchor, k, self.ks)
+        return shear_traction(self.x, self.faces, self.nodes, self.slot_face, self.slot_spring, k, self.ks)
 
     def press(self, d):
         """Move the upper block down by d (penetration d > 0)."""
@@ -348,7 +349,7 @@ class Interface:
         force = np.zeros_like(self.x)
         stored, dissipated = face_contact(self.x, self.v, self.faces, *elements(self.tri, self.x.shape[0]), *face_neighbours(self.faces), np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr, self.nf_ids,
                                           self.face_length, ptr, ids, KN, self.ks, MU, CF, self.depth_limit,
-                                          dt, self.slot_face, self.slot_anchor, force)
+                                          dt, self.slot_face, self.slot_spring, force)
         self.force = force
         return force[self.upper].sum(axis=0), stored, dissipated
 
@@ -386,17 +387,19 @@ def test_closure_of_non_matching_faces():
 
 
 def test_block_corners_count_only_their_facing_leg():
-    """Reference: pairs.py docstring (tributary length, ``facing_length``): with every boundary
-    face of two aligned blocks in contact, each of the 4 interface corner nodes counts only its
-    leg on the interface (its side face is perpendicular to the touched face), so the force is
-    exactly k_n d L (it was k_n d (L + H / ny) when corners counted half their side face)."""
-    c = Interface(10, 10)
+    """Reference: nearest.py docstring (tributary length, ``facing_length``): with every boundary
+    face of both blocks a contact face, a narrower upper block (its corners inside the lower
+    block's top surface, not flush with its sides) pressed by d gives exactly k_n d times the
+    overlap: each upper corner node counts only its leg on the interface (its side face is
+    perpendicular to the touched face), and the side faces, farther than twice the depth from
+    every pressed node, carry no weight."""
+    c = Interface(10, 10, shift=0.15, upper_length=0.7)
     c.use_faces(*boundary_faces(c.tri))
     d = 1e-4
     c.press(d)
     (fx, fy), stored, _ = c.step()
-    np.testing.assert_allclose(fy, KN * d * c.length, rtol=1e-12)
-    np.testing.assert_allclose(stored, 0.5 * KN * d * d * c.length, rtol=1e-12)
+    np.testing.assert_allclose(fy, KN * d * 0.7, rtol=1e-12)
+    np.testing.assert_allclose(stored, 0.5 * KN * d * d * 0.7, rtol=1e-12)
     assert abs(fx) <= 1e-12 * fy
 
 
@@ -412,8 +415,9 @@ def test_separation_has_zero_stiffness():
 
 def test_shear_loading_cap_dissipation_unloading_and_reset():
     """Reference: paper eqs 12-13 / DESIGN.md section 1: incremental shear, slope k_s (both
-    passes), Coulomb-adhesion cap c_f + mu_f sigma_n, dissipation cap * plastic slip * length,
-    elastic unloading, history reset on separation.
+    passes), Coulomb-adhesion cap c_f + mu_f sigma_n, dissipation cap * plastic slip * length
+    (the trapezoid-rule work less the stored energy, nearest.py docstring), elastic unloading,
+    history reset on separation.
 
     The shear spring is position-based (anchor), so the upper block slides rigidly by ds per
     step. It is shorter than the lower one and its ends sit mid-face (lower nodes every 1/8,
@@ -450,7 +454,13 @@ def test_shear_loading_cap_dissipation_unloading_and_reset():
         total_dissipated += dissipated
         np.testing.assert_allclose(fx, -cap * L, rtol=1e-12)
     slip = (elastic_steps + extra) * ds
-    np.testing.assert_allclose(total_dissipated, cap * (slip - cap / KS) * L, rtol=1e-10)
+    # the work of the shear force by the trapezoid rule (as central differences count it),
+    # less the energy left in the springs, cap^2 / (2 k_s) L: cap (slip - cap / k_s) L but for
+    # the step where sliding starts, whose work the rule takes with the force's mean
+    traction = np.minimum(KS * ds * np.arange(elastic_steps + extra + 1), cap) * L
+    work = float(np.sum(0.5 * (traction[1:] + traction[:-1]) * ds))
+    np.testing.assert_allclose(total_dissipated, work - 0.5 * cap * cap / KS * L, rtol=1e-10)
+    assert abs(total_dissipated / (cap * (slip - cap / KS) * L) - 1.0) < 1e-3
     # stored = normal + shear springs of both passes: L (k_n d^2 / 2 + cap^2 / (2 k_s))
     np.testing.assert_allclose(stored, L * (0.5 * KN * d * d + 0.5 * cap * cap / KS), rtol=1e-12)
 
@@ -465,7 +475,7 @@ def test_shear_loading_cap_dissipation_unloading_and_reset():
     c.press(-d)
     (fx, fy), stored, _ = c.step(dt)
     assert fx == 0.0 and fy == 0.0 and stored == 0.0
-    assert np.all(c.slot_face == -1) and np.all(c.slot_anchor == 0.0)
+    assert np.all(c.slot_face == -1) and np.all(c.slot_spring == 0.0)
     slide(0.0)
     (fx, fy), _, _ = c.step(dt)
     assert fx == 0.0
@@ -609,21 +619,21 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
     ptr, ids = node_face_incidence(faces[:2], nodes)
     np.testing.assert_array_equal(ptr, [0, 2, 3, 4])
     np.testing.assert_array_equal(ids, [0, 1, 0, 1])
-    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, 1.0) == 0.5 * 0.2
+    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, 1.0)[0] == 0.5 * 0.2
     # the reference length counts, not the current one
     stretched = x.copy()
     stretched[1, 0] = 0.21
-    assert facing_length(stretched, faces, ptr, ids, reference, 0, 0.0, 1.0) == 0.5 * 0.2
+    assert facing_length(stretched, faces, ptr, ids, reference, 0, 0.0, 1.0)[0] == 0.5 * 0.2
     # weighting by -n_g . n: a surface tilted towards the crack face sees both, away only the flat
     theta = 0.3
     np.testing.assert_allclose(
-        facing_length(x, faces, ptr, ids, reference, 0, np.sin(theta), np.cos(theta)),
+        facing_length(x, faces, ptr, ids, reference, 0, np.sin(theta), np.cos(theta))[0],
         0.5 * 0.2 * np.cos(theta) + 0.5 * 0.3 * np.sin(theta), rtol=1e-15)
     np.testing.assert_allclose(
-        facing_length(x, faces, ptr, ids, reference, 0, -np.sin(theta), np.cos(theta)),
+        facing_length(x, faces, ptr, ids, reference, 0, -np.sin(theta), np.cos(theta))[0],
         0.5 * 0.2 * np.cos(theta), rtol=1e-15)
     # a surface facing the other way (normal -y) sees no face of the node
-    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, -1.0) == 0.0
+    assert facing_length(x, faces, ptr, ids, reference, 0, 0.0, -1.0)[0] == 0.0
 
     # through face_contact: node 0 against face 2 (its only candidate; nodes 1, 2 have none)
     force = np.zeros_like(x)
@@ -690,7 +700,7 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
         # node 4 is a phantom candidate of the bottom face 0 -> 1 (in its strip, behind it,
         # shallow, one of its faces squarely facing it) but outside the target (in front of the leg)
         assert 0.0 < x[4, 0] < 1.0 and 0.0 < x[4, 1] < depth_limit
-        assert facing_length(x, faces, nf_ptr, nf_ids, reference, 4, 0.0, -1.0) > 0.0
+        assert facing_length(x, faces, nf_ptr, nf_ids, reference, 4, 0.0, -1.0)[0] > 0.0
         assert np.dot(x[4] - x[0], n_leg) > 0.0
         # and node 0 one of the sliver's top face 4 -> 5, outside the sliver
         assert x[5, 0] < x[0, 0] < x[4, 0] and 0.0 < x[4, 1] - x[0, 1] < depth_limit
@@ -705,28 +715,23 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     force, stored, dissipated, slot_face = contact(x)
     np.testing.assert_array_equal(slot_face[:, 0], [-1, -1, -1, 2, 2, -1])
 
-    def wedge_part(i, j, a, b):
-        """Tributary of node i's face a -> b (other end j) that rises off the leg: its half
-        times facing times 2 d / rise (pairs.py ``contact_length``), and its potential share."""
+    def facing_part(a, b):
+        """Tributary of node 3's face a -> b (face 5) that faces the leg: its half times facing."""
         tangent = (x[b] - x[a]) / np.linalg.norm(x[b] - x[a])
         facing = -np.dot([tangent[1], -tangent[0]], n_leg)
-        rise = np.dot(x[j] - x[i], n_leg)
-        assert facing > 0.0 and rise > 2.0 * d
-        half = 0.5 * reference[5] * facing
-        return half * 2.0 * d / rise, half * (2.0 * d ** 3 / (3.0 * rise)) / (0.5 * d * d)
+        assert facing > 0.0
+        return 0.5 * reference[5] * facing
 
-    # node 3: all of its half of face 3 -> 4, and the sliver of its face 5 -> 3 still in
-    # contact where that face rises off the leg; node 4's other face (4 -> 5) turns away
-    wedge, wedge_energy = wedge_part(3, 5, 5, 3)
-    assert 0.0 < wedge < 1e-2 * 0.1         # 2 d / rise: about a thousandth of a face
-    lengths = {3: 0.1 + wedge, 4: 0.1}
+    # node 3: all of its half of face 3 -> 4 and the facing part of its face 5 -> 3 (it rises
+    # off the leg but still faces it); node 4's other face (4 -> 5) turns away
+    lengths = {3: 0.1 + facing_part(5, 3), 4: 0.1}
     # per node, the gradient of the tributary length adds pairs of forces of relative size
-    # d / rise (contact_length_gradient); they cancel in the sums below
+    # d / L (the turning of the faces); they cancel in the sums below
     for i in (3, 4):
-        np.testing.assert_allclose(force[i], 0.5 * KN * d * lengths[i] * n_leg, rtol=1e-5, atol=1e-9 * KN * d)
-    np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * (0.2 + wedge) * n_leg, rtol=1e-9)
+        np.testing.assert_allclose(force[i], 0.5 * KN * d * lengths[i] * n_leg, rtol=1e-3, atol=1e-9 * KN * d)
+    np.testing.assert_allclose(force[3:].sum(axis=0), 0.5 * KN * d * (lengths[3] + lengths[4]) * n_leg, rtol=1e-9)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-9 * KN * d)
-    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * (0.2 + wedge_energy), rtol=1e-9)
+    np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * (lengths[3] + lengths[4]), rtol=1e-9)
     assert dissipated == 0.0
 
 
@@ -743,15 +748,18 @@ def minus_energy_gradient(energy, x0, h=1e-9):
     return numeric
 
 
+@pytest.mark.parametrize("shear", [False, True])
 @pytest.mark.parametrize("kind, seed", [("crossed", 0), ("crossed", 1), ("right", 2)])
-def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
-    """Reference: pairs.py ``face_contact``, the forces are -dU/dx of the stored energy U it
-    reports (frictionless), checked by central differences on a shattered patch: every element
-    its own body, grown by 0.2% about its centroid so that neighbours overlap by ~0.1 mm, and
-    nodes jittered by 30 um. Every kind of contact occurs (flat faces, corners poking into
-    faces, nodes in corners of the target where the blended tributary length acts, reflex
-    vertices); a force that is not the gradient of U creates or destroys energy as fragments
-    move (the brittle indentation gained hundreds of joules that way)."""
+def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed, shear):
+    """Reference: nearest.py ``face_contact``, the forces are -dU/dx of the stored energy U it
+    reports, checked by central differences on a shattered patch: every element its own body,
+    grown by 0.2% about its centroid so that neighbours overlap by ~0.1 mm, and nodes jittered
+    by 30 um. Every kind of contact occurs (flat faces, corners poking into faces, nodes in
+    corners of the target where the tributary length is averaged over the near faces, reflex
+    vertices). With ``shear`` the shear springs are stretched (anchors moved by ~2e-6 of a
+    face, below the cap: sticking springs are conservative too). A force that is not the
+    gradient of U creates or destroys energy as fragments move (the brittle indentation gained
+    hundreds of joules that way)."""
     mesh = layer_mesh(0.4, 0.4, 0.1, kind)
     x0, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=2e-3)
     rng = np.random.default_rng(seed)
@@ -761,14 +769,23 @@ def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed):
     face_prev, face_next = face_neighbours(faces)
     reference = face_lengths(x0, faces)
     nf_ptr, nf_ids = node_face_incidence(faces, nodes)
-    ptr, ids = brute_force_candidates(x0, faces, face_element, tri, nodes, 0.05)
+    ptr, ids = brute_force_candidates(x0, faces, face_element, tri, nodes, 0.08)
+    ks, mu = (KS, MU) if shear else (0.0, 0.0)
+    history = empty_shear_history(n)
+    face_contact(x0, np.zeros_like(x0), faces, *elements(tri, n), face_prev, face_next, face_element, nodes, nf_ptr,
+                 nf_ids, reference, ptr, ids, KN, ks, mu, 0.0, 0.025, 1e-6, *history, np.zeros_like(x0))
+    if shear:
+        touching = history[0] >= 0
+        assert touching.sum() > 0.8 * n
+        history[1][:, :, 0] += np.where(touching, rng.normal(scale=2e-6, size=touching.shape), 0.0)
 
     def contact(x):
         force = np.zeros_like(x)
-        slots = empty_shear_history(n)
-        stored, _ = face_contact(x, np.zeros_like(x), faces, *elements(tri, n), face_prev, face_next, face_element,
-                                 nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, 0.0, 0.0, 0.0, 0.025, 1e-6,
-                                 *slots, force)
+        slots = (history[0].copy(), history[1].copy())
+        stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(tri, n), face_prev, face_next,
+                                          face_element, nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, ks, mu, 0.0,
+                                          0.025, 1e-6, *slots, force)
+        assert dissipated < 1e-12 * stored  # the springs stick (but a few at a depth of nanometres)
         return stored, force
 
     stored, force = contact(x0)
@@ -801,7 +818,7 @@ def test_indenter_forces_are_the_gradient_of_its_contact_energy():
 
     def contact(x):
         force = np.zeros_like(x)
-        history = np.zeros((n, 2))
+        history = np.zeros((n, 3))
         history[:, 1] = -1.0
         _, fy, stored, _ = indenter_contact(x, nodes, nf_ptr, nf_ids, faces, reference, box, KN, 0.0, 0.0, 0.0,
                                             history, force)
@@ -816,15 +833,15 @@ def test_indenter_forces_are_the_gradient_of_its_contact_energy():
 
 
 @pytest.mark.parametrize("apex_y", [1.2, 0.8])
-def test_contact_energy_is_continuous_through_the_projection_tolerance_band(apex_y):
-    """Reference: pairs.py, "Projection tolerance band": a node pressed 1 mm into a target
-    just below a vertex of its surface is moved across the vertex, through the band beyond
-    each face's end. The vertex is convex and obtuse (apex_y = 1.2: the band beyond each face
-    lies inside the target) or reflex (0.8: between the bands lies the wedge of the vertex
-    contact). Along the path the contact energy U has no jump (the largest change between
-    samples 10 um apart stays within a few times the smooth part's), and in the band the
-    forces are -dU/dx by central differences. Before the band took the vertex's distance and
-    faded out, U jumped there by ~10% as the contact switched faces."""
+def test_contact_energy_is_continuous_round_a_vertex_of_the_target(apex_y):
+    """Reference: nearest.py docstring (the distance to a boundary is continuous, and so is the
+    averaged tributary length): a node pressed 1 mm into a target just below a vertex of its
+    surface is moved across the vertex. The vertex is convex and obtuse (apex_y = 1.2) or
+    reflex (0.8: there the nearest point is the vertex itself over a wedge). Along the path
+    the contact energy U has no jump (the largest change between samples 10 um apart stays
+    within a few times the smooth part's), and near the vertex the forces are -dU/dx by
+    central differences. (The face-by-face formulation used before jumped there by ~10% as
+    the contact switched faces.)"""
     target = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, apex_y], [0.0, 1.0]])
     triangles = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [5, 6, 7]], dtype=np.int64)
     faces = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0], [5, 6], [6, 7], [7, 5]], dtype=np.int64)

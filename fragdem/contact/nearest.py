@@ -1,0 +1,463 @@
+"""Narrow phase of contact between bodies: node to nearest boundary point (paper eqs 12-14).
+
+Every boundary node i is tested against its candidate faces (from ``fragdem.contact.grid``),
+grouped by the body (fragment) each face bounds. For a body B that node i has entered
+(i lies inside an element of B), the penetration is the distance to B's boundary,
+
+    p = min_f |c_f - x_i|,   c_f the point of face f = (a, b) nearest to x_i
+                             (c_f = (1 - xi) x_a + xi x_b, xi the projection clipped to [0, 1])
+
+over B's faces near i (not the node's own), and the contact normal n = (c - x_i) / p points
+from the node to its nearest boundary point, the way out of B: the face's outward normal in
+its span, the direction to the vertex beyond it. The distance to a boundary is continuous
+everywhere, so this needs no case for face ends, corners or reflex vertices; it only kinks
+where the nearest face switches (the bisector of a corner), and the energy below is
+continuous there too.
+
+Energy of the contact (one pass of the two-pass scheme, hence half stiffnesses):
+
+    U = (k_n / 2) (p^2 / 2) l + (k_s / 2) (s^2 / 2) l
+
+    l   = sum_f w_f l_f / sum_f w_f                     tributary length [m]
+    l_f = sum_g (L_g / 2) max(0, -n_g . n_f)            the node's faces g facing B's face f
+    w_f = S(2 p / p_f - 1)                              S the smoothstep, 1 for the nearest
+                                                        face, 0 for faces twice as far
+
+L_g are the reference lengths of the node's own faces g and n_g their current outward
+normals, so two flat faces pressed together count fully (l = L per interior node), the leg
+of a corner that turns away from B counts nothing, and a crack face running into the body
+from a split node (perpendicular to the surface) counts nothing: the copies of a pressed
+node that splits share the parent's length. l_f is taken against each near face's own
+normal and averaged with weights that vanish before a face stops being near, so l, unlike
+the nearest face's normal, does not jump where the nearest face switches.
+
+The shear spring (eq 13 summed over a sticking period) joins the node to an anchor on the
+nearest face, kept as the parameter xi_0 along it: s = (x_i - x_a) . t - xi_0 L, t the
+face's tangent and L its length, capped at |k_s s| <= c_f / 2 + mu_f k_n p / 2 (on slip the
+anchor follows the node). Slots: slot_face (B, S) and slot_spring (B, S, 2) hold the face,
+the anchor and the stretch after the step of each of the node's contacts (one per body, up to S bodies: a node where fragments meet feels
+each of them). When the nearest face of a body switches, the stretch is carried over to the
+new face (``carried_anchor``), so the spring keeps its energy; a contact with a body not
+touched in the last step starts unstretched. A separated node has its slots cleared
+(separation resets history; the spring has no energy left there, its cap mu_f k_n p / 2
+having gone to zero with the depth). Face ids change when the
+face list is rebuilt: translate the slots with ``fragdem.contact.faces.remap_shear_history``.
+
+Forces are the exact gradient of U in every position (node, B's face ends, the node's own
+faces' ends), so while sticking the contact conserves energy. Slip dissipates the work of
+the spring force over the step, as the central-difference update counts it (the trapezoid
+rule), less the change of the spring's energy: (k_s / 2)(s_last + s_new)(s_pred - s_new) l
+with s_last the stretch after the last step, s_pred before slip and s_new after it.
+
+Why half stiffness: both bodies' boundary nodes are tested, so two flat faces pressed
+together are held by two springs in parallel, each of (k_n / 2) l per node: the interface
+closes by sigma_n / k_n, as eq 14 requires, and slides at |tau| = c_f + mu_f sigma_n.
+
+Why ``depth_limit`` (the caller passes a quarter of the smallest face length): a genuine
+penetration stays a small fraction of an element (sigma_n / k_n, e.g. 10 MPa / 1e10 Pa/m =
+1 mm against 50 mm elements); a node deeper than that is a false pairing (with a far part
+of the body, after a node was pushed through a sliver), and pushing it "out" would tear the
+body apart. The candidate cutoff must be at least 2 depth_limit + skin (faces up to twice
+the depth carry weight).
+
+The node has entered B if it lies inside one of B's elements at the ends of B's faces near
+it (within 2 depth_limit; not only the nearest face's: where B's own crack faces meet, split
+copies of a vertex lie side by side, and a node 1 mm inside an element at one copy was
+nearest to the other copy, whose elements do not hold it: it went in unresisted and met the
+full depth at once, +125 J, when the nearest copy changed).
+
+Remaining discontinuities of U: a node reaching depth_limit; more bodies entered at once
+than slots (the deepest is dropped); a node inside B but in no element at the ends of B's
+faces near it (only for penetrations near an element's size); and topology changes
+(a crack inserted beside a pressed node; the solver books the change as insertion energy).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fragdem.kernels.options import JIT_FLAGS
+
+# The anchor helpers (carry-over across faces) and the capped spring are shared with the
+# face-by-face formulation they came from.
+from fragdem.contact.pairs import _inside_elements_at, capped_spring, smoothstep
+
+
+@njit(inline="always", **JIT_FLAGS)
+def nearest_point(x, faces, f, i):
+    """(d2, xi, xs, qx, qy) of node i against face f = (a, b): the squared distance to the
+    nearest point c of the segment, its parameter xi (clipped to [0, 1]), the unclipped
+    projection xs and q = c - x_i. d2 is inf for a degenerate face."""
+    a = faces[f, 0]
+    b = faces[f, 1]
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
+    dd = dx * dx + dy * dy
+    if not dd > 0.0:
+        return np.inf, 0.0, 0.0, 0.0, 0.0
+    xs = ((x[i, 0] - x[a, 0]) * dx + (x[i, 1] - x[a, 1]) * dy) / dd
+    xi = min(1.0, max(0.0, xs))
+    qx = x[a, 0] + xi * dx - x[i, 0]
+    qy = x[a, 1] + xi * dy - x[i, 1]
+    return qx * qx + qy * qy, xi, xs, qx, qy
+
+
+@njit(inline="always", **JIT_FLAGS)
+def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
+    """l_f = sum_g (L_g / 2) max(0, -n_g . n) [m] over boundary node k's faces g (L_g the
+    reference length, n_g the current outward normal) against a surface of outward normal n,
+    and G = dl/dn (2,)."""
+    total = 0.0
+    gx = 0.0
+    gy = 0.0
+    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[q]
+        dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
+        dy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
+        length = math.sqrt(dx * dx + dy * dy)
+        if not length > 0.0:
+            continue
+        ngx = dy / length
+        ngy = -dx / length
+        facing = -(ngx * nx + ngy * ny)
+        if facing > 0.0:
+            half = 0.5 * face_length[g]
+            total += half * facing
+            gx -= half * ngx
+            gy -= half * ngy
+    return total, gx, gy
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale, contact_force):
+    """contact_force -= scale * dl_f/dx at fixed n through the node's own faces g: their
+    normals turn with their ends, d(-n_g . n) = -(n . t_g) (-n_g . d(x_1 - x_0)) / |g| ... in
+    the form d c_g / d x_1 = -(m - (m . u) u) / |g| with u the face's tangent, m = (-n_y, n_x)."""
+    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+        g = node_face_ids[q]
+        g0 = faces[g, 0]
+        g1 = faces[g, 1]
+        dx = x[g1, 0] - x[g0, 0]
+        dy = x[g1, 1] - x[g0, 1]
+        length = math.sqrt(dx * dx + dy * dy)
+        if not length > 0.0:
+            continue
+        ux = dx / length
+        uy = dy / length
+        facing = -(uy * nx - ux * ny)
+        if not facing > 0.0:
+            continue
+        mu_ = -ny * ux + nx * uy
+        c = scale * 0.5 * face_length[g] / length
+        fx = -c * (-ny - mu_ * ux)
+        fy = -c * (nx - mu_ * uy)
+        contact_force[g1, 0] -= fx
+        contact_force[g1, 1] -= fy
+        contact_force[g0, 0] += fx
+        contact_force[g0, 1] += fy
+
+
+@njit(inline="always", **JIT_FLAGS)
+def face_normal(x, faces, f):
+    """Outward unit normal N = (t_y, -t_x) of face f = (a, b) at positions x (body on the left)."""
+    dx = x[faces[f, 1], 0] - x[faces[f, 0], 0]
+    dy = x[faces[f, 1], 1] - x[faces[f, 0], 1]
+    length = math.sqrt(dx * dx + dy * dy)
+    return dy / length, -dx / length
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, contact_force):
+    """contact_force -= G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N
+    turns with the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
+    a = faces[f, 0]
+    b = faces[f, 1]
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
+    gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
+    contact_force[b, 0] += gd * nx
+    contact_force[b, 1] += gd * ny
+    contact_force[a, 0] -= gd * nx
+    contact_force[a, 1] -= gd * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, contact_force):
+    """contact_force -= scale * dp/dx for the distance p from node i to its nearest point on
+    face f (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
+    a = faces[f, 0]
+    b = faces[f, 1]
+    contact_force[i, 0] += scale * nx
+    contact_force[i, 1] += scale * ny
+    contact_force[a, 0] -= scale * (1.0 - xi) * nx
+    contact_force[a, 1] -= scale * (1.0 - xi) * ny
+    contact_force[b, 0] -= scale * xi * nx
+    contact_force[b, 1] -= scale * xi * ny
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _face_length_now(x, faces, f):
+    dx = x[faces[f, 1], 0] - x[faces[f, 0], 0]
+    dy = x[faces[f, 1], 1] - x[faces[f, 0], 1]
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@njit(inline="always", **JIT_FLAGS)
+def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
+    """(anchor, last stretch) of the shear spring of node i (boundary row k) on face f: the
+    stick point as the parameter xi_0 along f (xs: the node's unclipped projection on f), and
+    the spring's stretch after the last step [m] (0 for a new contact).
+
+    The slot of f's body holds the face and anchor of the last contact with that body. On the
+    same face the anchor is taken as it is. On another face g of the body (the nearest face
+    switched, e.g. the node slid round a corner) the spring's stretch s = (xs_g - xi_0) L_g,
+    evaluated on g at the current positions, is carried over as the stretch on f, so the
+    spring's energy does not change at the switch (the faces of a body run the same way round
+    it, so s keeps its sense). Resetting the spring there instead discarded its energy,
+    tau^2 / (2 k_s) l per switch: in the crushed zone of the brittle indentation ~9% of the
+    frictional work went missing from the balance that way (it scaled as 1 / k_s). With no
+    slot for the body the contact is new and starts unstretched (xi_0 = xs)."""
+    body = face_body[f]
+    for s in range(slot_face.shape[1]):
+        g = slot_face[k, s]
+        if g == f:
+            return slot_spring[k, s, 0], slot_spring[k, s, 1]
+        if 0 <= g < faces.shape[0] and face_body[g] == body:
+            stretch = (nearest_point(x, faces, g, i)[2] - slot_spring[k, s, 0]) * _face_length_now(x, faces, g)
+            return xs - stretch / _face_length_now(x, faces, f), slot_spring[k, s, 1]
+    return xs, 0.0
+
+
+@njit(**JIT_FLAGS)
+def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
+                 boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
+                 normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
+                 slot_face, slot_spring, contact_force):
+    """Contact forces between bodies, one node-to-boundary pass per boundary node (serial).
+
+    x: (n, 2) float64 positions [m] at t_n; v: (n, 2) velocities (unused: the springs are
+    position-based); faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3)
+    int64 current corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element
+    incidence (to test that a node is inside the target); face_prev, face_next (F,) int64
+    (unused here; kept so both formulations share one signature); face_body (F,) int64 the
+    body each face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids
+    int64 CSR of each boundary node's faces; face_length (F,) float64 reference lengths [m];
+    ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
+    normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
+        interface values; each pass uses half of k_n, k_s and c_f
+    depth_limit [m]; dt [s] (unused)
+    slot_face (B, S) int64, slot_spring (B, S, 2) float64: in/out shear history, per slot the
+        face and (anchor xi_0, stretch after the step [m]) of the spring
+    contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
+
+    Returns (stored_energy [J/m], dissipated [J/m]) after this step. Serial: the reactions
+    scatter to nodes shared by several contacts, and a fixed order keeps sums reproducible.
+    """
+    kn = 0.5 * normal_stiffness
+    ks = 0.5 * shear_stiffness
+    cf = 0.5 * adhesion
+    n_slots = slot_face.shape[1]
+    limit_sq = depth_limit * depth_limit
+    reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
+    most = 0
+    for k in range(boundary_nodes.shape[0]):
+        most = max(most, ptr[k + 1] - ptr[k])
+    # per candidate face: squared distance to its nearest point (inf: not near), that point's
+    # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
+    # its slope and the facing length with its gradient dl/dN
+    cand_d2 = np.empty(max(most, 1))
+    cand_xi = np.empty(max(most, 1))
+    cand_xs = np.empty(max(most, 1))
+    cand_qx = np.empty(max(most, 1))
+    cand_qy = np.empty(max(most, 1))
+    cand_w = np.empty(max(most, 1))
+    cand_dw = np.empty(max(most, 1))
+    cand_l = np.empty(max(most, 1))
+    cand_gx = np.empty(max(most, 1))
+    cand_gy = np.empty(max(most, 1))
+    body_id = np.empty(max(most, 1), np.int64)     # bodies near the node, their nearest candidate
+    body_best = np.empty(max(most, 1), np.int64)
+    body_d2 = np.empty(max(most, 1))
+    c_body = np.empty(n_slots, np.int64)            # the node's contacts (one per entered body)
+    c_cand = np.empty(n_slots, np.int64)
+    c_d2 = np.empty(n_slots)
+    c_anchor = np.empty(n_slots)
+    c_last = np.empty(n_slots)              # the spring's stretch after the last step
+    stored = 0.0
+    dissipated = 0.0
+    for k in range(boundary_nodes.shape[0]):
+        i = boundary_nodes[k]
+        start = ptr[k]
+        n_bodies = 0
+        for p in range(start, ptr[k + 1]):
+            q = p - start
+            cand_d2[q] = np.inf
+            f = face_ids[p]
+            if faces[f, 0] == i or faces[f, 1] == i:
+                continue
+            d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
+            if not d2 < reach_sq:           # also refuses NaN
+                continue
+            cand_d2[q] = d2
+            body = face_body[f]
+            slot = -1
+            for j in range(n_bodies):
+                if body_id[j] == body:
+                    slot = j
+                    break
+            if slot < 0:
+                body_id[n_bodies] = body
+                body_best[n_bodies] = q
+                body_d2[n_bodies] = d2
+                n_bodies += 1
+            elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
+                body_best[slot] = q
+                body_d2[slot] = d2
+        # the bodies the node has entered, the shallowest n_slots of them
+        n_contacts = 0
+        for j in range(n_bodies):
+            d2 = body_d2[j]
+            if not (0.0 < d2 < limit_sq):
+                continue
+            # inside B: in one of B's elements at the ends of its faces near the node (not only
+            # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
+            # side by side, and the nearest copy's elements need not hold the node)
+            f = face_ids[start + body_best[j]]
+            inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 0], i)
+                      or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 1], i))
+            p = start
+            while not inside and p < ptr[k + 1]:
+                g = face_ids[p]
+                if g != f and cand_d2[p - start] < reach_sq and face_body[g] == body_id[j]:
+                    inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 0], i)
+                              or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 1], i))
+                p += 1
+            if not inside:
+                continue
+            if n_contacts < n_slots:
+                c = n_contacts
+                n_contacts += 1
+            else:
+                c = 0
+                for m in range(1, n_slots):
+                    if c_d2[m] > c_d2[c]:
+                        c = m
+                if not d2 < c_d2[c]:
+                    continue
+            c_body[c] = body_id[j]
+            c_cand[c] = body_best[j]
+            c_d2[c] = d2
+        # anchors of all contacts are read before any slot is rewritten
+        for c in range(n_contacts):
+            f = face_ids[start + c_cand[c]]
+            c_anchor[c], c_last[c] = carried_anchor(x, faces, face_body, f, i, cand_xs[c_cand[c]], slot_face,
+                                                    slot_spring, k)
+        for c in range(n_slots):
+            slot_face[k, c] = -1            # separation resets the shear history
+            slot_spring[k, c, 0] = 0.0
+            slot_spring[k, c, 1] = 0.0
+        for c in range(n_contacts):
+            q1 = c_cand[c]
+            f1 = face_ids[start + q1]
+            d2 = cand_d2[q1]
+            xi1 = cand_xi[q1]
+            xs1 = cand_xs[q1]
+            p1 = math.sqrt(d2)
+            nx = cand_qx[q1] / p1
+            ny = cand_qy[q1] / p1
+            body = c_body[c]
+            # tributary length, averaged over the near faces of the body
+            weight = 0.0
+            length = 0.0
+            for p in range(start, ptr[k + 1]):
+                q = p - start
+                if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                    continue
+                f = face_ids[p]
+                w = 1.0
+                dw = 0.0
+                if f != f1:
+                    w, dw = smoothstep(2.0 * p1 / math.sqrt(cand_d2[q]) - 1.0)
+                fnx, fny = face_normal(x, faces, f)
+                cand_w[q] = w
+                cand_dw[q] = dw
+                if w == 0.0:
+                    continue
+                cand_l[q], cand_gx[q], cand_gy[q] = facing_length(x, faces, node_face_ptr, node_face_ids,
+                                                                  face_length, k, fnx, fny)
+                weight += w
+                length += w * cand_l[q]
+            length /= weight
+            # shear spring to the anchor on the nearest face
+            a = faces[f1, 0]
+            b = faces[f1, 1]
+            dx = x[b, 0] - x[a, 0]
+            dy = x[b, 1] - x[a, 1]
+            face_len = math.sqrt(dx * dx + dy * dy)
+            tx = dx / face_len
+            ty = dy / face_len
+            anchor = c_anchor[c]
+            tau = 0.0
+            stretch = 0.0
+            if ks > 0.0:
+                stretch = (xs1 - anchor) * face_len
+                tau, new_stretch, slipping = capped_spring(stretch, ks, cf + friction * kn * p1)
+                if slipping:
+                    # the work of the spring force by the trapezoid rule, as central differences
+                    # count it, less the change of its energy: (k_s / 2)(s_last + s_new) slip l.
+                    # (|tau_new| slip l, booked before, lagged the cap by half a step and lost
+                    # ~3% of the frictional work where the pressure on sliding contacts fell)
+                    dissipated += 0.5 * ks * (c_last[c] + new_stretch) * (stretch - new_stretch) * length
+                    anchor = xs1 - new_stretch / face_len
+                stretch = new_stretch
+            # normal spring: -dU/dx = -k p l dp/dx
+            _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, contact_force)
+            # shear spring: s = (x_i - x_a) . t - xi_0 L, -dU/dx = tau l ds/dx with ds/dx_i = t,
+            # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
+            # of the node from the face's line, N = (t_y, -t_x))
+            if tau != 0.0:
+                gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
+                c_t = tau * length
+                c_n = c_t * gap / face_len
+                contact_force[i, 0] += c_t * tx
+                contact_force[i, 1] += c_t * ty
+                contact_force[b, 0] += -c_t * anchor * tx + c_n * ty
+                contact_force[b, 1] += -c_t * anchor * ty - c_n * tx
+                contact_force[a, 0] += -c_t * (1.0 - anchor) * tx - c_n * ty
+                contact_force[a, 1] += -c_t * (1.0 - anchor) * ty + c_n * tx
+            energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
+            # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
+            for p in range(start, ptr[k + 1]):
+                q = p - start
+                if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                    continue
+                f = face_ids[p]
+                w = cand_w[q]
+                if w == 0.0:
+                    continue
+                dw = cand_dw[q]
+                lf = cand_l[q]
+                gx = cand_gx[q]
+                gy = cand_gy[q]
+                fnx, fny = face_normal(x, faces, f)
+                scale = energy_scale * w / weight
+                _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
+                                     contact_force)
+                _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, contact_force)
+                if dw != 0.0:
+                    pf = math.sqrt(cand_d2[q])
+                    xif = cand_xi[q]
+                    fnx = cand_qx[q] / pf          # the direction of f's nearest point, for dp_f/dx
+                    fny = cand_qy[q] / pf
+                    # w_f = S(2 p1 / p_f - 1): dw = S' 2 (dp1 / p_f - p1 dp_f / p_f^2)
+                    coef = energy_scale * (lf - length) / weight * dw * 2.0
+                    _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, contact_force)
+                    _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), contact_force)
+            stored += energy_scale * length
+            slot_face[k, c] = f1
+            slot_spring[k, c, 0] = anchor
+            slot_spring[k, c, 1] = stretch
+    return stored, dissipated
