@@ -4,7 +4,7 @@ Worst case for contact: a crossed layer mesh (4 m x 1 m) shattered completely (e
 cracked, every element its own fragment, so every element edge is a face and every corner a
 boundary node), each element enlarged by 1 % about its centroid so that all crack faces
 overlap and every boundary node is in contact. Prints medians of several repeats of
-  - build:  build_candidates (cutoff = depth_limit + skin), on 1 thread and on all threads,
+  - build:  build_candidates (cutoff = 2 depth_limit + skin, as the solver), on 1 thread and on all threads,
   - narrow: face_contact (serial), one call = one time step,
   - check:  the Verlet check moved_more_than (every step),
 and the cost per face; O(N) shows as a flat ns/face column.
@@ -21,13 +21,13 @@ import time
 import numba
 import numpy as np
 
-from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
+from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.nearest import face_contact
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.mesh import layer_mesh
-from fragdem.model import node_element_incidence
+from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN, node_element_incidence
 
 SIZES = (0.1, 0.05, 0.025, 0.0125)    # mesh sizes [m] on 4 m x 1 m
 
@@ -70,10 +70,10 @@ def main() -> None:
         nodes, _ = boundary_nodes_and_tributary(faces, lengths, x.shape[0])
         node_face_ptr, node_face_ids = node_face_incidence(faces, nodes)
         node_elem_ptr, node_elem_id, _ = node_element_incidence(tri, x.shape[0])
-        depth_limit = 0.5 * lengths.min()
-        skin = 0.3 * lengths.min()
-        cutoff = depth_limit + skin
-        capacity = 16 * nodes.shape[0]
+        depth_limit = CONTACT_DEPTH_LIMIT * lengths.min()     # as the model sets them
+        skin = CONTACT_SKIN * lengths.min()
+        cutoff = 2.0 * depth_limit + skin
+        capacity = int(build_candidates(x, faces, face_element, tri, nodes, cutoff, 0)[0][-1])
         build = lambda: build_candidates(x, faces, face_element, tri, nodes, cutoff, capacity)  # noqa: E731
         builds = {}
         for threads in (1, all_threads):
@@ -83,12 +83,12 @@ def main() -> None:
         assert not overflow
         slot_face, slot_spring = empty_shear_history(nodes.shape[0])
         force = np.zeros_like(x)
-        v = np.zeros_like(x)
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, v, faces, tri, node_elem_ptr, node_elem_id, *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids,
-                                1e10, 1e10, 0.577, 0.0, depth_limit, 1e-6, slot_face, slot_spring, force)
+            return face_contact(x, faces, tri, node_elem_ptr, node_elem_id, np.arange(len(faces)) // 3, nodes,
+                                node_face_ptr, node_face_ids, lengths, ptr, face_ids, 1e10, 1e10, 0.577, 0.0,
+                                depth_limit, slot_face, slot_spring, force)
 
         t_narrow = median_time(narrow, args.repeats)
         reference = x[nodes].copy()

@@ -51,10 +51,10 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
                          box, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
                          s.indenter_shear.copy(), force)
         if solver.face_contact_on:
-            face_contact(x, v, s.faces, solver.topology.triangles, s.node_elem_ptr, s.node_elem_id, s.face_prev,
-                         s.face_next, s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
-                         c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
-                         m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_spring.copy(), force)
+            face_contact(x, s.faces, solver.topology.triangles, s.node_elem_ptr, s.node_elem_id, s.face_body,
+                         s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length, c.ptr, c.face_ids,
+                         m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit,
+                         s.slot_face.copy(), s.slot_spring.copy(), force)
         times.append(time.perf_counter() - start)
     return float(np.median(times))
 

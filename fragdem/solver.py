@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fragdem.contact.faces import face_neighbours, node_face_incidence, remap_shear_history
+from fragdem.contact.faces import node_face_incidence, remap_shear_history
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
@@ -212,7 +212,6 @@ class Solver:
         s.boundary_nodes, s.face_id = boundary, keys
         s.face_body = self.fragment[face_element]
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
-        s.face_prev, s.face_next = face_neighbours(faces)
         # the rigid indenter presses on the outer surface: crack faces (which run into the
         # body from a split surface node) add nothing to a node's tributary length for it
         outer = topo.edge_elements[topo.element_edges[face_element, face_local_edge], 1] < 0
@@ -277,11 +276,10 @@ class Solver:
                                        m.friction, m.adhesion, s.indenter_shear.copy(), scratch)[2]
         if self.face_contact_on:
             c = self.candidates
-            stored += face_contact(s.x[:n], s.v[:n], s.faces, self.topology.triangles, s.node_elem_ptr,
-                                   s.node_elem_id, s.face_prev, s.face_next, s.face_body, s.boundary_nodes,
-                                   s.node_face_ptr, s.node_face_ids, s.face_length, c.ptr, c.face_ids,
-                                   m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
-                                   m.contact_depth_limit, m.dt, s.slot_face.copy(), s.slot_spring.copy(),
+            stored += face_contact(s.x[:n], s.faces, self.topology.triangles, s.node_elem_ptr, s.node_elem_id,
+                                   s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
+                                   c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
+                                   m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(),
                                    scratch)[0]
         return float(stored)
 
@@ -327,7 +325,7 @@ class Solver:
             n_steps, s.step, m.dt, s.x[:n], s.v[:n], self.topology.triangles, m.grad_n, m.area, m.lam, m.mu,
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
-            s.face_prev, s.face_next, s.face_body, s.face_length, s.indenter_face_length,
+            s.face_body, s.face_length, s.indenter_face_length,
             self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,

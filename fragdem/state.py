@@ -74,8 +74,6 @@ class State:
     face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))                # (F,) reference [m]
     indenter_face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))       # (F,) outer faces only
     face_body: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) fragment
-    face_prev: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) loop neighbours
-    face_next: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     indenter_shear: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))        # (B, 3) stick point [m], side, stretch [m]
     slot_face: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS), np.int64))
     slot_spring: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS, 2)))

@@ -110,19 +110,3 @@ def node_face_incidence(faces, boundary_nodes):
     ptr = np.zeros(boundary_nodes.shape[0] + 1, dtype=np.int64)
     ptr[1:] = np.cumsum(np.bincount(rows, minlength=boundary_nodes.shape[0]))
     return ptr, (order // 2).astype(np.int64)
-
-
-def face_neighbours(faces):
-    """The faces before and after each face on its boundary loop: (face_prev (F,), face_next
-    (F,)) int64, -1 where there is none. Faces run a -> b with the body on the left, so the
-    next face starts where this one ends. Where several faces start at one node (two cracks
-    meeting at an unsplit node) the lowest face id is taken."""
-    faces = np.asarray(faces, dtype=np.int64)
-    n = int(faces.max()) + 1 if faces.size else 0
-    starting = np.full(n, -1, dtype=np.int64)
-    ending = np.full(n, -1, dtype=np.int64)
-    ids = np.arange(faces.shape[0], dtype=np.int64)
-    # reversed so the lowest id is written last and wins
-    starting[faces[::-1, 0]] = ids[::-1]
-    ending[faces[::-1, 1]] = ids[::-1]
-    return ending[faces[:, 0]], starting[faces[:, 1]]

@@ -232,23 +232,20 @@ def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
 
 
 @njit(**JIT_FLAGS)
-def face_contact(x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
-                 boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                 normal_stiffness, shear_stiffness, friction, adhesion, depth_limit, dt,
-                 slot_face, slot_spring, contact_force):
+def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
+                 node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness, friction, adhesion,
+                 depth_limit, slot_face, slot_spring, contact_force):
     """Contact forces between bodies, one node-to-boundary pass per boundary node (serial).
 
-    x: (n, 2) float64 positions [m] at t_n; v: (n, 2) velocities (unused: the springs are
-    position-based); faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3)
-    int64 current corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element
-    incidence (to test that a node is inside the target); face_prev, face_next (F,) int64
-    (unused here; kept so both formulations share one signature); face_body (F,) int64 the
-    body each face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids
+    x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
+    faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3) int64 current
+    corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element incidence (to
+    test that a node is inside the target); face_body (F,) int64 the body each face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids
     int64 CSR of each boundary node's faces; face_length (F,) float64 reference lengths [m];
     ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
     normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
         interface values; each pass uses half of k_n, k_s and c_f
-    depth_limit [m]; dt [s] (unused)
+    depth_limit [m]
     slot_face (B, S) int64, slot_spring (B, S, 2) float64: in/out shear history, per slot the
         face and (anchor xi_0, stretch after the step [m]) of the spring
     contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.

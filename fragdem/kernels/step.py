@@ -44,7 +44,7 @@ CONTACT_REBUILD = 2
 def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
             gravity_y, mass,
             node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
-            boundary_nodes, node_face_ptr, node_face_ids, faces, face_prev, face_next, face_body, face_length,
+            boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
             indenter_shear, candidate_ptr, candidate_face,
@@ -101,10 +101,9 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
             stored_faces, dissipated = face_contact(
-                x, v, faces, triangles, node_elem_ptr, node_elem_id, face_prev, face_next, face_body,
-                boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
-                candidate_face, normal_stiffness,
-                shear_stiffness, friction, adhesion, depth_limit, dt, slot_face, slot_spring, contact_force)
+                x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
+                node_face_ids, face_length, candidate_ptr, candidate_face, normal_stiffness, shear_stiffness, friction,
+                adhesion, depth_limit, slot_face, slot_spring, contact_force)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
         scalars[CONTACT_ENERGY] = stored

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 import pytest
 
-from fragdem.contact.faces import (face_neighbours, boundary_nodes_and_tributary, face_lengths,
+from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
                                    faces_from_local_edges, node_face_incidence, remap_shear_history)
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
 from fragdem.contact.nearest import face_contact, facing_length
@@ -234,8 +234,8 @@ def test_stale_verlet_list_gives_the_same_contact_forces():
     for c in (clist, fresh):
         force = np.zeros_like(x)
         slots = empty_shear_history(len(nodes))
-        energy = face_contact(x, np.zeros_like(x), faces, *elements(tri, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, c.ptr,
-                              c.face_ids, KN, KS, MU, CF, depth, 1e-6, *slots, force)
+        energy = face_contact(x, faces, *elements(tri, x.shape[0]), np.zeros(len(faces), np.int64), nodes, nf_ptr,
+                              nf_ids, lengths, c.ptr, c.face_ids, KN, KS, MU, CF, depth, *slots, force)
         results.append((force, energy, slots))
     assert results[0][1][0] > 0.0
     np.testing.assert_array_equal(results[0][0], results[1][0])
@@ -347,9 +347,10 @@ class Interface:
             self.clist.build(self.x, self.faces, self.face_element, self.tri, self.nodes)
         ptr, ids = self.clist.ptr, self.clist.face_ids
         force = np.zeros_like(self.x)
-        stored, dissipated = face_contact(self.x, self.v, self.faces, *elements(self.tri, self.x.shape[0]), *face_neighbours(self.faces), np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr, self.nf_ids,
-                                          self.face_length, ptr, ids, KN, self.ks, MU, CF, self.depth_limit,
-                                          dt, self.slot_face, self.slot_spring, force)
+        stored, dissipated = face_contact(self.x, self.faces, *elements(self.tri, self.x.shape[0]),
+                                          np.zeros(len(self.faces), np.int64), self.nodes, self.nf_ptr,
+                                          self.nf_ids, self.face_length, ptr, ids, KN, self.ks, MU, CF,
+                                          self.depth_limit, self.slot_face, self.slot_spring, force)
         self.force = force
         return force[self.upper].sum(axis=0), stored, dissipated
 
@@ -518,8 +519,8 @@ def test_contact_adds_to_contact_force():
                                    c.depth_limit + c.skin, 64 * len(c.nodes))
     force = np.full_like(c.x, 3.0)
     slots = empty_shear_history(len(c.nodes))
-    face_contact(c.x, c.v, c.faces, *elements(c.tri, c.x.shape[0]), *face_neighbours(c.faces), np.zeros(len(c.faces), np.int64), c.nodes, c.nf_ptr, c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF,
-                 c.depth_limit, 1e-6, *slots, force)
+    face_contact(c.x, c.faces, *elements(c.tri, c.x.shape[0]), np.zeros(len(c.faces), np.int64), c.nodes, c.nf_ptr,
+                 c.nf_ids, c.face_length, ptr, ids, KN, KS, MU, CF, c.depth_limit, *slots, force)
     np.testing.assert_allclose(force - 3.0, once, rtol=1e-12, atol=1e-9)
 
 
@@ -538,8 +539,8 @@ def test_narrow_phase_is_deterministic():
         slots = empty_shear_history(len(nodes))
         force = np.zeros_like(x)
         # the shear spring is position-based: the nodes move by v dt between the calls
-        results = [face_contact(x + j * dt * v, v, faces, *elements(tri, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS,
-                                MU, CF, depth, dt, *slots, force)
+        results = [face_contact(x + j * dt * v, faces, *elements(tri, x.shape[0]), np.zeros(len(faces), np.int64),
+                                nodes, nf_ptr, nf_ids, lengths, ptr, ids, KN, KS, MU, CF, depth, *slots, force)
                    for j in range(3)]
         out.append((ptr, ids[:ptr[-1]], force, slots, results))
     a, b = out
@@ -638,9 +639,9 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
     # through face_contact: node 0 against face 2 (its only candidate; nodes 1, 2 have none)
     force = np.zeros_like(x)
     slots = empty_shear_history(len(nodes))
-    stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(triangles, x.shape[0]), *face_neighbours(faces), np.zeros(len(faces), np.int64), nodes, ptr, ids, reference,
-                                      np.array([0, 1, 1, 1]), np.array([2]), KN, KS, MU, CF, 0.01,
-                                      1e-6, *slots, force)
+    stored, dissipated = face_contact(x, faces, *elements(triangles, x.shape[0]), np.zeros(len(faces), np.int64),
+                                      nodes, ptr, ids, reference, np.array([0, 1, 1, 1]), np.array([2]), KN, KS,
+                                      MU, CF, 0.01, *slots, force)
     np.testing.assert_allclose(force[0], [0.0, 0.5 * KN * d * 0.5 * 0.2], rtol=1e-12)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * force[0, 1])
     np.testing.assert_allclose(stored, 0.5 * 0.5 * KN * d * d * 0.5 * 0.2, rtol=1e-12)
@@ -668,7 +669,6 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     triangles = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)
     faces = np.array([[0, 1], [1, 2], [2, 0], [3, 4], [4, 5], [5, 3]], dtype=np.int64)
     face_body = np.array([0, 0, 0, 1, 1, 1], dtype=np.int64)
-    face_prev, face_next = face_neighbours(faces)
     nodes = np.arange(6, dtype=np.int64)
     # every node is a candidate of every face of the other body
     face_ids = np.array([3, 4, 5] * 3 + [0, 1, 2] * 3, dtype=np.int64)
@@ -689,10 +689,9 @@ def test_node_outside_an_acute_corner_feels_no_phantom_contact():
     def contact(x):
         force = np.zeros_like(x)
         slots = empty_shear_history(len(nodes))
-        stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(triangles, x.shape[0]),
-                                          face_prev, face_next, face_body, nodes, nf_ptr, nf_ids,
-                                          reference, ptr, face_ids, KN, KS, MU, CF, depth_limit, 1e-6,
-                                          *slots, force)
+        stored, dissipated = face_contact(x, faces, *elements(triangles, x.shape[0]), face_body, nodes, nf_ptr,
+                                          nf_ids, reference, ptr, face_ids, KN, KS, MU, CF, depth_limit, *slots,
+                                          force)
         return force, stored, dissipated, slots[0]
 
     for h in (1e-6, 1e-4, 1e-3, 0.01):
@@ -766,14 +765,13 @@ def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed, shear
     x0 = x0 + rng.normal(scale=3e-5, size=x0.shape)
     n = x0.shape[0]
     nodes = np.arange(n, dtype=np.int64)
-    face_prev, face_next = face_neighbours(faces)
     reference = face_lengths(x0, faces)
     nf_ptr, nf_ids = node_face_incidence(faces, nodes)
     ptr, ids = brute_force_candidates(x0, faces, face_element, tri, nodes, 0.08)
     ks, mu = (KS, MU) if shear else (0.0, 0.0)
     history = empty_shear_history(n)
-    face_contact(x0, np.zeros_like(x0), faces, *elements(tri, n), face_prev, face_next, face_element, nodes, nf_ptr,
-                 nf_ids, reference, ptr, ids, KN, ks, mu, 0.0, 0.025, 1e-6, *history, np.zeros_like(x0))
+    face_contact(x0, faces, *elements(tri, n), face_element, nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, ks,
+                 mu, 0.0, 0.025, *history, np.zeros_like(x0))
     if shear:
         touching = history[0] >= 0
         assert touching.sum() > 0.8 * n
@@ -782,9 +780,8 @@ def test_contact_forces_are_the_gradient_of_the_contact_energy(kind, seed, shear
     def contact(x):
         force = np.zeros_like(x)
         slots = (history[0].copy(), history[1].copy())
-        stored, dissipated = face_contact(x, np.zeros_like(x), faces, *elements(tri, n), face_prev, face_next,
-                                          face_element, nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, ks, mu, 0.0,
-                                          0.025, 1e-6, *slots, force)
+        stored, dissipated = face_contact(x, faces, *elements(tri, n), face_element, nodes, nf_ptr, nf_ids,
+                                          reference, ptr, ids, KN, ks, mu, 0.0, 0.025, *slots, force)
         assert dissipated < 1e-12 * stored  # the springs stick (but a few at a depth of nanometres)
         return stored, force
 
@@ -846,7 +843,6 @@ def test_contact_energy_is_continuous_round_a_vertex_of_the_target(apex_y):
     triangles = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [5, 6, 7]], dtype=np.int64)
     faces = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0], [5, 6], [6, 7], [7, 5]], dtype=np.int64)
     face_body = np.array([0] * 5 + [1] * 3, dtype=np.int64)
-    face_prev, face_next = face_neighbours(faces)
     nodes = np.array([5], dtype=np.int64)           # the probe's tip against the target's faces
     ids = np.arange(5, dtype=np.int64)
     ptr = np.array([0, 5], dtype=np.int64)
@@ -864,9 +860,8 @@ def test_contact_energy_is_continuous_round_a_vertex_of_the_target(apex_y):
 
     def contact(x):
         force = np.zeros_like(x)
-        stored, _ = face_contact(x, np.zeros_like(x), faces, *elements(triangles, 8), face_prev, face_next,
-                                 face_body, nodes, nf_ptr, nf_ids, reference, ptr, ids, KN, 0.0, 0.0, 0.0, 0.02,
-                                 1e-6, *empty_shear_history(1), force)
+        stored, _ = face_contact(x, faces, *elements(triangles, 8), face_body, nodes, nf_ptr, nf_ids, reference,
+                                 ptr, ids, KN, 0.0, 0.0, 0.0, 0.02, *empty_shear_history(1), force)
         return stored, force
 
     shifts = np.linspace(-0.003, 0.003, 601)
