@@ -163,7 +163,8 @@ class Element:
     """One CST with its viscoplastic state, driven by a prescribed symmetric strain (R = I, so the
     rotated frame is the global one)."""
 
-    def __init__(self, params, softening=None):
+    def __init__(self, params, softening=None, lam=LAM, mu=MU):
+        self.lam, self.mu = lam, mu
         self.nodes, self.triangles, self.area, self.grad_n = make_triangle()
         self.params = params
         self.softening = softening or (np.zeros(1), np.array([COHESION]), np.array([PHI]), np.ones(1))
@@ -176,7 +177,7 @@ class Element:
     def step(self, exx, eyy, exy, dt):
         h = np.array([[exx, exy], [exy, eyy]])
         x = self.nodes + self.nodes @ h.T
-        viscoplastic_element_forces(x, np.zeros_like(x), self.triangles, self.grad_n, self.area, LAM, MU, 0.0, dt,
+        viscoplastic_element_forces(x, np.zeros_like(x), self.triangles, self.grad_n, self.area, self.lam, self.mu, 0.0, dt,
                                     self.params, *self.softening, self.strain, self.vp, self.rate, self.history,
                                     self.work, self.stress, self.force, self.damping, self.damping_stress)
         return self.stress[0].copy()
@@ -277,6 +278,60 @@ def test_rate_dependent_overstress_and_relaxation_under_shear_loading():
             sigma = element.step(exx, eyy, shear, dt)
         assert principal_mc(sigma)[0] == pytest.approx(f * math.exp(-hold * dt / tau), rel=0.01)
     assert overstress[1] == pytest.approx(4 * overstress[0], rel=0.01)
+
+
+def uniaxial_strain_run(rate, fluidity, lam, mu, dt, start, load_steps, hold_steps):
+    """Compress one element in uniaxial strain (eps_yy = start - rate t, eps_xx = eps_xy = 0,
+    plane strain so eps_zz = 0 too) for load_steps, then hold the strain; returns F at every
+    step."""
+    element = Element(params_for(fluidity=fluidity), lam=lam, mu=mu)
+    history = []
+    eyy = start
+    for n in range(load_steps + hold_steps):
+        if n < load_steps:
+            eyy -= rate * dt
+        history.append(principal_mc(element.step(0.0, eyy, 0.0, dt))[0])
+    return np.array(history)
+
+
+def test_uniaxial_strain_rate_loading_overshoots_with_the_rate_and_relaxes_at_gamma():
+    """Uniaxial strain at a constant rate (nu = 0.2, so that confined compression reaches the
+    surface: sigma_1 - 3 sigma_3 = 2 (mu - lambda) |eps| grows): the stress path runs along the
+    triaxial meridian (sigma_xx = sigma_zz), an edge of the Mohr-Coulomb surface where the flow
+    direction is the rounded one, so no closed form of N is used. F is linear along the path,
+    and with N = 1 (eq 4) F' = F'_el - F / tau: the overstress tends to F_ss = tau F'_el,
+    proportional to the rate, and when the strain is held F decays as exp(-t / tau), tau
+    proportional to 1 / gamma. Measured: F'_el in the elastic part, F_ss at the end of the
+    loading, tau fitted to the hold. Checked within 1%: F_ss = tau F'_el; F_ss four times
+    larger at four times the rate; tau halved by twice the fluidity; the decay exponential
+    (the rate of its first and second halves agree)."""
+    nu = 0.2
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    yield_strain = 2 * COHESION * COS / (1 - SIN) / (2 * (mu - lam))   # sigma_c of eq 8 over 2 (mu - lambda)
+    results = {}
+    for rate, fluidity in ((1.0, 1.0), (4.0, 1.0), (1.0, 2.0)):
+        tau_guess = F0 / (fluidity * mu)            # ~0.9 tau, only to size the steps
+        dt = tau_guess / 200
+        # from just below yield (an elastic jump), then 20 relaxation times of loading
+        start = -0.97 * yield_strain
+        load_steps = int(0.03 * yield_strain / (rate * dt)) + int(20 * tau_guess / dt)
+        f = uniaxial_strain_run(rate, fluidity, lam, mu, dt, start, load_steps, int(4 * tau_guess / dt) + 1)
+        elastic_rate = (f[2] - f[1]) / dt
+        assert f[2] < 0.0 < f[load_steps - 1]
+        steady = f[load_steps - 1]
+        assert abs(f[load_steps - 1] / f[load_steps - 11] - 1) < 1e-6       # steady by then
+        hold = f[load_steps:]
+        half = (hold.size - 1) // 2
+        decay_first = math.log(hold[0] / hold[half]) / (half * dt)
+        decay_second = math.log(hold[half] / hold[2 * half]) / (half * dt)
+        assert decay_second == pytest.approx(decay_first, rel=0.01)
+        tau = 1.0 / decay_first
+        assert steady == pytest.approx(tau * elastic_rate, rel=0.01)
+        print(f"rate {rate}/s, gamma {fluidity}/s: F_ss {steady:.6g} Pa, tau F'_el {tau * elastic_rate:.6g} Pa, "
+              f"tau {tau:.6g} s, decay rates of the halves {decay_first:.6g} / {decay_second:.6g} 1/s")
+        results[(rate, fluidity)] = steady, tau
+    assert results[(4.0, 1.0)][0] == pytest.approx(4 * results[(1.0, 1.0)][0], rel=0.01)
+    assert results[(1.0, 2.0)][1] == pytest.approx(0.5 * results[(1.0, 1.0)][1], rel=0.01)
 
 
 def test_dissipation_is_positive_and_balances_the_stress_work():
