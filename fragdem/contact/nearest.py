@@ -19,9 +19,14 @@ Energy of the contact (one pass of the two-pass scheme, hence half stiffnesses):
     U = (k_n / 2) (p^2 / 2) l + (k_s / 2) (s^2 / 2) l
 
     l   = sum_f w_f l_f / sum_f w_f                     tributary length [m]
-    l_f = sum_g (L_g / 2) max(0, -n_g . n_f)            the node's faces g facing B's face f
+    l_f = sum_g (L_g / 2) max(0, -n_g . N_f)            the node's faces g facing B's face f
     w_f = S(2 p / p_f - 1)                              S the smoothstep, 1 for the nearest
                                                         face, 0 for faces twice as far
+
+over B's faces f near the node, p_f the distance to f's nearest point and N_f its outward
+normal (the face's own, not the direction to its nearest point: along a straight run of
+faces the next face's end vertex lies within 2 p of a node above it, and the direction to
+it, tilted, lowered l and pushed sideways on flat faces pressed together).
 
 L_g are the reference lengths of the node's own faces g and n_g their current outward
 normals, so two flat faces pressed together count fully (l = L per interior node), the leg
@@ -35,13 +40,14 @@ The shear spring (eq 13 summed over a sticking period) joins the node to an anch
 nearest face, kept as the parameter xi_0 along it: s = (x_i - x_a) . t - xi_0 L, t the
 face's tangent and L its length, capped at |k_s s| <= c_f / 2 + mu_f k_n p / 2 (on slip the
 anchor follows the node). Slots: slot_face (B, S) and slot_spring (B, S, 2) hold the face,
-the anchor and the stretch after the step of each of the node's contacts (one per body, up to S bodies: a node where fragments meet feels
-each of them). When the nearest face of a body switches, the stretch is carried over to the
-new face (``carried_anchor``), so the spring keeps its energy; a contact with a body not
-touched in the last step starts unstretched. A separated node has its slots cleared
-(separation resets history; the spring has no energy left there, its cap mu_f k_n p / 2
-having gone to zero with the depth). Face ids change when the
-face list is rebuilt: translate the slots with ``fragdem.contact.faces.remap_shear_history``.
+the anchor and the stretch after the step of each of the node's contacts (one per body, up
+to S bodies: a node where fragments meet feels each of them). When the nearest face of a
+body switches, the stretch is carried over to the new face (``carried_anchor``), so the
+spring keeps its energy; a contact with a body not touched in the last step starts
+unstretched. A separated node has its slots cleared (separation resets history; the spring
+has no energy left there, its cap mu_f k_n p / 2 having gone to zero with the depth). Face
+ids change when the face list is rebuilt: translate the slots with
+``fragdem.contact.faces.remap_shear_history``.
 
 Forces are the exact gradient of U in every position (node, B's face ends, the node's own
 faces' ends), so while sticking the contact conserves energy. Slip dissipates the work of
