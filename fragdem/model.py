@@ -5,6 +5,14 @@ lumped masses, degree-of-freedom kinds from the boundary conditions, indenter ge
 strength laws, and the time step with the limit that governs it. Only numpy is used, so
 ``fragdem validate`` needs no compilation. (The topology-dependent lists - node incidence,
 contact faces and candidates - change as the body cracks and live in the solver.)
+
+A disc (geometry.kind = "disc", the Brazilian test) is loaded along its vertical diameter by
+two rigid jaws bonded to arcs of its boundary, the standard loading over an arc 2 alpha with
+alpha = asin(indenter.width / D): the upper jaw is the indenter (the nodes of its arc DRIVEN
+down at indenter.velocity, their reaction recorded as the indenter force), the lower jaw is
+boundary.base (the mirror arc FIXED, or on rollers). The mesh puts vertices at the arc ends,
+so the jaws hold exactly the arc of the deck. Bonded arcs need no second platen in the time
+loop; flat platens in contact would (the deck refuses them for now).
 """
 
 from __future__ import annotations
@@ -20,7 +28,8 @@ from fragdem.kernels.enumerations import (DRIVEN, FIXED, FLOW_EXPONENTIAL, FLOW_
                                           VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
                                           VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
 from fragdem.contact.faces import boundary_nodes_and_tributary
-from fragdem.mesh import Mesh, MeshError, boundary_edges, layer_mesh, mesh_quality, read_mesh, unique_edges
+from fragdem.mesh import (Mesh, MeshError, boundary_edges, disc_mesh, layer_mesh, mesh_quality, read_mesh,
+                          unique_edges)
 from fragdem.mesh.quality import MeshQuality
 from fragdem.timestep import (max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits,
                               viscoplastic_limit)
@@ -55,21 +64,32 @@ class ModelError(Exception):
 
 @dataclass(frozen=True)
 class Indenter:
-    """Rigid rectangular indenter moving down at constant speed (SI units)."""
+    """Rigid indenter moving down at constant speed (SI units): a rectangle on a layer, or the
+    upper jaw of a Brazilian disc, whose face is the loaded arc of the disc (radius
+    ``jaw_radius``, centre ``jaw_radius`` below ``bottom_y``)."""
 
     centre_x: float
     width: float
     height: float
-    bottom_y: float          # initial y of the bottom face [m] (on the layer's top surface)
+    bottom_y: float          # initial y of the bottom face [m] (on the layer's top surface; a jaw: the top of the disc)
     speed: float             # downward speed [m/s]
     bonded: bool             # True: nodes under it are tied to it; False: penalty contact
     stop_travel: float       # travel after which it holds still [m]; inf = never
+    jaw_radius: float = math.inf   # radius of a curved jaw face [m]; inf = the flat face of a rectangle
 
     def polygon(self, travel: float) -> np.ndarray:
-        """(4, 2) corners of the rectangle after ``travel`` metres of downward motion."""
+        """(k, 2) corners, counter-clockwise, after ``travel`` metres of downward motion: the
+        rectangle (k = 4), or a jaw (its face the loaded arc, its top ``height`` above the
+        arc's top), for drawing."""
         x0, x1 = self.centre_x - 0.5 * self.width, self.centre_x + 0.5 * self.width
         y0 = self.bottom_y - travel
-        return np.array([[x0, y0], [x1, y0], [x1, y0 + self.height], [x0, y0 + self.height]])
+        if math.isinf(self.jaw_radius):
+            return np.array([[x0, y0], [x1, y0], [x1, y0 + self.height], [x0, y0 + self.height]])
+        half_angle = math.asin(0.5 * self.width / self.jaw_radius)
+        angles = 0.5 * math.pi + np.linspace(half_angle, -half_angle, 17)   # the arc, left to right
+        face = np.column_stack([self.centre_x + self.jaw_radius * np.cos(angles),
+                                y0 - self.jaw_radius + self.jaw_radius * np.sin(angles)])
+        return np.vstack([face, [[x1, y0 + self.height], [x0, y0 + self.height]]])
 
 
 @dataclass(frozen=True)
@@ -166,13 +186,49 @@ def node_element_incidence(triangles: np.ndarray, n_nodes: int):
     return ptr, (order // 3).astype(np.int64), (order % 3).astype(np.int64)
 
 
+def jaw_half_angle(diameter: float, width: float) -> float:
+    """Half-angle [rad] of the arc of a disc of ``diameter`` whose chord is ``width`` (m)."""
+    return math.asin(width / diameter)
+
+
 def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
     spec = deck.mesh
     if spec.kind == "file":
         return read_mesh(spec.file), f"file {spec.file}"
+    if deck.geometry.kind == "disc":
+        diameter = deck.geometry.diameter
+        # the loaded arcs end on polygon vertices, so the jaws hold exactly the arc of the deck
+        half_angle = jaw_half_angle(diameter, deck.indenter.width) if deck.indenter is not None else 0.0
+        return (disc_mesh(diameter, spec.size, min_angle_deg=math.degrees(spec.min_angle), arc_half_angle=half_angle),
+                f"disc of diameter {diameter:g} m, unstructured, size {spec.size:g} m")
     return (layer_mesh(deck.geometry.length, deck.geometry.thickness, spec.size, spec.kind,
                        min_angle_deg=math.degrees(spec.min_angle)),
             f"{spec.kind}, size {spec.size:g} m")
+
+
+def disc_jaw_nodes(nodes: np.ndarray, boundary: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes of the two loaded arcs of a disc: boundary nodes with |x - x_c| <= width/2, above
+    and below the centre (x_c, y_c) of the bounding box. nodes (n, 2) [m]; boundary (k,) ids.
+    Returns (top, bottom), sorted int64 ids."""
+    xmin, ymin = nodes.min(axis=0)
+    xmax, ymax = nodes.max(axis=0)
+    centre_x, centre_y = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
+    x, y = nodes[boundary, 0], nodes[boundary, 1]
+    on_arc = np.abs(x - centre_x) <= 0.5 * width + GROUP_TOLERANCE * (xmax - xmin)
+    return np.sort(boundary[on_arc & (y > centre_y)]), np.sort(boundary[on_arc & (y < centre_y)])
+
+
+def _disc_dof_kinds(mesh: Mesh, base: str, width: float | None) -> np.ndarray:
+    """Supports of a disc: the lower jaw holds the arc mirroring the indenter's (``width`` its
+    chord [m]; None without an indenter, when the deck only allows base = "free")."""
+    kind = np.full((mesh.nodes.shape[0], 2), FREE, dtype=np.int8)
+    if width is not None:
+        _, bottom = disc_jaw_nodes(mesh.nodes, mesh.groups["boundary"], width)
+        if base == "bonded":
+            kind[bottom, :] = FIXED
+        elif base == "roller":
+            kind[bottom, 1] = FIXED
+    return kind
 
 
 def _dof_kinds(mesh: Mesh, base: str, sides: str) -> np.ndarray:
@@ -314,7 +370,11 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     lam = e_mod * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
     mu = e_mod / (2.0 * (1.0 + nu))
     mass = np.bincount(triangles.ravel(), weights=np.repeat(density * area / 3.0, 3), minlength=nodes.shape[0])
-    dof_kind = _dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
+    disc = deck.geometry.kind == "disc"
+    if disc:
+        dof_kind = _disc_dof_kinds(mesh, deck.boundary.base, deck.indenter.width if deck.indenter else None)
+    else:
+        dof_kind = _dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
     xmin = nodes[:, 0].min()
     xmax, ymax = nodes.max(axis=0)
     errors: list[str] = []
@@ -328,11 +388,20 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
             errors.append(f"indenter: width {spec.width:g} m centred at x = {centre:g} m does not fit on "
                           f"the layer top [{xmin:g}, {xmax:g}] m; reduce indenter.width or move indenter.position")
         stop = spec.stop_displacement if spec.stop_displacement is not None else math.inf
-        indenter = Indenter(centre, spec.width, spec.height, float(ymax), spec.velocity,
-                            spec.contact == "bonded", stop)
+        if disc:
+            # the upper jaw of the Brazilian test, bonded to the loaded arc; its face is the arc of
+            # the circle centred at (D/2, D/2) (the top of the polygon may lie a sagitta below D)
+            indenter = Indenter(centre, spec.width, spec.height, deck.geometry.diameter, spec.velocity,
+                                spec.contact == "bonded", stop, jaw_radius=0.5 * deck.geometry.diameter)
+        else:
+            indenter = Indenter(centre, spec.width, spec.height, float(ymax), spec.velocity,
+                                spec.contact == "bonded", stop)
         if indenter.bonded:
-            top = mesh.groups["top"]
-            under = top[np.abs(nodes[top, 0] - centre) <= 0.5 * spec.width + GROUP_TOLERANCE * (xmax - xmin)]
+            if disc:
+                under, _ = disc_jaw_nodes(nodes, mesh.groups["boundary"], spec.width)
+            else:
+                top = mesh.groups["top"]
+                under = top[np.abs(nodes[top, 0] - centre) <= 0.5 * spec.width + GROUP_TOLERANCE * (xmax - xmin)]
             if under.size == 0:
                 errors.append("indenter: no mesh node lies under the bonded indenter; refine mesh.size")
             dof_kind[under, :] = DRIVEN
@@ -430,7 +499,16 @@ def describe(model: Model) -> str:
         f"Steps:      {model.n_steps} to t = {model.end_time:g} s; {len(model.frame_steps)} frames "
         f"(including t = 0); history every {model.history_interval} steps",
     ]
-    if model.indenter is not None:
+    if model.indenter is not None and math.isfinite(model.indenter.jaw_radius):
+        ind = model.indenter
+        two_alpha = 2.0 * math.degrees(jaw_half_angle(2.0 * ind.jaw_radius, ind.width))
+        fixed = np.count_nonzero((model.dof_kind[:, 1] == FIXED) & (model.reference_nodes[:, 1] < ind.bottom_y
+                                                                    - ind.jaw_radius))
+        lines.append(f"Jaws:       bonded to arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the "
+                     f"vertical diameter; the upper moves {ind.speed:g} m/s down "
+                     f"({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes), the lower holds "
+                     f"({fixed} nodes)")
+    elif model.indenter is not None:
         ind = model.indenter
         lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "
                      f"{'bonded' if ind.bonded else 'penalty contact'}")

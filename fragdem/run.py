@@ -131,7 +131,7 @@ class _Frames:
         if self.indenter_series is not None:
             ind_name = f"indenter/indenter_{index:04d}.vtu"
             polygon = self.model.indenter.polygon(snap.indenter_travel)
-            write_vtu(self.run_dir / ind_name, polygon, [("polygon", np.arange(4)[None, :])],
+            write_vtu(self.run_dir / ind_name, polygon, [("polygon", np.arange(len(polygon))[None, :])],
                       field_data=field_data)
             self.indenter_series.add(snap.time, ind_name)
         self.series.add(snap.time, name)

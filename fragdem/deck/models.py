@@ -47,7 +47,9 @@ class Deck(BaseModel):
     @model_validator(mode="after")
     def _check_across_sections(self) -> "Deck":
         geometry, mesh, problems = self.geometry, self.mesh, []
-        if mesh.kind != "file":
+        if geometry.kind == "disc":
+            problems += _disc_problems(self)
+        elif mesh.kind != "file":
             for key in ("length", "thickness"):
                 if getattr(geometry, key) is None:
                     problems.append(
@@ -106,6 +108,60 @@ def _softening_problems(deck: "Deck") -> list[tuple[str, str]]:
         if not math.isclose(values[0], peak, rel_tol=1e-9, abs_tol=1e-12):
             problems.append((f"material.softening.{key}", f"must start at the peak material.{key} "
                              f"({peak / unit:g}{' deg' if unit != 1.0 else ' Pa'}), not {values[0] / unit:g}"))
+    return problems
+
+
+DISC_MIN_ELEMENTS_ACROSS = 4
+"""A disc needs mesh.size <= D / 4: at least four elements across it, 12 segments on its circle."""
+
+
+def _disc_problems(deck: "Deck") -> list[tuple[str, str]]:
+    """What a disc needs: an unstructured mesh finer than D/4, and jaws that make sense on it.
+
+    The indenter is the upper jaw, bonded to the arc |x - D/2| <= width/2 at the top; the base is
+    the mirror arc at the bottom. Flat platens in contact would need a second platen in the
+    time loop (not built), an off-centre jaw does not load a diameter, and a disc has no sides."""
+    diameter, mesh, indenter, boundary = deck.geometry.diameter, deck.mesh, deck.indenter, deck.boundary
+    problems = []
+    if mesh.kind == "file":
+        problems.append(("mesh.kind", 'a mesh file for geometry.kind = "disc" is not supported yet (built so far: '
+                         '"unstructured"); use kind = "unstructured" with mesh.size'))
+    elif mesh.kind != "unstructured":
+        reason = ('a disc is meshed by quality Delaunay triangulation: write kind = "unstructured" ('
+                  f'"{mesh.kind}" is a grid of squares, which does not fit a circle)')
+        if "kind" not in mesh.model_fields_set:
+            reason = f'required for a disc: write kind = "unstructured" (the default, "{mesh.kind}", is a grid ' \
+                     "of squares, which does not fit a circle)"
+        problems.append(("mesh.kind", reason))
+    if diameter is not None and mesh.size is not None and mesh.size > diameter / DISC_MIN_ELEMENTS_ACROSS:
+        problems.append(("mesh.size", f"must be at most a quarter of geometry.diameter "
+                         f"({diameter / DISC_MIN_ELEMENTS_ACROSS:g} m), so the circle has at least 12 segments"))
+    if indenter is not None:
+        if diameter is not None and indenter.width >= diameter:
+            problems.append(("indenter.width", f"must be smaller than geometry.diameter ({diameter:g} m): it is "
+                             "the chord of the loaded arc"))
+        if indenter.contact != "bonded":
+            why = ("flat platens in contact need a second, fixed platen under the disc, which the time loop does "
+                   "not have yet")
+            reason = (f'frictional platens on a disc are not supported yet ({why}); write contact = "bonded": '
+                      "the nodes of the loaded arc move with the jaw, the Brazilian loading over an arc")
+            if "contact" not in indenter.model_fields_set:
+                reason = (f'required for a disc: write contact = "bonded" (the default, "frictional", is not supported '
+                          f"yet on a disc: {why})")
+            problems.append(("indenter.contact", reason))
+        if indenter.position is not None:
+            problems.append(("indenter.position", "does not apply to a disc: its jaws are centred on the vertical "
+                             "diameter; remove it"))
+        if boundary.base == "free":
+            problems.append(("boundary.base", "a disc pushed by the indenter needs a lower jaw: write "
+                             'base = "bonded" (fixed arc) or "roller" (v_y = 0 on the arc)'))
+    elif boundary.base != "free":
+        given = f'"{boundary.base}"' if "base" in boundary.model_fields_set else f'the default, "{boundary.base}",'
+        problems.append(("boundary.base", f"on a disc, {given} supports the arc mirroring the indenter's (the "
+                         'lower jaw), so it needs an [indenter], whose width sets the arcs; add one, or write '
+                         'base = "free"'))
+    if "sides" in boundary.model_fields_set:
+        problems.append(("boundary.sides", "does not apply to a disc (it has no sides): remove it"))
     return problems
 
 

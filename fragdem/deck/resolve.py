@@ -20,11 +20,14 @@ def resolved_deck_dict(deck: Deck) -> dict[str, Any]:
     """The deck as plain TOML-serialisable data: SI floats, every default filled in.
 
     Keys whose value is None (optional, not given) are left out, since TOML has no null.
-    ``meta.fragdem_version`` is the running version. Loading the TOML written from this
-    dict gives a Deck equal to ``deck``.
+    ``meta.fragdem_version`` is the running version. ``boundary.sides`` is left out for a
+    disc, which has no sides (and refuses the key). Loading the TOML written from this dict
+    gives a Deck equal to ``deck``.
     """
     data = deck.model_dump(mode="json", exclude_none=True)
     data["meta"]["fragdem_version"] = fragdem.__version__
+    if deck.geometry.kind == "disc":
+        del data["boundary"]["sides"]
     return data
 
 

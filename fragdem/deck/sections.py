@@ -17,11 +17,6 @@ from fragdem.deck.base import SECTION_CONFIG, raise_problems, value_error
 from fragdem.deck.size_laws import SizeLaw
 from fragdem.deck.units import Quantity, QuantityInfo, parse_quantity
 
-def _not_supported(what: str, value: str, built: tuple[str, ...]) -> PydanticCustomError:
-    choices = ", ".join(f'"{name}"' for name in built)
-    return value_error(f'{what} "{value}" is not supported yet (built so far: {choices})', "not_supported")
-
-
 def _auto_or_positive(unit: str, what: str, example: str):
     """Annotated type: "auto", or a positive quantity in ``unit`` converted to SI (a float)."""
 
@@ -64,24 +59,42 @@ class MetaSection(BaseModel):
 
 
 class GeometrySection(BaseModel):
-    """The body: a layer on a rigid base, occupying 0 <= x <= length, 0 <= y <= thickness."""
+    """The body: a layer on a rigid base, occupying 0 <= x <= length, 0 <= y <= thickness, or
+    a disc (the Brazilian test) of the given diameter, centred at (D/2, D/2)."""
 
     model_config = SECTION_CONFIG
 
-    kind: Literal["layer", "disc"] = Field("layer", description='"layer" ("disc" is not supported yet).')
+    kind: Literal["layer", "disc"] = Field(
+        "layer",
+        description='"layer" (bonded to a rigid base, indented at mid-span; needs length and thickness) '
+        'or "disc" (a Brazilian disc, squeezed along its vertical diameter between two jaws bonded to arcs '
+        'of width indenter.width at its top and bottom; needs diameter and mesh.kind = "unstructured").',
+    )
     length: Optional[Quantity("m", gt=0)] = Field(
-        None, description="Layer length along x; required for a generated mesh."
+        None, description="Layer length along x; required for a generated mesh of a layer."
     )
     thickness: Optional[Quantity("m", gt=0)] = Field(
-        None, description="Layer thickness along y; required for a generated mesh."
+        None, description="Layer thickness along y; required for a generated mesh of a layer."
+    )
+    diameter: Optional[Quantity("m", gt=0)] = Field(
+        None, description='Disc diameter D; required when kind = "disc" (the disc fills 0 <= x, y <= D).'
     )
 
-    @field_validator("kind")
-    @classmethod
-    def _only_built_kinds(cls, kind: str) -> str:
-        if kind != "layer":
-            raise _not_supported("geometry kind", kind, ("layer",))
-        return kind
+    @model_validator(mode="after")
+    def _keys_of_the_kind(self) -> "GeometrySection":
+        problems = []
+        if self.kind == "disc":
+            if self.diameter is None:
+                problems.append(("diameter", 'required when kind = "disc", e.g. "0.1 m"'))
+            for key in ("length", "thickness"):
+                if getattr(self, key) is not None:
+                    problems.append((key, 'does not apply to a disc (kind = "disc"): remove it; the disc '
+                                     "is set by diameter"))
+        elif self.diameter is not None:
+            problems.append(("diameter", f'only read when kind = "disc" (kind is "{self.kind}"): remove it, '
+                             'or set kind = "disc"'))
+        raise_problems(problems)
+        return self
 
 
 class MeshSection(BaseModel):
@@ -268,19 +281,28 @@ class InterfaceSection(BaseModel):
 
 
 class IndenterSection(BaseModel):
-    """Rigid rectangular indenter pushed down into the top of the layer at constant velocity."""
+    """Rigid indenter pushed down at constant velocity: a rectangle on the top of a layer, or,
+    on a disc, the upper jaw of the Brazilian test, bonded to the arc of the disc under it."""
 
     model_config = SECTION_CONFIG
 
-    width: Quantity("m", gt=0) = Field(description="Indenter width; smaller than geometry.length.")
+    width: Quantity("m", gt=0) = Field(
+        description="Indenter width; smaller than geometry.length. On a disc, the chord of the loaded arc "
+        "(the boundary nodes with |x - D/2| <= width/2), smaller than geometry.diameter: the arc's "
+        "half-angle is asin(width / D)."
+    )
     height: Quantity("m", gt=0) = Field(
         0.5, description="Height of the indenter polygon (drawing and contact)."
     )
-    position: Optional[Quantity("m")] = Field(None, description="x of the indenter centre; default mid-span.")
+    position: Optional[Quantity("m")] = Field(
+        None, description="x of the indenter centre; default mid-span. Not for a disc (its jaws load the "
+        "vertical diameter)."
+    )
     velocity: Quantity("m/s", gt=0) = Field(description="Downward speed.")
     contact: Literal["frictional", "bonded"] = Field(
         "frictional",
-        description='"frictional" (the interface law) or "bonded" (touching nodes tied to the indenter).',
+        description='"frictional" (the interface law) or "bonded" (touching nodes tied to the indenter). '
+        'A disc needs "bonded": the nodes of the loaded arc move with the jaw.',
     )
     stop_displacement: Optional[Quantity("m", gt=0)] = Field(
         None, description="Travel after which the indenter holds still; default: it never stops."
@@ -288,15 +310,20 @@ class IndenterSection(BaseModel):
 
 
 class BoundarySection(BaseModel):
-    """Supports of the layer."""
+    """Supports of the layer, or of the disc."""
 
     model_config = SECTION_CONFIG
 
     base: Literal["bonded", "roller", "free"] = Field(
-        "bonded", description='Base y = 0: "bonded" (fixed), "roller" (v_y = 0) or "free".'
+        "bonded",
+        description='Base y = 0 of a layer: "bonded" (fixed), "roller" (v_y = 0) or "free". On a disc, the '
+        'lower jaw: the arc mirroring the indenter\'s at the bottom (|x - D/2| <= indenter.width/2) is '
+        '"bonded" (fixed) or on a "roller" (v_y = 0); "free" (no lower jaw) only without an indenter.',
     )
     sides: Literal["free", "roller", "fixed"] = Field(
-        "roller", description='Sides x = 0 and x = length: "free", "roller" (v_x = 0) or "fixed".'
+        "roller",
+        description='Sides x = 0 and x = length of a layer: "free", "roller" (v_x = 0) or "fixed". '
+        "A disc has no sides: omit the key.",
     )
 
 

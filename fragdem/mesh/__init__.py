@@ -1,9 +1,10 @@
-"""Meshes of the intact body: the ``Mesh`` type, layer generators, file import, quality.
+"""Meshes of the intact body: the ``Mesh`` type, layer and disc generators, file import, quality.
 
 Public API (docs/contracts.md, "Mesh")::
 
     Mesh(nodes, triangles, groups)        # immutable, validated; raises MeshError
     layer_mesh(length, thickness, size, pattern, min_angle_deg=30.0) -> Mesh
+    disc_mesh(diameter, size, min_angle_deg=30.0, arc_half_angle=0.0) -> Mesh
     read_mesh(path) -> Mesh
     mesh_quality(mesh) -> MeshQuality
 
@@ -14,7 +15,7 @@ plus array helpers shared with the model build and the fracture code: ``element_
 
 from .core import Mesh
 from .errors import MeshError
-from .generators import PATTERNS, layer_mesh
+from .generators import PATTERNS, disc_mesh, layer_mesh
 from .geometry import (
     boundary_edges,
     element_altitudes,
@@ -34,6 +35,7 @@ __all__ = [
     "MeshError",
     "MeshQuality",
     "boundary_edges",
+    "disc_mesh",
     "element_altitudes",
     "element_angles",
     "element_areas",

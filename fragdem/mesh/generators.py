@@ -1,4 +1,5 @@
-"""Meshes of the rectangular layer [0, length] x [0, thickness] (the indentation specimen).
+"""Meshes of the rectangular layer [0, length] x [0, thickness] (the indentation specimen) and of
+the disc of the Brazilian test.
 
 Node numbering of the structured patterns: grid node (i, j), 0 <= i <= nx, 0 <= j <= ny, has id
 ``j * (nx + 1) + i`` (x varies fastest); the "crossed" pattern appends one centre node per cell,
@@ -144,22 +145,122 @@ def _unstructured_mesh(
     markers = np.repeat(
         [_SIDE_MARKERS[side] for side in ("base", "right", "top", "left")], [nx, ny, nx, ny]
     )
-    max_area = math.sqrt(3.0) / 4.0 * size**2
-    # Triangle's option parser reads plain decimals only (no exponent): format positionally.
-    area = np.format_float_positional(max_area, trim="-")
-    angle = np.format_float_positional(min_angle_deg, trim="-")
-    result = triangle.triangulate(
-        {"vertices": loop, "segments": segments, "segment_markers": markers[:, None]},
-        f"pq{angle}a{area}",
+    nodes, triangles, out_segments, out_markers = _quality_triangulation(
+        loop, segments, markers, size, min_angle_deg
     )
-    nodes = np.ascontiguousarray(result["vertices"], dtype=np.float64)
-    triangles = np.asarray(result["triangles"], dtype=np.int64)
     # Triangle splits the marked segments and passes each marker on to the pieces, so a side
     # group is the node set of its segments; corners end up in both adjacent sides.
-    out_segments = np.asarray(result["segments"], dtype=np.int64)
-    out_markers = np.asarray(result["segment_markers"]).ravel()
     groups = {
         name: np.unique(out_segments[out_markers == marker])
         for name, marker in _SIDE_MARKERS.items()
     }
     return Mesh(nodes, triangles, groups)
+
+
+def _quality_triangulation(
+    vertices: np.ndarray, segments: np.ndarray, markers: np.ndarray, size: float, min_angle_deg: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Quality Delaunay triangulation of the polygon (vertices (k, 2) in m, segments (k, 2) ids,
+    markers (k,) int) by ``triangle``: no angle below ``min_angle_deg``, no area above
+    sqrt(3)/4 size^2 (an equilateral triangle of edge ``size``).
+
+    Returns nodes (n, 2) float64 [m], triangles (m, 3) int64 (counter-clockwise), and the
+    boundary segments after refinement, (s, 2) int64 node ids, with their markers (s,).
+    """
+    max_area = math.sqrt(3.0) / 4.0 * size**2
+    # Triangle's option parser reads plain decimals only (no exponent): format positionally.
+    area = np.format_float_positional(max_area, trim="-")
+    angle = np.format_float_positional(min_angle_deg, trim="-")
+    result = triangle.triangulate(
+        {"vertices": vertices, "segments": segments, "segment_markers": markers[:, None]},
+        f"pq{angle}a{area}",
+    )
+    return (
+        np.ascontiguousarray(result["vertices"], dtype=np.float64),
+        np.asarray(result["triangles"], dtype=np.int64),
+        np.asarray(result["segments"], dtype=np.int64),
+        np.asarray(result["segment_markers"]).ravel(),
+    )
+
+
+#: Segment marker of the circle of a disc in the triangle input.
+_CIRCLE_MARKER = 1
+
+
+def disc_mesh(
+    diameter: float,
+    size: float,
+    min_angle_deg: float = 30.0,
+    arc_half_angle: float = 0.0,
+) -> Mesh:
+    """Quality Delaunay triangulation of the disc of ``diameter`` (m) centred at (D/2, D/2).
+
+    The disc occupies the square [0, D] x [0, D], as the layer occupies [0, length] x
+    [0, thickness], so coordinates stay positive and "mid-span" is the vertical diameter.
+    Its boundary is the inscribed polygon of the circle, with vertices on the circle about
+    ``size`` apart; the interior is meshed by ``triangle`` as for the unstructured layer (no
+    angle below ``min_angle_deg``, no area above sqrt(3)/4 size^2). Deterministic.
+
+    ``arc_half_angle`` (rad, 0 <= a < pi/2): when positive, the polygon has vertices at
+    +-a from the top and bottom of the vertical diameter, so loading arcs of half-angle a
+    (the jaws of a Brazilian test) end exactly on nodes; each of the four arcs between these
+    points is divided evenly, so the boundary is symmetric about the vertical diameter.
+    Otherwise the vertices are evenly spaced from the top of the disc.
+
+    Groups: "boundary" (every node on the polygon, including any vertex ``triangle`` adds to
+    a boundary segment) and the bounding-box sides "base", "left", "right", "top" that every
+    ``Mesh`` has (here the few nodes at the extreme points of the circle). Raises
+    ``MeshError`` for invalid arguments.
+    """
+    errors = [
+        f"{name} must be a finite number > 0, got {value!r}"
+        for name, value in (("diameter", diameter), ("size", size))
+        if not _positive(value)
+    ]
+    if not (_positive(min_angle_deg) and min_angle_deg <= MAX_MIN_ANGLE_DEG):
+        errors.append(
+            f"min_angle_deg must be in (0, {MAX_MIN_ANGLE_DEG:g}] degrees, got {min_angle_deg!r}"
+        )
+    if not (isinstance(arc_half_angle, (int, float)) and 0.0 <= arc_half_angle < 0.5 * math.pi):
+        errors.append(f"arc_half_angle must be in [0, pi/2) rad, got {arc_half_angle!r}")
+    if errors:
+        raise MeshError(errors)
+    if _positive(diameter) and _positive(size) and math.pi * diameter / size < 8:
+        raise MeshError(
+            f"size {size!r} m is too coarse for a disc of diameter {diameter!r} m: the circle "
+            "needs at least 8 segments (size <= pi D / 8)"
+        )
+
+    radius = 0.5 * diameter
+    angles = _circle_vertex_angles(radius, size, arc_half_angle)
+    loop = radius * np.column_stack([np.cos(angles), np.sin(angles)]) + radius
+    k = loop.shape[0]
+    segments = np.column_stack([np.arange(k), (np.arange(k) + 1) % k])
+    markers = np.full(k, _CIRCLE_MARKER)
+    nodes, triangles, out_segments, out_markers = _quality_triangulation(
+        loop, segments, markers, size, min_angle_deg
+    )
+    groups = bounding_box_groups(nodes)
+    groups["boundary"] = np.unique(out_segments[out_markers == _CIRCLE_MARKER])
+    return Mesh(nodes, triangles, groups)
+
+
+def _circle_vertex_angles(radius: float, size: float, arc_half_angle: float) -> np.ndarray:
+    """Polar angles (rad, counter-clockwise from +x, starting at the top) of the polygon vertices.
+
+    With a loading arc, the circle is cut at pi/2 +- a and 3 pi/2 +- a and each of the four
+    arcs gets max(1, round(arc length / size)) equal segments; the top arc and the two sides
+    mirror each other about the vertical diameter.
+    """
+    top = 0.5 * math.pi
+    if arc_half_angle <= 0.0:
+        count = round(2.0 * math.pi * radius / size)
+        return top + 2.0 * math.pi * np.arange(count) / count
+    a = arc_half_angle
+    # (start angle, span) of the top arc, the left side, the bottom arc and the right side
+    pieces = ((top - a, 2 * a), (top + a, math.pi - 2 * a), (3 * top - a, 2 * a), (3 * top + a, math.pi - 2 * a))
+    angles = []
+    for start, span in pieces:
+        count = max(1, round(radius * span / size))
+        angles.append(start + span * np.arange(count) / count)
+    return np.concatenate(angles)

@@ -141,8 +141,17 @@ BAD_DECKS = [
     ),
     pytest.param(
         replaced('kind = "layer"', 'kind = "disc"'), [],
-        ['geometry.kind = "disc"', "not supported yet"],
-        id="unsupported-geometry",
+        ['geometry.diameter: required when kind = "disc"',
+         'geometry.length = "12 m": does not apply to a disc', 'geometry.thickness = "2 m": does not apply to a disc'],
+        id="disc-with-layer-keys",
+    ),
+    pytest.param(
+        replaced('kind = "layer"\nlength = "12 m"\nthickness = "2 m"', 'kind = "disc"\ndiameter = "2 m"'), [],
+        ['mesh.kind = "crossed": a disc is meshed by quality Delaunay triangulation: write kind = "unstructured"',
+         'indenter.width = "2.4 m": must be smaller than geometry.diameter (2 m)',
+         'indenter.contact = "frictional": frictional platens on a disc are not supported yet',
+         'boundary.sides = "roller": does not apply to a disc (it has no sides): remove it'],
+        id="disc-with-layer-settings",
     ),
     pytest.param(
         replaced("poissons_ratio = 0.35", "poissons_ratio = 0.35\nfriction_angle = 30"), [],

@@ -393,6 +393,87 @@ def test_overridden_values_are_validated(tmp_path):
     ]
 
 
+# --- disc -------------------------------------------------------------------------------
+
+DISC_DECK = """\
+[geometry]
+kind = "disc"
+diameter = "1 m"
+[mesh]
+kind = "unstructured"
+size = "0.05 m"
+[material]
+density = "2000 kg/m^3"
+youngs_modulus = "3500 MPa"
+poissons_ratio = 0.35
+[indenter]
+width = "10 cm"
+velocity = "0.01 m/s"
+contact = "bonded"
+[solver]
+end_time = "0.01 s"
+"""
+
+
+def test_disc_deck(tmp_path):
+    deck = load_text(tmp_path, DISC_DECK)
+    assert (deck.geometry.kind, deck.geometry.diameter, deck.geometry.length) == ("disc", 1.0, None)
+    assert (deck.indenter.width, deck.indenter.contact, deck.boundary.base) == (0.1, "bonded", "bonded")
+
+
+@pytest.mark.parametrize(("old", "new", "messages"), [
+    ('diameter = "1 m"', 'length = "1 m"\nthickness = "1 m"', [
+        'geometry.diameter: required when kind = "disc", e.g. "0.1 m"',
+        'geometry.length = "1 m": does not apply to a disc (kind = "disc"): remove it; the disc is set by diameter',
+        'geometry.thickness = "1 m": does not apply to a disc (kind = "disc"): remove it; the disc is set by '
+        "diameter"]),
+    ('kind = "disc"\n', "", [
+        'geometry.diameter = "1 m": only read when kind = "disc" (kind is "layer"): remove it, or set kind = "disc"']),
+    ('kind = "unstructured"\n', "", [
+        'mesh.kind: required for a disc: write kind = "unstructured" (the default, "crossed", is a grid of squares, '
+        "which does not fit a circle)"]),
+    ('kind = "unstructured"', 'kind = "right"', [
+        'mesh.kind = "right": a disc is meshed by quality Delaunay triangulation: write kind = "unstructured" '
+        '("right" is a grid of squares, which does not fit a circle)']),
+    ('size = "0.05 m"', 'size = "0.3 m"', [
+        'mesh.size = "0.3 m": must be at most a quarter of geometry.diameter (0.25 m), so the circle has at least '
+        "12 segments"]),
+    ('width = "10 cm"', 'width = "1 m"', [
+        'indenter.width = "1 m": must be smaller than geometry.diameter (1 m): it is the chord of the loaded arc']),
+    ('contact = "bonded"', 'contact = "frictional"\nposition = "0.5 m"', [
+        'indenter.contact = "frictional": frictional platens on a disc are not supported yet (flat platens in '
+        "contact need a second, fixed platen under the disc, which the time loop does not have yet); write "
+        'contact = "bonded": the nodes of the loaded arc move with the jaw, the Brazilian loading over an arc',
+        'indenter.position = "0.5 m": does not apply to a disc: its jaws are centred on the vertical diameter; '
+        "remove it"]),
+    ('[solver]', '[boundary]\nbase = "free"\nsides = "roller"\n[solver]', [
+        'boundary.base = "free": a disc pushed by the indenter needs a lower jaw: write base = "bonded" (fixed '
+        'arc) or "roller" (v_y = 0 on the arc)',
+        'boundary.sides = "roller": does not apply to a disc (it has no sides): remove it']),
+])
+def test_disc_problems_name_the_key_the_value_and_the_fix(tmp_path, old, new, messages):
+    assert DISC_DECK.count(old) == 1, old
+    assert deck_errors(tmp_path, DISC_DECK.replace(old, new)) == messages
+
+
+def test_disc_jaws_need_an_indenter(tmp_path):
+    """The lower jaw mirrors the upper one, so a disc without an indenter has no support
+    (base = "free"), or is told how to get one."""
+    no_indenter = DISC_DECK.replace('[indenter]\nwidth = "10 cm"\nvelocity = "0.01 m/s"\ncontact = "bonded"\n', "")
+    assert deck_errors(tmp_path, no_indenter) == [
+        'boundary.base: on a disc, the default, "bonded", supports the arc mirroring the indenter\'s (the lower '
+        'jaw), so it needs an [indenter], whose width sets the arcs; add one, or write base = "free"']
+    assert load_text(tmp_path, no_indenter + '[boundary]\nbase = "free"\n').boundary.base == "free"
+
+
+def test_resolved_disc_deck_round_trips_without_sides(tmp_path):
+    deck = load_text(tmp_path, DISC_DECK)
+    resolved = resolved_deck_dict(deck)
+    assert resolved["boundary"] == {"base": "bonded"}
+    assert "length" not in resolved["geometry"] and resolved["geometry"]["diameter"] == 1.0
+    assert load_deck(write(tmp_path, tomli_w.dumps(resolved), "r.toml")) == deck
+
+
 # --- the resolved deck ------------------------------------------------------------------
 
 FULL_DECK = """\

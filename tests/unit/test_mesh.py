@@ -14,6 +14,7 @@ from fragdem.mesh import (
     MeshError,
     MeshQuality,
     boundary_edges,
+    disc_mesh,
     element_altitudes,
     element_areas,
     layer_mesh,
@@ -272,6 +273,75 @@ def test_large_crossed_mesh_builds():
 def test_layer_mesh_rejects_bad_arguments(args, expected):
     with pytest.raises(MeshError, match=expected):
         layer_mesh(*args)
+
+
+# --- disc --------------------------------------------------------------------------------------
+
+DIAMETER, DISC_SIZE = 1.0, 0.05
+JAW_HALF_ANGLE = np.arcsin(0.1 / DIAMETER)  # a jaw of chord 0.1 m
+
+
+@pytest.fixture(scope="module")
+def disc() -> Mesh:
+    return disc_mesh(DIAMETER, DISC_SIZE, arc_half_angle=JAW_HALF_ANGLE)
+
+
+def test_disc_quality_size_and_area(disc):
+    q = mesh_quality(disc)
+    assert q.min_angle_deg >= 30.0 - 1e-9
+    assert element_areas(disc.nodes, disc.triangles).max() <= np.sqrt(3.0) / 4.0 * DISC_SIZE**2 * (1 + 1e-9)
+    # the inscribed polygon of ~63 segments: area short of pi R^2 by about (2 pi^2 / 3) / N^2
+    area = element_areas(disc.nodes, disc.triangles).sum()
+    assert area == pytest.approx(np.pi / 4 * DIAMETER**2, rel=2e-3) and area < np.pi / 4 * DIAMETER**2
+
+
+def test_disc_boundary_is_on_the_circle_and_the_boundary_group(disc):
+    edges = boundary_edges(disc.triangles)
+    np.testing.assert_array_equal(np.unique(edges), disc.groups["boundary"])
+    radius = np.hypot(*(disc.nodes[disc.groups["boundary"]] - DIAMETER / 2).T)
+    # vertices on the circle; points triangle adds on a segment lie at most its sagitta inside
+    assert np.all(radius <= DIAMETER / 2 + 1e-12)
+    assert np.all(radius >= DIAMETER / 2 - DISC_SIZE**2 / (4 * DIAMETER))
+    assert disc.bounds == pytest.approx((0.0, 0.0, DIAMETER, DIAMETER), abs=DISC_SIZE**2 / DIAMETER)
+    # counter-clockwise outer loop (positive shoelace area), as for the layer
+    p, q = disc.nodes[edges[:, 0]], disc.nodes[edges[:, 1]]
+    assert 0.5 * np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]) > 0
+
+
+def test_disc_jaw_arcs_end_on_nodes_symmetrically(disc):
+    """Vertices at +-a from the top and bottom of the vertical diameter, so a jaw of chord
+    2 R sin(a) holds exactly its arc; the polygon is symmetric about the vertical diameter."""
+    boundary = disc.nodes[disc.groups["boundary"]] - DIAMETER / 2
+    for y_sign in (1.0, -1.0):
+        for x_sign in (1.0, -1.0):
+            end = DIAMETER / 2 * np.array([x_sign * np.sin(JAW_HALF_ANGLE), y_sign * np.cos(JAW_HALF_ANGLE)])
+            assert np.min(np.linalg.norm(boundary - end, axis=1)) < 1e-12
+    mirrored = boundary * np.array([-1.0, 1.0])
+    distance = np.linalg.norm(mirrored[:, None, :] - boundary[None, :, :], axis=2).min(axis=1)
+    on_circle = np.abs(np.hypot(*boundary.T) - DIAMETER / 2) < 1e-12   # the polygon's own vertices
+    assert distance[on_circle].max() < 1e-12
+
+
+def test_disc_is_deterministic():
+    a = disc_mesh(DIAMETER, DISC_SIZE)
+    b = disc_mesh(DIAMETER, DISC_SIZE)
+    np.testing.assert_array_equal(a.nodes, b.nodes)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "expected"),
+    [
+        ((-1.0, 0.1), {}, "diameter must be"),
+        ((1.0, float("inf")), {}, "size must be"),
+        ((1.0, 0.1), {"min_angle_deg": 40.0}, "min_angle_deg"),
+        ((1.0, 0.1), {"arc_half_angle": 2.0}, "arc_half_angle must be in"),
+        ((1.0, 0.5), {}, "needs at least 8 segments"),
+    ],
+)
+def test_disc_mesh_rejects_bad_arguments(args, kwargs, expected):
+    with pytest.raises(MeshError, match=expected):
+        disc_mesh(*args, **kwargs)
 
 
 # --- geometry helpers --------------------------------------------------------------------------
