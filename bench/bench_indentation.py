@@ -10,8 +10,8 @@ tenth's steps.
 
     python3 bench/bench_indentation.py [--mesh-size 0.1] [--end-time 0.006]
 
-(The full Fig. 3 case does not yet run to 0.12 s: the energy check stops it between about 8
-and 32 ms depending on the seed; see the README. The default end time stays below that.)
+The defaults are a quick look (6 ms on the 0.1 m mesh); the whole Fig. 3 case is
+``--mesh-size 0.05 --end-time 0.12`` (a few minutes on 2 cores).
 """
 
 from __future__ import annotations
