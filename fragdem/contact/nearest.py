@@ -139,9 +139,9 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 @njit(inline="always", **JIT_FLAGS)
 def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale, contact_force):
-    """contact_force -= scale * dl_f/dx at fixed n through the node's own faces g: their
-    normals turn with their ends, d(-n_g . n) = -(n . t_g) (-n_g . d(x_1 - x_0)) / |g| ... in
-    the form d c_g / d x_1 = -(m - (m . u) u) / |g| with u the face's tangent, m = (-n_y, n_x)."""
+    """contact_force -= scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1),
+    whose normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's
+    unit tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
     for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[q]
         g0 = faces[g, 0]
