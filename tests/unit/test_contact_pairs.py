@@ -95,7 +95,7 @@ def elements(triangles, n_nodes):
 
 def shear_traction(x, faces, boundary_nodes, slot_face, slot_spring, k, shear_stiffness):
     """Shear traction tau [Pa] of boundary node k's contact (slot 0) from its anchor, as
-    pairs.py defines it: tau = -(k_s / 2) (xi - xi_0) L on the slot's face (elastic state)."""
+    nearest.py defines it: tau = -(k_s / 2) (xi - xi_0) L on the slot's face (elastic state)."""
     a, b = faces[slot_face[k, 0]]
     d = x[b] - x[a]
     length = np.hypot(d[0], d[1])
@@ -510,7 +510,7 @@ def test_shear_history_carried_across_vertices_when_sliding():
 
 
 def test_contact_adds_to_contact_force():
-    """Reference: contracts.md / pairs.py docstring: face_contact accumulates into contact_force."""
+    """Reference: contracts.md / nearest.py docstring: face_contact accumulates into contact_force."""
     c = Interface(10, 13)
     c.press(1e-4)
     c.step()
@@ -569,7 +569,7 @@ def test_boundary_nodes_and_tributary_sum_to_perimeter():
 
 
 def test_remap_shear_history_follows_face_keys():
-    """Reference: pairs.py docstring (history keyed by face id; ids change when faces are rebuilt)."""
+    """Reference: nearest.py docstring (history keyed by face id; ids change when faces are rebuilt)."""
     old_nodes = np.array([2, 5, 7])
     old_keys = np.array([10, 20, 30, 40])
     slot_face = np.array([[1, -1], [3, 0], [2, -1]])
@@ -603,7 +603,7 @@ def test_node_face_incidence_lists_each_nodes_faces():
 
 
 def test_facing_length_counts_only_the_faces_that_face_the_surface():
-    """Reference: pairs.py ``facing_length`` docstring: l = sum_g L_g / 2 max(0, -n_g . n) with
+    """Reference: nearest.py ``facing_length`` docstring: l = sum_g L_g / 2 max(0, -n_g . n) with
     reference lengths L_g. A node with a flat face (outward normal -y) and a perpendicular
     crack face (outward normal -x), pressed on a flat (outward normal +y), counts half the flat
     face only; face_contact then gives it exactly (k_n / 2) d L_flat / 2."""
@@ -649,8 +649,8 @@ def test_facing_length_counts_only_the_faces_that_face_the_surface():
 
 
 def test_node_outside_an_acute_corner_feels_no_phantom_contact():
-    """Reference: pairs.py ``face_contact`` (a node touches a face only inside an element at one
-    of its ends): the contact potential vanishes outside the target body.
+    """Reference: nearest.py ``face_contact`` (a node touches a body only once inside one of its
+    elements): the contact potential vanishes outside the target body.
 
     The target is one element (0, 1, 2) with a 20 deg corner at the origin: bottom face 0 -> 1
     (outward normal -y) and upper leg 2 -> 0 (outward normal n_leg). A sliver (3, 4, 5) rests
