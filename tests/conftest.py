@@ -55,6 +55,27 @@ def small_deck(tmp_path: Path) -> Path:
     return path
 
 
+# A 1 m Brazilian disc between bonded jaws of chord 0.1 m (deck and model tests)
+DISC_DECK = """\
+[geometry]
+kind = "disc"
+diameter = "1 m"
+[mesh]
+kind = "unstructured"
+size = "0.05 m"
+[material]
+density = "2000 kg/m^3"
+youngs_modulus = "3500 MPa"
+poissons_ratio = 0.35
+[indenter]
+width = "10 cm"
+velocity = "0.01 m/s"
+contact = "bonded"
+[solver]
+end_time = "0.01 s"
+"""
+
+
 def load_model(text: str, tmp_path: Path, overrides=(), name: str = "deck.toml"):
     """Write ``text`` to a deck file, load and build it; return (deck, model)."""
     from fragdem.deck import load_deck

@@ -16,6 +16,7 @@ import fragdem
 from fragdem.deck import Deck, DeckError, deck_json_schema, load_deck, resolved_deck_dict, unused_keys
 from fragdem.deck.size_laws import SizeLaw
 from fragdem.deck.units import Quantity, parse_quantity
+from tests.conftest import DISC_DECK
 
 # Only the required keys: everything else takes its default.
 MINIMAL_DECK = """\
@@ -395,24 +396,6 @@ def test_overridden_values_are_validated(tmp_path):
 
 # --- disc -------------------------------------------------------------------------------
 
-DISC_DECK = """\
-[geometry]
-kind = "disc"
-diameter = "1 m"
-[mesh]
-kind = "unstructured"
-size = "0.05 m"
-[material]
-density = "2000 kg/m^3"
-youngs_modulus = "3500 MPa"
-poissons_ratio = 0.35
-[indenter]
-width = "10 cm"
-velocity = "0.01 m/s"
-contact = "bonded"
-[solver]
-end_time = "0.01 s"
-"""
 
 
 def test_disc_deck(tmp_path):

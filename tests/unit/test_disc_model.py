@@ -5,28 +5,10 @@ import pytest
 
 from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE
 from fragdem.model import describe
-from tests.conftest import load_model
+from tests.conftest import DISC_DECK, load_model
 
-DISC = """\
-[geometry]
-kind = "disc"
-diameter = "1 m"
-[mesh]
-kind = "unstructured"
-size = "0.05 m"
-[material]
-density = "2000 kg/m^3"
-youngs_modulus = "3500 MPa"
-poissons_ratio = 0.35
-[indenter]
-width = "0.2 m"
-velocity = "0.01 m/s"
-contact = "bonded"
-[boundary]
-base = "{base}"
-[solver]
-end_time = "1 ms"
-"""
+# the shared disc with jaws of chord 0.2 m and a chosen lower support
+DISC = DISC_DECK.replace('width = "10 cm"', 'width = "0.2 m"') + '[boundary]\nbase = "{base}"\n'
 
 
 @pytest.mark.parametrize("base", ["bonded", "roller"])

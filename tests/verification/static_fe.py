@@ -48,3 +48,19 @@ def solve_prescribed(stiffness, prescribed):
     rhs = -stiffness[free][:, fixed] @ values
     u[free] = spla.spsolve(stiffness[free][:, free].tocsc(), rhs)
     return u, stiffness @ u
+
+
+def driven_supports(dof_kind, fixed_kind, driven_kind, travel):
+    """Prescribed dofs of a pushed body: x held wherever its kind is not free (0), y held where
+    it is ``fixed_kind`` and moved down by ``travel`` [m] where it is ``driven_kind``.
+
+    dof_kind (n, 2) int8 per node and direction. Returns ({dof: value}, driven node ids (k,))."""
+    prescribed = {}
+    for i, (kind_x, kind_y) in enumerate(dof_kind):
+        if kind_x != 0:
+            prescribed[2 * i] = 0.0
+        if kind_y == fixed_kind:
+            prescribed[2 * i + 1] = 0.0
+        elif kind_y == driven_kind:
+            prescribed[2 * i + 1] = -travel
+    return prescribed, np.flatnonzero(np.asarray(dof_kind)[:, 1] == driven_kind)

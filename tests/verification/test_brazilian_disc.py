@@ -38,7 +38,7 @@ from fragdem.kernels.enumerations import DRIVEN, FIXED, INTACT
 from fragdem.solver import Solver
 from fragdem.state import INDENTER_FY
 from tests.conftest import load_model
-from tests.verification.static_fe import solve_prescribed, stiffness_matrix
+from tests.verification.static_fe import driven_supports, solve_prescribed, stiffness_matrix
 
 DIAMETER = 1.0
 JAW_WIDTH = 0.1
@@ -160,16 +160,8 @@ def test_first_crack_where_and_when_the_static_solution_reaches_sigma_t(tmp_path
     model = disc_model(tmp_path, velocity=0.02)
     k = stiffness_matrix(model.reference_nodes, model.triangles, model.youngs_modulus, model.poissons_ratio)
     travel = 1e-4
-    prescribed = {}
-    for i, (kind_x, kind_y) in enumerate(model.dof_kind):
-        if kind_x != 0:
-            prescribed[2 * i] = 0.0
-        if kind_y == FIXED:
-            prescribed[2 * i + 1] = 0.0
-        elif kind_y == DRIVEN:
-            prescribed[2 * i + 1] = -travel
+    prescribed, driven = driven_supports(model.dof_kind, FIXED, DRIVEN, travel)
     u, reaction = solve_prescribed(k, prescribed)
-    driven = np.flatnonzero(model.dof_kind[:, 1] == DRIVEN)
     static_force = -reaction[2 * driven + 1].sum()
     stress = element_stresses(model, u)
     s_max = 0.5 * (stress[:, 0] + stress[:, 1]) + np.hypot(0.5 * (stress[:, 0] - stress[:, 1]), stress[:, 2])

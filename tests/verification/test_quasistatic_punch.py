@@ -12,7 +12,7 @@ import pytest
 from fragdem.kernels.enumerations import DRIVEN, FIXED
 from fragdem.solver import Solver
 from tests.conftest import SMALL_DECK, load_model
-from tests.verification.static_fe import solve_prescribed, stiffness_matrix
+from tests.verification.static_fe import driven_supports, solve_prescribed, stiffness_matrix
 
 TRAVEL = 1e-4  # m, small against the 2 m layer: linear response
 
@@ -24,16 +24,8 @@ def punch_overrides(size, width=2.4):
 
 def static_force(model):
     k = stiffness_matrix(model.reference_nodes, model.triangles, model.youngs_modulus, model.poissons_ratio)
-    prescribed = {}
-    for i, (kx, ky) in enumerate(model.dof_kind):
-        if kx != 0:
-            prescribed[2 * i] = 0.0
-        if ky == FIXED:
-            prescribed[2 * i + 1] = 0.0
-        elif ky == DRIVEN:
-            prescribed[2 * i + 1] = -TRAVEL
+    prescribed, driven = driven_supports(model.dof_kind, FIXED, DRIVEN, TRAVEL)
     _, reaction = solve_prescribed(k, prescribed)
-    driven = np.flatnonzero(model.dof_kind[:, 1] == DRIVEN)
     return -reaction[2 * driven + 1].sum()
 
 
