@@ -270,7 +270,7 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
         most = max(most, ptr[k + 1] - ptr[k])
     # per candidate face: squared distance to its nearest point (inf: not near), that point's
     # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
-    # its slope and the facing length with its gradient dl/dN
+    # its slope, the face's outward normal N and the facing length with its gradient dl/dN
     cand_d2 = np.empty(max(most, 1))
     cand_xi = np.empty(max(most, 1))
     cand_xs = np.empty(max(most, 1))
@@ -281,6 +281,8 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     cand_l = np.empty(max(most, 1))
     cand_gx = np.empty(max(most, 1))
     cand_gy = np.empty(max(most, 1))
+    cand_nx = np.empty(max(most, 1))
+    cand_ny = np.empty(max(most, 1))
     body_id = np.empty(max(most, 1), np.int64)     # bodies near the node, their nearest candidate
     body_best = np.empty(max(most, 1), np.int64)
     body_d2 = np.empty(max(most, 1))
@@ -384,13 +386,13 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
                 dw = 0.0
                 if f != f1:
                     w, dw = smoothstep(2.0 * p1 / math.sqrt(cand_d2[q]) - 1.0)
-                fnx, fny = face_normal(x, faces, f)
                 cand_w[q] = w
                 cand_dw[q] = dw
                 if w == 0.0:
                     continue
+                cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
                 cand_l[q], cand_gx[q], cand_gy[q] = facing_length(x, faces, node_face_ptr, node_face_ids,
-                                                                  face_length, k, fnx, fny)
+                                                                  face_length, k, cand_nx[q], cand_ny[q])
                 weight += w
                 length += w * cand_l[q]
             length /= weight
@@ -445,7 +447,8 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
                 lf = cand_l[q]
                 gx = cand_gx[q]
                 gy = cand_gy[q]
-                fnx, fny = face_normal(x, faces, f)
+                fnx = cand_nx[q]
+                fny = cand_ny[q]
                 scale = energy_scale * w / weight
                 _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
                                      contact_force)
