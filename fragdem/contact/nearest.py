@@ -83,9 +83,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from fragdem.kernels.options import JIT_FLAGS
+from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
@@ -138,10 +138,24 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale, contact_force):
-    """contact_force -= scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1),
-    whose normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's
-    unit tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
+def _emit(entry_node, entry_force, row, count, end, node, fx, fy):
+    """Record the force contribution (fx, fy) on ``node`` as entry ``row + count`` of the
+    buffer (``row`` where the node's entries start); return count + 1. Entries from ``end`` on
+    (past the task's part of the buffer) are counted, not stored (the caller redoes such a node
+    with room for them)."""
+    if row + count < end:
+        entry_node[row + count] = node
+        entry_force[row + count, 0] = fx
+        entry_force[row + count, 1] = fy
+    return count + 1
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale,
+                         entry_node, entry_force, row, count, end):
+    """Emit -scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1), whose
+    normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's unit
+    tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
     for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[q]
         g0 = faces[g, 0]
@@ -160,10 +174,9 @@ def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k,
         c = scale * 0.5 * face_length[g] / length
         fx = -c * (-ny - mu_ * ux)
         fy = -c * (nx - mu_ * uy)
-        contact_force[g1, 0] -= fx
-        contact_force[g1, 1] -= fy
-        contact_force[g0, 0] += fx
-        contact_force[g0, 1] += fy
+        count = _emit(entry_node, entry_force, row, count, end, g1, -fx, -fy)
+        count = _emit(entry_node, entry_force, row, count, end, g0, fx, fy)
+    return count
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -176,32 +189,27 @@ def face_normal(x, faces, f):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, contact_force):
-    """contact_force -= G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N
-    turns with the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
+def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, entry_node, entry_force, row, count, end):
+    """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
+    the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
     a = faces[f, 0]
     b = faces[f, 1]
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
-    contact_force[b, 0] += gd * nx
-    contact_force[b, 1] += gd * ny
-    contact_force[a, 0] -= gd * nx
-    contact_force[a, 1] -= gd * ny
+    count = _emit(entry_node, entry_force, row, count, end, b, gd * nx, gd * ny)
+    return _emit(entry_node, entry_force, row, count, end, a, -(gd * nx), -(gd * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, contact_force):
-    """contact_force -= scale * dp/dx for the distance p from node i to its nearest point on
-    face f (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
+def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, entry_node, entry_force, row, count, end):
+    """Emit -scale * dp/dx for the distance p from node i to its nearest point on face f
+    (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
     a = faces[f, 0]
     b = faces[f, 1]
-    contact_force[i, 0] += scale * nx
-    contact_force[i, 1] += scale * ny
-    contact_force[a, 0] -= scale * (1.0 - xi) * nx
-    contact_force[a, 1] -= scale * (1.0 - xi) * ny
-    contact_force[b, 0] -= scale * xi * nx
-    contact_force[b, 1] -= scale * xi * ny
+    count = _emit(entry_node, entry_force, row, count, end, i, scale * nx, scale * ny)
+    count = _emit(entry_node, entry_force, row, count, end, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
+    return _emit(entry_node, entry_force, row, count, end, b, -(scale * xi * nx), -(scale * xi * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -237,37 +245,42 @@ def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
     return xs, 0.0
 
 
+ROWS_PER_TASK = 128
+"""Boundary nodes (rows) per task of the parallel pass: consecutive rows, which lie near one
+another, so a task works on data that stays in cache."""
+
+LANES = 16
+"""The parallel pass runs 16 lanes, lane j doing tasks j, j + 16, j + 32, ... (the threads
+share out the lanes). Contacts cluster in space, and the split nodes, numbered last, all lie
+where the body breaks, so equal blocks of rows per thread would load one of them. Rows are
+independent: how they are shared out changes nothing in the results."""
+
+ENTRIES_PER_ROW = 24
+"""Room per row in a task's part of the buffer (a contact with one face in its blend leaves
+about 12 force contributions, each further face about 12 more; most nodes touch nothing).
+A node whose contributions no longer fit in its task's part is redone in the serial pass
+with room for all of them."""
+
+
 @njit(**JIT_FLAGS)
-def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
-                 node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness, friction, adhesion,
-                 depth_limit, slot_face, slot_spring, contact_force):
-    """Contact forces between bodies, one node-to-boundary pass per boundary node (serial).
+def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, triangles, node_elem_ptr,
+                  node_elem_id, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
+                  kn, ks, cf, friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, row_start,
+                  row_entries, row_contacts, contact_stored, contact_dissipated):
+    """The contacts of boundary rows row_first <= k < row_last (see ``face_contact``), in
+    tasks of rows_per_task rows: this lane does tasks lane, lane + n_lanes, ...
 
-    x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
-    faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3) int64 current
-    corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element incidence (to
-    test that a node is inside the target); face_body (F,) int64 the body each face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids
-    int64 CSR of each boundary node's faces; face_length (F,) float64 reference lengths [m];
-    ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
-    normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
-        interface values; each pass uses half of k_n, k_s and c_f
-    depth_limit [m]
-    slot_face (B, S) int64, slot_spring (B, S, 2) float64: in/out shear history, per slot the
-        face and (anchor xi_0, stretch after the step [m]) of the spring
-    contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
-
-    Returns (stored_energy [J/m], dissipated [J/m]) after this step. Serial: the reactions
-    scatter to nodes shared by several contacts, and a fixed order keeps sums reproducible.
-    """
-    kn = 0.5 * normal_stiffness
-    ks = 0.5 * shear_stiffness
-    cf = 0.5 * adhesion
-    n_slots = slot_face.shape[1]
-    limit_sq = depth_limit * depth_limit
+    Task t's rows (from r_t = row_first + t rows_per_task) put their force contributions
+    (node, f) one after another into its part of entry_node / entry_force, entries
+    (r_t - row_first) E to (r_t - row_first + rows_per_task) E (E = the buffer's length over
+    the rows). Row k writes where its entries start to row_start[k] and their number to
+    row_entries[k], or -1 if they did not all fit (they were counted, not kept); its contacts'
+    number, stored energy and slip dissipation to row_contacts[k], contact_stored[k],
+    contact_dissipated[k]. Its shear slots slot_face[k], slot_spring[k] are rewritten only
+    when every entry was kept (a row that did not fit is redone from the same slots)."""
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
-    most = 0
-    for k in range(boundary_nodes.shape[0]):
-        most = max(most, ptr[k + 1] - ptr[k])
+    n_slots = slot_face.shape[1]
+    room = entry_node.shape[0] // (row_last - row_first)   # entries per row
     # per candidate face: squared distance to its nearest point (inf: not near), that point's
     # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
     # its slope, the face's outward normal N and the facing length with its gradient dl/dN
@@ -291,179 +304,302 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     c_d2 = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
     c_last = np.empty(n_slots)              # the spring's stretch after the last step
+    new_anchor = np.empty(n_slots)          # the slots to write once the row is done
+    new_stretch_of = np.empty(n_slots)
+    n_tasks = (row_last - row_first + rows_per_task - 1) // rows_per_task
+    for task in range(lane, n_tasks, n_lanes):
+        first = row_first + task * rows_per_task
+        position = (first - row_first) * room
+        end = min(entry_node.shape[0], position + rows_per_task * room)
+        for k in range(first, min(row_last, first + rows_per_task)):
+            row = position
+            count = 0
+            i = boundary_nodes[k]
+            start = ptr[k]
+            n_bodies = 0
+            for p in range(start, ptr[k + 1]):
+                q = p - start
+                cand_d2[q] = np.inf
+                f = face_ids[p]
+                if faces[f, 0] == i or faces[f, 1] == i:
+                    continue
+                d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
+                if not d2 < reach_sq:           # also refuses NaN
+                    continue
+                cand_d2[q] = d2
+                body = face_body[f]
+                slot = -1
+                for j in range(n_bodies):
+                    if body_id[j] == body:
+                        slot = j
+                        break
+                if slot < 0:
+                    body_id[n_bodies] = body
+                    body_best[n_bodies] = q
+                    body_d2[n_bodies] = d2
+                    n_bodies += 1
+                elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
+                    body_best[slot] = q
+                    body_d2[slot] = d2
+            # the bodies the node has entered, the shallowest n_slots of them
+            n_contacts = 0
+            for j in range(n_bodies):
+                d2 = body_d2[j]
+                if not (0.0 < d2 < limit_sq):
+                    continue
+                # inside B: in one of B's elements at the ends of its faces near the node (not only
+                # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
+                # side by side, and the nearest copy's elements need not hold the node)
+                f = face_ids[start + body_best[j]]
+                inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 0], i)
+                          or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 1], i))
+                p = start
+                while not inside and p < ptr[k + 1]:
+                    g = face_ids[p]
+                    if g != f and cand_d2[p - start] < reach_sq and face_body[g] == body_id[j]:
+                        inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 0], i)
+                                  or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 1], i))
+                    p += 1
+                if not inside:
+                    continue
+                if n_contacts < n_slots:
+                    c = n_contacts
+                    n_contacts += 1
+                else:
+                    c = 0
+                    for m in range(1, n_slots):
+                        if c_d2[m] > c_d2[c]:
+                            c = m
+                    if not d2 < c_d2[c]:
+                        continue
+                c_body[c] = body_id[j]
+                c_cand[c] = body_best[j]
+                c_d2[c] = d2
+            # anchors of all contacts are read before any slot is rewritten
+            for c in range(n_contacts):
+                f = face_ids[start + c_cand[c]]
+                c_anchor[c], c_last[c] = carried_anchor(x, faces, face_body, f, i, cand_xs[c_cand[c]], slot_face,
+                                                        slot_spring, k)
+            for c in range(n_contacts):
+                q1 = c_cand[c]
+                f1 = face_ids[start + q1]
+                d2 = cand_d2[q1]
+                xi1 = cand_xi[q1]
+                xs1 = cand_xs[q1]
+                p1 = math.sqrt(d2)
+                nx = cand_qx[q1] / p1
+                ny = cand_qy[q1] / p1
+                body = c_body[c]
+                # tributary length, averaged over the near faces of the body
+                weight = 0.0
+                length = 0.0
+                for p in range(start, ptr[k + 1]):
+                    q = p - start
+                    if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                        continue
+                    f = face_ids[p]
+                    w = 1.0
+                    dw = 0.0
+                    if f != f1:
+                        w, dw = smoothstep(2.0 * p1 / math.sqrt(cand_d2[q]) - 1.0)
+                    cand_w[q] = w
+                    cand_dw[q] = dw
+                    if w == 0.0:
+                        continue
+                    cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
+                    cand_l[q], cand_gx[q], cand_gy[q] = facing_length(x, faces, node_face_ptr, node_face_ids,
+                                                                      face_length, k, cand_nx[q], cand_ny[q])
+                    weight += w
+                    length += w * cand_l[q]
+                length /= weight
+                # shear spring to the anchor on the nearest face
+                a = faces[f1, 0]
+                b = faces[f1, 1]
+                dx = x[b, 0] - x[a, 0]
+                dy = x[b, 1] - x[a, 1]
+                face_len = math.sqrt(dx * dx + dy * dy)
+                tx = dx / face_len
+                ty = dy / face_len
+                anchor = c_anchor[c]
+                tau = 0.0
+                stretch = 0.0
+                contact_dissipated[k, c] = 0.0
+                if ks > 0.0:
+                    stretch = (xs1 - anchor) * face_len
+                    tau, new_stretch, slipping = capped_spring(stretch, ks, cf + friction * kn * p1)
+                    if slipping:
+                        # the work of the spring force by the trapezoid rule, as central differences
+                        # count it, less the change of its energy: (k_s / 2)(s_last + s_new) slip l.
+                        # (|tau_new| slip l, booked before, lagged the cap by half a step and lost
+                        # ~3% of the frictional work where the pressure on sliding contacts fell)
+                        contact_dissipated[k, c] = 0.5 * ks * (c_last[c] + new_stretch) * (stretch - new_stretch) * length
+                        anchor = xs1 - new_stretch / face_len
+                    stretch = new_stretch
+                # normal spring: -dU/dx = -k p l dp/dx
+                count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, entry_node, entry_force, row,
+                                            count, end)
+                # shear spring: s = (x_i - x_a) . t - xi_0 L, -dU/dx = tau l ds/dx with ds/dx_i = t,
+                # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
+                # of the node from the face's line, N = (t_y, -t_x))
+                if tau != 0.0:
+                    gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
+                    c_t = tau * length
+                    c_n = c_t * gap / face_len
+                    count = _emit(entry_node, entry_force, row, count, end, i, c_t * tx, c_t * ty)
+                    count = _emit(entry_node, entry_force, row, count, end, b, -c_t * anchor * tx + c_n * ty,
+                                  -c_t * anchor * ty - c_n * tx)
+                    count = _emit(entry_node, entry_force, row, count, end, a, -c_t * (1.0 - anchor) * tx - c_n * ty,
+                                  -c_t * (1.0 - anchor) * ty + c_n * tx)
+                energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
+                # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
+                for p in range(start, ptr[k + 1]):
+                    q = p - start
+                    if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                        continue
+                    f = face_ids[p]
+                    w = cand_w[q]
+                    if w == 0.0:
+                        continue
+                    dw = cand_dw[q]
+                    lf = cand_l[q]
+                    gx = cand_gx[q]
+                    gy = cand_gy[q]
+                    fnx = cand_nx[q]
+                    fny = cand_ny[q]
+                    scale = energy_scale * w / weight
+                    count = _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
+                                                 entry_node, entry_force, row, count, end)
+                    count = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, entry_node, entry_force,
+                                                 row, count, end)
+                    if dw != 0.0:
+                        pf = math.sqrt(cand_d2[q])
+                        xif = cand_xi[q]
+                        fnx = cand_qx[q] / pf          # the direction of f's nearest point, for dp_f/dx
+                        fny = cand_qy[q] / pf
+                        # w_f = S(2 p1 / p_f - 1): dw = S' 2 (dp1 / p_f - p1 dp_f / p_f^2)
+                        coef = energy_scale * (lf - length) / weight * dw * 2.0
+                        count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, entry_node, entry_force,
+                                                    row, count, end)
+                        count = _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), entry_node,
+                                                    entry_force, row, count, end)
+                contact_stored[k, c] = energy_scale * length
+                new_anchor[c] = anchor
+                new_stretch_of[c] = stretch
+            row_contacts[k] = n_contacts
+            row_start[k] = row
+            row_entries[k] = -1
+            if row + count <= end:
+                row_entries[k] = count
+                position += count
+                for c in range(n_slots):
+                    slot_face[k, c] = -1            # separation resets the shear history
+                    slot_spring[k, c, 0] = 0.0
+                    slot_spring[k, c, 1] = 0.0
+                for c in range(n_contacts):
+                    slot_face[k, c] = face_ids[start + c_cand[c]]
+                    slot_spring[k, c, 0] = new_anchor[c]
+                    slot_spring[k, c, 1] = new_stretch_of[c]
+
+
+@njit(**JIT_FLAGS)
+def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
+                 node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness, friction, adhesion,
+                 depth_limit, slot_face, slot_spring, contact_force):
+    """Contact forces between bodies, one node-to-boundary pass per boundary node.
+
+    x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
+    faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3) int64 current
+    corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element incidence (to
+    test that a node is inside the target); face_body (F,) int64 the body each face bounds;
+    boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids int64 CSR of each
+    boundary node's faces; face_length (F,) float64 reference lengths [m];
+    ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
+    normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
+        interface values; each pass uses half of k_n, k_s and c_f
+    depth_limit [m]
+    slot_face (B, S) int64, slot_spring (B, S, 2) float64: in/out shear history, per slot the
+        face and (anchor xi_0, stretch after the step [m]) of the spring
+    contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
+
+    Returns (stored_energy [J/m], dissipated [J/m]) after this step.
+
+    Two passes, so that the result does not depend on the number of threads: the boundary
+    nodes' contacts are worked out in parallel, each node's force contributions kept in its own
+    row of a buffer (reactions scatter to nodes that several contacts share, so they cannot be
+    added where they arise); then one serial pass adds them to contact_force, and the energies
+    to their sums, node by node in row order: the same additions in the same order as a serial
+    loop over the nodes, whatever the thread count.
+
+    This form allocates the buffer on every call; the time loop keeps one
+    (``contact_buffer``) and calls ``face_contact_buffered``.
+    """
+    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0])
+    return face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
+                                 node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness,
+                                 shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring,
+                                 contact_force, entry_node, entry_force)
+
+
+@njit(**JIT_FLAGS)
+def contact_buffer(n_rows):
+    """The buffer of ``face_contact_buffered`` for n_rows boundary nodes: (entry_node
+    (n_rows * ENTRIES_PER_ROW,) int64, entry_force (n_rows * ENTRIES_PER_ROW, 2) float64). Its
+    contents need no initial values; keeping it between steps saves mapping fresh pages for
+    it on every call (several MB at the end of a fragmenting run)."""
+    return np.empty(n_rows * ENTRIES_PER_ROW, np.int64), np.empty((n_rows * ENTRIES_PER_ROW, 2))
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
+                          node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness,
+                          friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, entry_node,
+                          entry_force):
+    """``face_contact`` with its buffer from ``contact_buffer`` (for at least B rows; overwritten)."""
+    kn = 0.5 * normal_stiffness
+    ks = 0.5 * shear_stiffness
+    cf = 0.5 * adhesion
+    n_rows = boundary_nodes.shape[0]
+    if n_rows == 0:
+        return 0.0, 0.0
+    n_slots = slot_face.shape[1]
+    limit_sq = depth_limit * depth_limit
+    most = 0
+    for k in range(n_rows):
+        most = max(most, ptr[k + 1] - ptr[k])
+    row_start = np.zeros(n_rows, np.int64)
+    row_entries = np.zeros(n_rows, np.int64)
+    row_contacts = np.zeros(n_rows, np.int64)
+    contact_stored = np.zeros((n_rows, n_slots))
+    contact_dissipated = np.zeros((n_rows, n_slots))
+    for lane in prange(LANES):
+        _contact_rows(lane, LANES, ROWS_PER_TASK, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id,
+                      face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
+                      friction, limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
+                      entry_force[:n_rows * ENTRIES_PER_ROW], row_start, row_entries, row_contacts, contact_stored,
+                      contact_dissipated)
     stored = 0.0
     dissipated = 0.0
-    for k in range(boundary_nodes.shape[0]):
-        i = boundary_nodes[k]
-        start = ptr[k]
-        n_bodies = 0
-        for p in range(start, ptr[k + 1]):
-            q = p - start
-            cand_d2[q] = np.inf
-            f = face_ids[p]
-            if faces[f, 0] == i or faces[f, 1] == i:
-                continue
-            d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
-            if not d2 < reach_sq:           # also refuses NaN
-                continue
-            cand_d2[q] = d2
-            body = face_body[f]
-            slot = -1
-            for j in range(n_bodies):
-                if body_id[j] == body:
-                    slot = j
-                    break
-            if slot < 0:
-                body_id[n_bodies] = body
-                body_best[n_bodies] = q
-                body_d2[n_bodies] = d2
-                n_bodies += 1
-            elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
-                body_best[slot] = q
-                body_d2[slot] = d2
-        # the bodies the node has entered, the shallowest n_slots of them
-        n_contacts = 0
-        for j in range(n_bodies):
-            d2 = body_d2[j]
-            if not (0.0 < d2 < limit_sq):
-                continue
-            # inside B: in one of B's elements at the ends of its faces near the node (not only
-            # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
-            # side by side, and the nearest copy's elements need not hold the node)
-            f = face_ids[start + body_best[j]]
-            inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 0], i)
-                      or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 1], i))
-            p = start
-            while not inside and p < ptr[k + 1]:
-                g = face_ids[p]
-                if g != f and cand_d2[p - start] < reach_sq and face_body[g] == body_id[j]:
-                    inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 0], i)
-                              or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 1], i))
-                p += 1
-            if not inside:
-                continue
-            if n_contacts < n_slots:
-                c = n_contacts
-                n_contacts += 1
-            else:
-                c = 0
-                for m in range(1, n_slots):
-                    if c_d2[m] > c_d2[c]:
-                        c = m
-                if not d2 < c_d2[c]:
-                    continue
-            c_body[c] = body_id[j]
-            c_cand[c] = body_best[j]
-            c_d2[c] = d2
-        # anchors of all contacts are read before any slot is rewritten
-        for c in range(n_contacts):
-            f = face_ids[start + c_cand[c]]
-            c_anchor[c], c_last[c] = carried_anchor(x, faces, face_body, f, i, cand_xs[c_cand[c]], slot_face,
-                                                    slot_spring, k)
-        for c in range(n_slots):
-            slot_face[k, c] = -1            # separation resets the shear history
-            slot_spring[k, c, 0] = 0.0
-            slot_spring[k, c, 1] = 0.0
-        for c in range(n_contacts):
-            q1 = c_cand[c]
-            f1 = face_ids[start + q1]
-            d2 = cand_d2[q1]
-            xi1 = cand_xi[q1]
-            xs1 = cand_xs[q1]
-            p1 = math.sqrt(d2)
-            nx = cand_qx[q1] / p1
-            ny = cand_qy[q1] / p1
-            body = c_body[c]
-            # tributary length, averaged over the near faces of the body
-            weight = 0.0
-            length = 0.0
-            for p in range(start, ptr[k + 1]):
-                q = p - start
-                if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
-                    continue
-                f = face_ids[p]
-                w = 1.0
-                dw = 0.0
-                if f != f1:
-                    w, dw = smoothstep(2.0 * p1 / math.sqrt(cand_d2[q]) - 1.0)
-                cand_w[q] = w
-                cand_dw[q] = dw
-                if w == 0.0:
-                    continue
-                cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
-                cand_l[q], cand_gx[q], cand_gy[q] = facing_length(x, faces, node_face_ptr, node_face_ids,
-                                                                  face_length, k, cand_nx[q], cand_ny[q])
-                weight += w
-                length += w * cand_l[q]
-            length /= weight
-            # shear spring to the anchor on the nearest face
-            a = faces[f1, 0]
-            b = faces[f1, 1]
-            dx = x[b, 0] - x[a, 0]
-            dy = x[b, 1] - x[a, 1]
-            face_len = math.sqrt(dx * dx + dy * dy)
-            tx = dx / face_len
-            ty = dy / face_len
-            anchor = c_anchor[c]
-            tau = 0.0
-            stretch = 0.0
-            if ks > 0.0:
-                stretch = (xs1 - anchor) * face_len
-                tau, new_stretch, slipping = capped_spring(stretch, ks, cf + friction * kn * p1)
-                if slipping:
-                    # the work of the spring force by the trapezoid rule, as central differences
-                    # count it, less the change of its energy: (k_s / 2)(s_last + s_new) slip l.
-                    # (|tau_new| slip l, booked before, lagged the cap by half a step and lost
-                    # ~3% of the frictional work where the pressure on sliding contacts fell)
-                    dissipated += 0.5 * ks * (c_last[c] + new_stretch) * (stretch - new_stretch) * length
-                    anchor = xs1 - new_stretch / face_len
-                stretch = new_stretch
-            # normal spring: -dU/dx = -k p l dp/dx
-            _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, contact_force)
-            # shear spring: s = (x_i - x_a) . t - xi_0 L, -dU/dx = tau l ds/dx with ds/dx_i = t,
-            # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
-            # of the node from the face's line, N = (t_y, -t_x))
-            if tau != 0.0:
-                gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
-                c_t = tau * length
-                c_n = c_t * gap / face_len
-                contact_force[i, 0] += c_t * tx
-                contact_force[i, 1] += c_t * ty
-                contact_force[b, 0] += -c_t * anchor * tx + c_n * ty
-                contact_force[b, 1] += -c_t * anchor * ty - c_n * tx
-                contact_force[a, 0] += -c_t * (1.0 - anchor) * tx - c_n * ty
-                contact_force[a, 1] += -c_t * (1.0 - anchor) * ty + c_n * tx
-            energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
-            # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
-            for p in range(start, ptr[k + 1]):
-                q = p - start
-                if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
-                    continue
-                f = face_ids[p]
-                w = cand_w[q]
-                if w == 0.0:
-                    continue
-                dw = cand_dw[q]
-                lf = cand_l[q]
-                gx = cand_gx[q]
-                gy = cand_gy[q]
-                fnx = cand_nx[q]
-                fny = cand_ny[q]
-                scale = energy_scale * w / weight
-                _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
-                                     contact_force)
-                _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, contact_force)
-                if dw != 0.0:
-                    pf = math.sqrt(cand_d2[q])
-                    xif = cand_xi[q]
-                    fnx = cand_qx[q] / pf          # the direction of f's nearest point, for dp_f/dx
-                    fny = cand_qy[q] / pf
-                    # w_f = S(2 p1 / p_f - 1): dw = S' 2 (dp1 / p_f - p1 dp_f / p_f^2)
-                    coef = energy_scale * (lf - length) / weight * dw * 2.0
-                    _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, contact_force)
-                    _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), contact_force)
-            stored += energy_scale * length
-            slot_face[k, c] = f1
-            slot_spring[k, c, 0] = anchor
-            slot_spring[k, c, 1] = stretch
+    for k in range(n_rows):
+        nodes = entry_node
+        forces = entry_force
+        if row_entries[k] < 0:
+            # redo this row with room for every contribution: per contact 3 + 3, and per face of
+            # its blend 2 per own face + 2 + 6
+            own = node_face_ptr[k + 1] - node_face_ptr[k]
+            room = n_slots * (6 + (ptr[k + 1] - ptr[k]) * (2 * own + 8))
+            nodes = np.empty(room, np.int64)
+            forces = np.empty((room, 2))
+            _contact_rows(0, 1, 1, k, k + 1, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+                          boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
+                          friction, limit_sq, most, slot_face, slot_spring, nodes, forces, row_start, row_entries,
+                          row_contacts, contact_stored, contact_dissipated)
+        begin = row_start[k]
+        for e in range(begin, begin + row_entries[k]):
+            node = nodes[e]
+            contact_force[node, 0] += forces[e, 0]
+            contact_force[node, 1] += forces[e, 1]
+        for c in range(row_contacts[k]):
+            if contact_dissipated[k, c] != 0.0:
+                dissipated += contact_dissipated[k, c]
+            stored += contact_stored[k, c]
     return stored, dissipated
