@@ -1,6 +1,7 @@
-"""Command-line interface: ``fragdem run | validate | schema | render | plot``.
+"""Command-line interface: ``fragdem run | validate | info | schema | render | plot``.
 
-Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer).
+Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer),
+3 run interrupted by Ctrl-C / SIGTERM after writing a checkpoint (``fragdem run --resume RUN``).
 Heavy modules (numba kernels, pyvista) are imported inside the command that needs them,
 so ``--help`` and ``validate`` stay fast.
 """
@@ -8,6 +9,7 @@ so ``--help`` and ``validate`` stay fast.
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 from typing import List, Optional
 
@@ -82,26 +84,60 @@ def schema(
 
 @app.command()
 def run(
-    deck: Path = typer.Argument(..., help="TOML deck to run."),
+    deck: Optional[Path] = typer.Argument(None, help="TOML deck to run (not with --resume)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
     set_: Optional[List[str]] = SetOption,
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="Number of threads."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+    resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the run in this directory from its "
+                                          "last checkpoint."),
 ) -> None:
-    """Run a deck and write a VTU/PVD series, history.csv and summary.json."""
-    deck_obj, model = _load_model(deck, set_ or [])
-    run_dir = out if out is not None else Path("runs") / deck.stem
-    from fragdem.run import RunError, execute
+    """Run a deck and write a VTU/PVD series, history.csv and summary.json (or resume a run)."""
+    from fragdem.run import RunError, RunInterrupted
 
+    if resume is not None:
+        if deck is not None or set_ or out is not None or overwrite:
+            _fail(["--resume RUN continues the run with the deck it was started with; give no DECK, --set, "
+                   "--out or --overwrite with it"], "Cannot resume:")
+        from fragdem.run import resume as resume_run
+
+        run_dir = resume
+        action = partial(resume_run, run_dir, threads=threads, quiet=quiet)
+    else:
+        if deck is None:
+            _fail(["give the DECK to run, or --resume RUN to continue a run"], "Nothing to run:")
+        deck_obj, model = _load_model(deck, set_ or [])
+        run_dir = out if out is not None else Path("runs") / deck.stem
+        from fragdem.run import execute
+
+        action = partial(execute, deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
     try:
-        summary = execute(deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
+        summary = action()
+    except RunInterrupted as error:
+        err_console.print(f"[bold yellow]Run interrupted:[/bold yellow] {error.errors[0]}", highlight=False,
+                          soft_wrap=True)
+        raise typer.Exit(code=3)
     except RunError as error:
         _fail(error.errors, "Run failed:")
     console.print(
         f"Finished {summary['steps']} steps in {summary['wall_time_s']:.1f} s "
         f"({summary['element_steps_per_s'] / 1e6:.2f} M element-steps/s); results in {run_dir}"
     )
+
+
+@app.command()
+def info(
+    run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
+) -> None:
+    """Status (running / finished / failed / interrupted), progress, deck and last checkpoint of a run."""
+    from fragdem.report import InfoError, run_info
+
+    try:
+        text = run_info(run_dir)
+    except InfoError as error:
+        _fail(error.errors, "Cannot report:")
+    console.print(text, markup=False, highlight=False, soft_wrap=True)
 
 
 @app.command()

@@ -129,6 +129,7 @@ class Model:
     frame_steps: np.ndarray         # (frames+1,) int64 steps at which frames are written
     history_interval: int
     energy_tolerance: float
+    checkpoint_steps: np.ndarray    # int64 frame steps after which checkpoint.pkl is written
     scheme: str = "elastic"
     tensile_strength: StrengthLaw | None = None     # sigma_T(A) (eq 10)
     compressive_strength: StrengthLaw | None = None  # sigma_c(A) (eq 7), from eq 8 if not given
@@ -466,6 +467,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     crack_delay = longest_edge / fracture["max_crack_speed"] if "max_crack_speed" in fracture else None
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
     history_interval = max(1, n_steps // deck.output.history_points)
+    every = deck.output.checkpoint_frames
+    checkpoint_steps = frame_steps[every::every] if every > 0 else np.zeros(0, np.int64)
 
     from fragdem.deck import unused_keys
 
@@ -481,6 +484,7 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         adhesion=deck.interface.adhesion, indenter=indenter, dt=dt, dt_limits=limits,
         dt_governing=governing, safety=deck.solver.safety, n_steps=n_steps, end_time=end_time,
         frame_steps=frame_steps, history_interval=history_interval,
+        checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture,
         **_viscoplastic_settings(deck))

@@ -2,8 +2,18 @@
 
 Layout (DESIGN.md section 5): deck.resolved.toml, series.pvd + frames/*.vtu,
 indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
-summary.json. A run that stops on a failed check
-still writes summary.json with ``"status": "failed"`` and the reason.
+summary.json, status.json and checkpoint.pkl. A run that stops on a failed check still
+writes summary.json with ``"status": "failed"`` and the reason.
+
+Checkpoints (fragdem.output.checkpoint) are written every ``output.checkpoint_frames``
+frames and when SIGINT (Ctrl-C) or SIGTERM asks the run to stop; ``resume`` continues from
+the last one. What makes the continuation exact: the checkpoint holds the whole Solver (the
+state, the fracture topology, the contact lists and histories, the step count on which the
+random plane signs of eq 9 depend), the index of the next event, and how far each output
+had got (the byte length of history.csv and fragments.csv, the PVD entries); a resumed run
+cuts the CSV files back to those lengths and writes the later frames again, so its
+directory ends up byte for byte that of an uninterrupted run (summary.json and status.json
+aside, which record wall times and the resumption).
 """
 
 from __future__ import annotations
@@ -11,6 +21,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -19,6 +31,8 @@ import numpy as np
 from fragdem import __version__
 from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.fracture.fragments import fragment_properties
+from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
+                                       write_status)
 from fragdem.output.fragments import FragmentWriter
 from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
@@ -100,18 +114,27 @@ def frame_fields(model, snap) -> tuple[dict, dict]:
 
 
 class _Frames:
-    """Writes frames/frame_NNNN.vtu (+ the indenter polygon) and keeps the PVD indexes current."""
+    """Writes frames/frame_NNNN.vtu (+ the indenter polygon) and keeps the PVD indexes current.
 
-    def __init__(self, run_dir: Path, model):
+    ``resume``: the ``positions()`` of a checkpoint, to carry on from it (frames written after
+    the checkpoint are written again under the same names)."""
+
+    def __init__(self, run_dir: Path, model, resume: dict | None = None):
+        resume = resume or {}
         self.run_dir, self.model = run_dir, model
-        self.series = PvdSeries(run_dir / "series.pvd")
+        self.series = PvdSeries(run_dir / "series.pvd", resume.get("series"))
         (run_dir / "cracks").mkdir(exist_ok=True)
-        self.crack_series = PvdSeries(run_dir / "cracks.pvd")
-        self.fragments = FragmentWriter(run_dir / "fragments.csv")
+        self.crack_series = PvdSeries(run_dir / "cracks.pvd", resume.get("cracks"))
+        self.fragments = FragmentWriter(run_dir / "fragments.csv", resume.get("fragments"))
         self.indenter_series = None
         if model.indenter is not None:
             (run_dir / "indenter").mkdir(exist_ok=True)
-            self.indenter_series = PvdSeries(run_dir / "indenter.pvd")
+            self.indenter_series = PvdSeries(run_dir / "indenter.pvd", resume.get("indenter"))
+
+    def positions(self) -> dict:
+        return {"series": list(self.series.entries), "cracks": list(self.crack_series.entries),
+                "fragments": self.fragments.offset(),
+                "indenter": None if self.indenter_series is None else list(self.indenter_series.entries)}
 
     def write(self, snap, fragments: dict) -> None:
         """Frame, crack and indenter files of ``snap``; ``fragments`` the fragment table."""
@@ -158,9 +181,51 @@ def _progress(quiet: bool):
         disable=quiet, transient=False)
 
 
+class RunInterrupted(RunError):
+    """The run stopped on a signal after writing a checkpoint; ``fragdem run --resume`` continues it."""
+
+
+class _StopRequests:
+    """SIGINT (Ctrl-C) and SIGTERM ask the run to stop at the next event (history row), after a
+    checkpoint; a second signal stops it at once. Handlers are only installed in the main
+    thread (signal handlers cannot be set elsewhere, e.g. in a worker of a sweep)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.requested = None
+        self._previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for number in self.SIGNALS:
+                self._previous[number] = signal.signal(number, self._handle)
+        return self
+
+    def _handle(self, number, frame):
+        if self.requested is not None:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(number).name
+
+    def __exit__(self, *exc):
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)
+        return False
+
+
+def _final(snap) -> dict:
+    return {"step": snap.step, "time": snap.time, "indenter_displacement": snap.indenter_travel,
+            "indenter_force": snap.indenter_force, "kinetic_energy": snap.kinetic_energy,
+            "strain_energy": snap.strain_energy, "viscoplastic_energy": snap.viscoplastic_energy,
+            "relative_energy_error": snap.relative_energy_error,
+            "fragments": snap.n_fragments, "cracks_tensile": snap.crack_counts[0],
+            "cracks_shear": snap.crack_counts[1]}
+
+
 def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite: bool = False,
             quiet: bool = False) -> dict:
-    """Run ``model`` and write ``run_dir``; return the summary dict. Raise RunError on failure."""
+    """Run ``model`` and write ``run_dir``; return the summary dict. Raise RunError on failure
+    (RunInterrupted after a signal, with a checkpoint to resume from)."""
     import tomli_w
 
     from fragdem.deck import resolved_deck_dict
@@ -175,22 +240,71 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
     start = time.perf_counter()
     solver = Solver(model)
     solver.warm_up()
-    compile_time = time.perf_counter() - start
+    progress = {"next_event": 0, "max_error": 0.0, "wall_time_s": 0.0, "compile_time_s": time.perf_counter() - start,
+                "final": None, "history": None, "frames": None, "checkpoint": None}
+    return _march(run_dir, solver, progress, n_threads, quiet)
 
+
+def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) -> dict:
+    """Continue the run in ``run_dir`` from its checkpoint; the result is bit for bit that of
+    the run had it not stopped. Raise RunError if there is nothing to resume."""
+    run_dir = Path(run_dir)
+    summary_path = run_dir / "summary.json"
+    if summary_path.is_file():
+        status = json.loads(summary_path.read_text(encoding="utf-8")).get("status")
+        if status == "finished":
+            raise RunError([f"{run_dir}: the run has finished; there is nothing to resume"])
+    try:
+        payload = load_checkpoint(run_dir)
+    except CheckpointError as error:
+        raise RunError([str(error)]) from None
+    n_threads = _set_threads(threads)
+    solver = payload["solver"]
+    start = time.perf_counter()
+    solver.warm_up()
+    progress = payload["progress"]
+    progress["compile_time_s"] += time.perf_counter() - start
+    return _march(run_dir, solver, progress, n_threads, quiet)
+
+
+def _checkpoint(run_dir: Path, solver, progress: dict, next_event: int, history, frames, wall_time: float,
+                event_step: int) -> None:
+    progress = {**progress, "next_event": next_event, "wall_time_s": wall_time,
+                "history": history.offset(), "frames": frames.positions(),
+                "checkpoint": {"step": event_step, "time": event_step * solver.model.dt}}
+    save_checkpoint(run_dir, {"solver": solver, "progress": progress})
+    return progress["checkpoint"]
+
+
+def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -> dict:
+    """The event loop shared by a new run and a resumed one: snapshots at the history and
+    frame steps, checkpoints at the deck's interval and on a stop request, summary.json."""
+    model = solver.model
     frame_steps = set(int(s) for s in model.frame_steps)
     history_steps = set(range(0, model.n_steps + 1, model.history_interval)) | {model.n_steps}
+    checkpoint_steps = set(int(s) for s in model.checkpoint_steps)
     events = sorted(frame_steps | history_steps)
-    frames = _Frames(run_dir, model)
-    history = HistoryWriter(run_dir / "history.csv")
-    status, message, last = "finished", "", None
-    max_error = 0.0
+    resuming = progress["history"] is not None
+    frames = _Frames(run_dir, model, progress["frames"])
+    history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"])
+    status, message = "finished", ""
+    max_error, final, checkpoint = progress["max_error"], progress["final"], progress["checkpoint"]
     loop_start = time.perf_counter()
+    wall_before = progress["wall_time_s"]
+
+    def report(state: str, step: int, text: str = "") -> None:
+        write_status(run_dir, {"status": state, "message": text, "step": step, "n_steps": model.n_steps,
+                               "time": step * model.dt, "end_time": model.end_time, "checkpoint": checkpoint,
+                               "resumed": resuming})
+
+    report("running", 0 if final is None else final["step"])
     try:
-        with _progress(quiet) as progress:
-            task = progress.add_task("run", total=model.n_steps, sim_time=0.0, rate=0.0)
-            for step in events:
+        with _progress(quiet) as bar, _StopRequests() as stop:
+            task = bar.add_task("run", total=model.n_steps, sim_time=0.0, rate=0.0)
+            for index in range(progress["next_event"], len(events)):
+                step = events[index]
                 snap = solver.snapshot_at(step)
-                last = snap
+                final = _final(snap)
                 if step in history_steps:
                     history.write(_history_row(snap))
                 if step in frame_steps:
@@ -203,21 +317,40 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
                     status = "failed"
                     message = f"{reason} at step {step} (t = {snap.time:.6g} s)"
                     break
+                wall = wall_before + time.perf_counter() - loop_start
+                if stop.requested is not None or (step in checkpoint_steps and index + 1 < len(events)):
+                    checkpoint = _checkpoint(run_dir, solver, {**progress, "max_error": max_error, "final": final},
+                                             index + 1, history, frames, wall, step)
+                if stop.requested is not None:
+                    status = "interrupted"
+                    message = (f"stopped by {stop.requested} at step {step} (t = {snap.time:.6g} s) after writing "
+                               f"a checkpoint; continue with: fragdem run --resume {run_dir}")
+                    break
+                if step in frame_steps:
+                    report("running", step)
                 elapsed = time.perf_counter() - loop_start
-                progress.update(task, completed=step, sim_time=snap.time,
-                                rate=solver.state.step / elapsed if elapsed > 0 else 0.0)
+                bar.update(task, completed=step, sim_time=snap.time,
+                           rate=solver.state.step / elapsed if elapsed > 0 else 0.0)
     except KeyboardInterrupt:
-        status, message = "interrupted", "interrupted by the user"
+        status = "interrupted"
+        message = "interrupted by the user (a second signal) before a checkpoint could be written"
+        if checkpoint is not None:
+            message += f"; the last checkpoint (step {checkpoint['step']}) can be resumed: fragdem run --resume {run_dir}"
     finally:
         history.close()
         frames.fragments.close()
-    loop_time = time.perf_counter() - loop_start
+    loop_time = wall_before + time.perf_counter() - loop_start
+    if status == "finished":
+        # nothing is left to resume (and a checkpoint is as large as the state)
+        (run_dir / CHECKPOINT_FILE).unlink(missing_ok=True)
+        checkpoint = None
     quality = model.quality
-    steps_done = 0 if last is None else last.step
+    steps_done = 0 if final is None else final["step"]
     summary = {
         "fragdem_version": __version__, "title": model.title, "seed": model.seed,
         "status": status, "message": message, "deck": "deck.resolved.toml",
-        "wall_time_s": loop_time, "compile_time_s": compile_time, "threads": n_threads,
+        "wall_time_s": loop_time, "compile_time_s": progress["compile_time_s"], "threads": n_threads,
+        "resumed": resuming,
         "steps": steps_done, "dt": model.dt, "dt_governing": model.dt_governing,
         "dt_limits": model.dt_limits, "safety": model.safety, "end_time": model.end_time,
         "n_nodes": model.n_nodes, "n_elements": model.n_elements, "mesh": model.mesh_description,
@@ -225,18 +358,16 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
                          "min_altitude_m": quality.min_altitude, "max_edge_m": quality.max_edge},
         "element_steps_per_s": model.n_elements * steps_done / loop_time if loop_time > 0 else 0.0,
         "frames": len(frames.series.entries), "max_relative_energy_error": max_error,
-        "final": None if last is None else {
-            "time": last.time, "indenter_displacement": last.indenter_travel,
-            "indenter_force": last.indenter_force, "kinetic_energy": last.kinetic_energy,
-            "strain_energy": last.strain_energy, "viscoplastic_energy": last.viscoplastic_energy,
-            "relative_energy_error": last.relative_energy_error,
-            "fragments": last.n_fragments, "cracks_tensile": last.crack_counts[0],
-            "cracks_shear": last.crack_counts[1]},
+        "checkpoint": checkpoint,
+        "final": final,
         "scheme": model.scheme,
     }
     tmp = run_dir / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     os.replace(tmp, run_dir / "summary.json")
+    report(status, steps_done, message)
+    if status == "interrupted":
+        raise RunInterrupted([message])
     if status != "finished":
         raise RunError([f"{message}; partial results and summary.json (status '{status}') are in {run_dir}"])
     return summary

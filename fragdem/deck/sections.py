@@ -371,3 +371,7 @@ class OutputSection(BaseModel):
 
     frames: int = Field(20, ge=1, description="Frames written after the initial one, evenly spaced in time.")
     history_points: int = Field(1000, ge=10, description="Rows of history.csv, evenly spaced in time.")
+    checkpoint_frames: int = Field(
+        5, ge=0,
+        description="Write checkpoint.pkl every this many frames (0: only when Ctrl-C or SIGTERM asks the run "
+                    "to stop); 'fragdem run --resume RUN' continues from the last one, bit for bit.")

@@ -13,7 +13,8 @@ HISTORY_COLUMNS = (
     ("indenter_force_x", "N/m", "horizontal force of the indenter on the layer"),
     ("kinetic_energy", "J/m", ""),
     ("strain_energy", "J/m", ""),
-    ("contact_energy", "J/m", "energy stored in the penalty contact springs"),
+    ("contact_energy", "J/m", "energy stored in the penalty contact springs (and in the cushions of a disc's "
+     "cushioned jaws)"),
     ("damping_energy", "J/m", "dissipated by Rayleigh damping"),
     ("friction_energy", "J/m", "dissipated by Coulomb friction"),
     ("viscoplastic_energy", "J/m", "dissipated by viscoplastic flow (0 for schemes without flow)"),
@@ -30,17 +31,36 @@ HISTORY_COLUMNS = (
 
 
 class HistoryWriter:
-    """Append rows of named values in the order of HISTORY_COLUMNS."""
+    """Append rows of named values in the order of HISTORY_COLUMNS.
 
-    def __init__(self, path: Path):
-        self._file = open(path, "w", newline="", encoding="utf-8")
+    Rows are flushed as written; ``offset()`` is the length of the file after the last
+    complete row, and ``HistoryWriter(path, resume_at=offset)`` reopens a file cut back to it
+    (a run resumed from a checkpoint drops the rows written after the checkpoint)."""
+
+    def __init__(self, path: Path, resume_at: int | None = None):
+        self._file = open_resumable(path, resume_at)
         self._writer = csv.writer(self._file)
-        self._writer.writerow([name for name, _, _ in HISTORY_COLUMNS])
+        if resume_at is None:
+            self._writer.writerow([name for name, _, _ in HISTORY_COLUMNS])
+            self._file.flush()
 
     def write(self, row: dict[str, float]) -> None:
         self._writer.writerow([repr(row[name]) if isinstance(row[name], float) else row[name]
                                for name, _, _ in HISTORY_COLUMNS])
         self._file.flush()
 
+    def offset(self) -> int:
+        return self._file.tell()
+
     def close(self) -> None:
         self._file.close()
+
+
+def open_resumable(path: Path, resume_at: int | None):
+    """A text file for appending CSV rows: new (``resume_at`` None) or the existing file cut
+    back to ``resume_at`` bytes."""
+    if resume_at is None:
+        return open(path, "w", newline="", encoding="utf-8")
+    with open(path, "r+b") as handle:
+        handle.truncate(resume_at)
+    return open(path, "a", newline="", encoding="utf-8")

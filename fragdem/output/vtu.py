@@ -42,12 +42,18 @@ def write_vtu(path: Path, points: np.ndarray, cells: list[tuple[str, np.ndarray]
 class PvdSeries:
     """A growing ParaView collection: ``add(time, relative_file)`` rewrites ``series.pvd``."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, entries: list[tuple[float, str]] | None = None):
         self.path = path
         self.entries: list[tuple[float, str]] = []
+        if entries:                      # resuming: the frames written up to the checkpoint
+            self.entries = list(entries)
+            self._write()
 
     def add(self, time: float, relative_file: str) -> None:
         self.entries.append((time, relative_file))
+        self._write()
+
+    def _write(self) -> None:
         lines = ['<?xml version="1.0"?>',
                  '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
                  "  <Collection>"]
