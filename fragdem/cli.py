@@ -1,4 +1,4 @@
-"""Command-line interface: ``fragdem run | validate | info | schema | render | plot``.
+"""Command-line interface: ``fragdem run | validate | info | sweep | schema | render | plot``.
 
 Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer),
 3 run interrupted by Ctrl-C / SIGTERM after writing a checkpoint (``fragdem run --resume RUN``).
@@ -141,6 +141,52 @@ def info(
 
 
 @app.command()
+def sweep(
+    deck: Path = typer.Argument(..., help="TOML deck every member runs."),
+    seeds: str = typer.Option("1", "--seeds", help="Seeds: a range first-last and/or a list, e.g. 1-32 or 1,5,9."),
+    grid: Optional[List[str]] = typer.Option(None, "--grid", help="dotted.key=v1,v2,... (repeatable: every "
+                                             "combination of the grids, each with every seed)."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, help="Workers of the embedded LocalCluster "
+                                          "(default: one per core)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of an existing Dask scheduler "
+                                            "(tcp://host:8786) instead of a LocalCluster."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Sweep directory (default sweeps/<deck name>)."),
+    set_: Optional[List[str]] = SetOption,
+    quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+) -> None:
+    """Run a deck over seeds and parameter grids on Dask; write sweep.csv and one run directory per member."""
+    from fragdem.sweep import SweepError, members, parse_grid, parse_seeds, run_sweep
+
+    try:
+        seed_list, grid_list = parse_seeds(seeds), parse_grid(grid or [])
+    except SweepError as error:
+        _fail(error.errors, "Invalid sweep:")
+    # every member's deck is checked before anything runs, so a typo fails at once
+    from fragdem.deck import DeckError, load_deck
+
+    problems = []
+    fixed = list(set_ or [])
+    for member in members(grid_list, seed_list[:1]):
+        try:
+            load_deck(deck, fixed + member.overrides)
+        except DeckError as error:
+            problems += [f"{', '.join(member.overrides)}: {message}" for message in error.errors]
+    if problems:
+        _fail(problems, f"Invalid deck {deck} for the sweep:")
+    target = out if out is not None else Path("sweeps") / deck.stem
+    rows = run_sweep(deck, seed_list, grid_list, target, fixed=fixed, workers=workers, scheduler=scheduler,
+                     quiet=quiet)
+    finished = sum(row["status"] == "finished" for row in rows)
+    console.print(f"{finished} of {len(rows)} members finished; {target / 'sweep.csv'}")
+    if finished < len(rows):
+        for row in rows:
+            if row["status"] != "finished":
+                err_console.print(f"  - {row['run_dir']} (seed {row['seed']}): {row['status']}: {row.get('error', '')}",
+                                  markup=False, highlight=False, soft_wrap=True)
+        raise typer.Exit(code=1)
+
+
+@app.command()
 def render(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
     field: str = typer.Option("von_mises", "--field", help="Field to colour by."),
@@ -163,11 +209,17 @@ def plot(
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default RUN/plots)."),
     label: Optional[List[str]] = typer.Option(None, "--label", help="Legend name of each run (repeat per run)."),
 ) -> None:
-    """History figures as PNGs: force-displacement, energies, crack and fragment counts, fragment sizes."""
+    """History figures as PNGs: force-displacement, energies, crack and fragment counts, fragment sizes
+    (of a sweep directory: size distribution and force-displacement band over its seeds)."""
     from fragdem.plot import PlotError, plot_runs
 
     try:
-        paths = plot_runs(run_dirs, out=out, labels=label or [])
+        if len(run_dirs) == 1 and (run_dirs[0] / "sweep.csv").is_file():
+            from fragdem.plot_sweep import plot_sweep
+
+            paths = plot_sweep(run_dirs[0], out=out)
+        else:
+            paths = plot_runs(run_dirs, out=out, labels=label or [])
     except PlotError as error:
         _fail(error.errors, "Cannot plot:")
     for path in paths:

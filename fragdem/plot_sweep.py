@@ -1,0 +1,114 @@
+"""Figures of a sweep directory (``fragdem plot SWEEP``), as PNGs (matplotlib, off-screen).
+
+Members are grouped by their grid values; within a group the seeds give the spread:
+
+- ``sweep_fragment_sizes.png``: the fragment size distribution of the last frame, as the
+  fraction of fragments finer than d = sqrt(4 A / pi), on common logarithmic d points: the
+  median over seeds and the band between the lowest and highest member;
+- ``sweep_force_displacement.png``: indenter force against displacement on common
+  displacement points (each member's history interpolated): median and lowest-highest band.
+
+Only finished members count. The figures read what the members wrote (sweep.csv,
+history.csv, fragments.csv) and carry the deck title, the seeds and the fragdem version.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from fragdem.plot import PlotError
+from fragdem.sweep import RESULT_COLUMNS, SWEEP_FILE, last_frame_sizes
+
+SIZE_POINTS = 60
+"""Logarithmic d points of the size distribution."""
+DISPLACEMENT_POINTS = 200
+
+
+def _groups(sweep_dir: Path) -> tuple[dict[str, list[Path]], list[int], dict]:
+    with open(sweep_dir / SWEEP_FILE, newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows:
+        raise PlotError([f"{sweep_dir / SWEEP_FILE}: no members"])
+    grid_keys = [k for k in rows[0] if k not in ("member", "run_dir", "seed", *RESULT_COLUMNS)]
+    groups: dict[str, list[Path]] = {}
+    seeds = []
+    for row in rows:
+        if row["status"] != "finished":
+            continue
+        label = ", ".join(f"{key.split('.')[-1]} = {row[key]}" for key in grid_keys) or "all members"
+        groups.setdefault(label, []).append(sweep_dir / row["run_dir"])
+        seeds.append(int(row["seed"]))
+    if not groups:
+        raise PlotError([f"{sweep_dir}: no finished member to plot"])
+    first = json.loads((next(iter(groups.values()))[0] / "summary.json").read_text(encoding="utf-8"))
+    return groups, sorted(set(seeds)), first
+
+
+def _history(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    with open(run_dir / "history.csv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    return (np.array([float(r["indenter_displacement"]) for r in rows]),
+            np.array([float(r["indenter_force"]) for r in rows]))
+
+
+def _band(ax, x, curves, label, colour):
+    curves = np.asarray(curves)
+    ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=colour, alpha=0.25, linewidth=0)
+    ax.plot(x, np.median(curves, axis=0), color=colour, label=f"{label} (median of {len(curves)}, band: range)")
+
+
+def plot_sweep(sweep_dir: Path, out: Path | None = None) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweep_dir = Path(sweep_dir)
+    out = Path(out) if out is not None else sweep_dir / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    groups, seeds, first = _groups(sweep_dir)
+    footer = (f"{first.get('title', '')} - sweep {sweep_dir.name}: seeds {seeds[0]}-{seeds[-1]} "
+              f"({len(seeds)}), scheme {first.get('scheme')}, mesh {first.get('mesh')}; "
+              f"fragdem {first.get('fragdem_version')}")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    paths = []
+
+    sizes = {label: [last_frame_sizes(d) for d in dirs] for label, dirs in groups.items()}
+    every = np.concatenate([s for group in sizes.values() for s in group])
+    every = every[every > 0]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    if every.size:
+        d = np.logspace(np.log10(every.min()), np.log10(every.max()), SIZE_POINTS)
+        for k, (label, group) in enumerate(sizes.items()):
+            curves = [np.searchsorted(np.sort(s), d, side="right") / max(s.size, 1) for s in group]
+            _band(ax, d, curves, label, colours[k % len(colours)])
+    ax.set_xscale("log")
+    ax.set(xlabel="fragment size d = sqrt(4A/pi) [m]", ylabel="fraction of fragments finer than d",
+           title="Fragment size distribution at the last frame")
+    ax.legend(fontsize=8)
+    fig.text(0.01, 0.005, footer, fontsize=6)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    paths.append(out / "sweep_fragment_sizes.png")
+    fig.savefig(paths[-1], dpi=150)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for k, (label, dirs) in enumerate(groups.items()):
+        histories = [_history(d) for d in dirs]
+        reach = min(u.max() for u, _ in histories)
+        u = np.linspace(0.0, reach, DISPLACEMENT_POINTS)
+        curves = [np.interp(u, ud, f) / 1e6 for ud, f in histories]
+        _band(ax, u * 1e3, curves, label, colours[k % len(colours)])
+    ax.set(xlabel="indenter displacement [mm]", ylabel="indenter force [MN/m]",
+           title="Force against displacement")
+    ax.legend(fontsize=8)
+    fig.text(0.01, 0.005, footer, fontsize=6)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    paths.append(out / "sweep_force_displacement.png")
+    fig.savefig(paths[-1], dpi=150)
+    plt.close(fig)
+    return paths
