@@ -7,12 +7,15 @@ strength laws, and the time step with the limit that governs it. Only numpy is u
 contact faces and candidates - change as the body cracks and live in the solver.)
 
 A disc (geometry.kind = "disc", the Brazilian test) is loaded along its vertical diameter by
-two rigid jaws bonded to arcs of its boundary, the standard loading over an arc 2 alpha with
-alpha = asin(indenter.width / D): the upper jaw is the indenter (the nodes of its arc DRIVEN
-down at indenter.velocity, their reaction recorded as the indenter force), the lower jaw is
-boundary.base (the mirror arc FIXED, or on rollers). The mesh puts vertices at the arc ends,
-so the jaws hold exactly the arc of the deck. Bonded arcs need no second platen in the time
-loop; flat platens in contact would (the deck refuses them for now).
+two rigid jaws on arcs of its boundary, the standard loading over an arc 2 alpha with
+alpha = asin(indenter.width / D): the upper jaw is the indenter, moving down at
+indenter.velocity, the lower jaw is boundary.base. A jaw is either bonded (the upper arc's
+nodes DRIVEN, their reaction recorded as the indenter force; the lower arc FIXED, or on
+rollers) or cushioned (``disc_cushion``: the arc's nodes stay FREE and are joined to the jaw
+by compression-only radial springs whose stiffness tapers as 1 - (s/a)^2 along the chord, the
+cushion of the ISRM test; the upper springs' force is the indenter force). The mesh puts
+vertices at the arc ends, so the jaws hold exactly the arc of the deck. Neither needs a second
+platen in the time loop; flat platens in contact would (the deck refuses them for now).
 """
 
 from __future__ import annotations
@@ -24,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from fragdem.fracture.size_laws import StrengthLaw
-from fragdem.kernels.enumerations import (DRIVEN, FIXED, FLOW_EXPONENTIAL, FLOW_POWER, FREE, N_VP,
+from fragdem.kernels.enumerations import (CU_NX, CU_NY, CU_OFFSET, CU_STIFFNESS, CU_UPPER, DRIVEN, FIXED,
+                                          FLOW_EXPONENTIAL, FLOW_POWER, FREE, N_CUSHION, N_VP,
                                           VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
                                           VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
 from fragdem.contact.faces import boundary_nodes_and_tributary
@@ -50,6 +54,19 @@ CONTACT_MULTIPLICITY = 4
 
 MAX_STEPS = 200_000_000
 """Refuse decks whose step count is beyond any practical run (usually a mistyped unit)."""
+DT_INPUTS = {
+    "eq27": "material.youngs_modulus, material.density and mesh.size",
+    "eq26": "material.youngs_modulus, material.density, damping.stiffness_proportional and mesh.size",
+    "contact": "interface.normal_stiffness, interface.shear_stiffness, material.density and mesh.size",
+    "eq21": "material.viscoplastic.fluidity, material.youngs_modulus and material.cohesion",
+}
+"""The deck values that set each time-step limit, named when a limit gives an absurd step."""
+WAVE_SPEED_RANGE = (1e-3, 1e6)
+"""P-wave speeds [m/s] a deck may give (geomaterials: 1-7 km/s): outside, a unit slip is far
+likelier than a material, and the stiffness or the time step would leave floating point."""
+MAX_ELEMENTS = 20_000_000
+"""A generated mesh may not have more elements than this (about 10 GB of state): a larger one
+is almost always a unit slip in mesh.size or the geometry, refused before any memory is taken."""
 GROUP_TOLERANCE = 1e-9
 """Relative tolerance (of the layer length) for selecting nodes under the indenter."""
 
@@ -73,9 +90,10 @@ class Indenter:
     height: float
     bottom_y: float          # initial y of the bottom face [m] (on the layer's top surface; a jaw: the top of the disc)
     speed: float             # downward speed [m/s]
-    bonded: bool             # True: nodes under it are tied to it; False: penalty contact
+    bonded: bool             # True: nodes under it are tied to it; False: penalty contact (or a cushion)
     stop_travel: float       # travel after which it holds still [m]; inf = never
     jaw_radius: float = math.inf   # radius of a curved jaw face [m]; inf = the flat face of a rectangle
+    cushioned: bool = False  # a disc's upper jaw pressing through a cushion (Model.cushion); bonded is False
 
     def polygon(self, travel: float) -> np.ndarray:
         """(k, 2) corners, counter-clockwise, after ``travel`` metres of downward motion: the
@@ -140,6 +158,7 @@ class Model:
     contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
     viscoplastic_parameters: np.ndarray | None = None  # (N_VP,) fragdem.kernels.enumerations VP_* slots
     softening: tuple[np.ndarray, ...] | None = None    # (k,) x 4: eps_eff, c [Pa], phi [rad], sigma_T factor
+    cushion: "Cushion | None" = None                   # springs of a disc's cushioned jaws
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -192,10 +211,26 @@ def jaw_half_angle(diameter: float, width: float) -> float:
     return math.asin(width / diameter)
 
 
+def _generated_elements(deck) -> float:
+    """About how many elements mesh.size gives the geometry (checked before generating it)."""
+    size = deck.mesh.size
+    if deck.geometry.kind == "disc":
+        return math.pi * deck.geometry.diameter ** 2 / 4.0 / (math.sqrt(3.0) / 4.0 * size ** 2)
+    per_cell = {"right": 2.0, "crossed": 4.0}.get(deck.mesh.kind, 2.0 / math.sqrt(3.0))
+    return per_cell * max(1.0, deck.geometry.length / size) * max(1.0, deck.geometry.thickness / size)
+
+
 def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
     spec = deck.mesh
     if spec.kind == "file":
         return read_mesh(spec.file), f"file {spec.file}"
+    expected = _generated_elements(deck)
+    if expected > MAX_ELEMENTS:
+        dims = (f"geometry.diameter = {deck.geometry.diameter:g} m" if deck.geometry.kind == "disc"
+                else f"geometry.length = {deck.geometry.length:g} m, geometry.thickness = {deck.geometry.thickness:g} m")
+        raise MeshError([f"size = {spec.size:g} m on {dims} gives about {expected:.3g} "
+                         f"elements (more than {MAX_ELEMENTS:.0e}); check the units of mesh.size and of the "
+                         f"geometry, or coarsen the mesh"])
     if deck.geometry.kind == "disc":
         diameter = deck.geometry.diameter
         # the loaded arcs end on polygon vertices, so the jaws hold exactly the arc of the deck
@@ -219,9 +254,112 @@ def disc_jaw_nodes(nodes: np.ndarray, boundary: np.ndarray, width: float) -> tup
     return np.sort(boundary[on_arc & (y > centre_y)]), np.sort(boundary[on_arc & (y < centre_y)])
 
 
+@dataclass(frozen=True)
+class Cushion:
+    """The cushions of a disc's jaws: compression-only radial springs joining the nodes of the
+    loaded arcs to their jaws (fragdem.kernels.cushion has the force law).
+
+    The cushion's stiffness per unit area, k_c [Pa/m], tapers along the chord coordinate
+    s = x - x_c of the arc (|s| <= a, a = indenter.width / 2) as k_c (1 - (s/a)^2): the pressure
+    of a uniformly squeezed cushion is parabolic and vanishes at the arc ends, so the rigid
+    punch's edge singularity is gone (the Hertz-like load of a soft layer between a flat jaw
+    and the disc). Node i gets k_i = k_c w_i, w_i = integral over the arc of (1 - (s/a)^2) N_i(s)
+    ds with N_i the piecewise-linear hat of the boundary polygon (in s; exact by Simpson's
+    rule), so sum_i w_i = 4a/3. The weights are stored per arc edge and end: when a crack splits
+    an arc node, each copy keeps the shares of the arc edges of its own elements, so the springs'
+    stiffness (and energy) is partitioned exactly. Shapes: e arc edges.
+
+    Rigid-body modes: both arcs cushioned and no dof held, the springs' inclined normals (up to
+    alpha from the vertical) hold the disc in x with about sin^2 alpha of their vertical stiffness,
+    so no x-constraint is added (a node on a roller would be a point support, a stress
+    concentration of its own). Rotation about the disc's centre is free: radial springs exert no
+    torque about it (to first order in the displacements), so nothing excites it but the second-
+    order torque of displaced nodes, which mass damping takes out; the explicit time loop needs
+    no constraint for a zero-stiffness mode (a static solve does: tests.verification.static_fe).
+    """
+
+    stiffness: float             # k_c [Pa/m] at the arc's centre (s = 0)
+    half_width: float            # a [m]
+    centre: tuple[float, float]  # disc centre (x_c, y_c) [m]; the normals point away from it
+    element: np.ndarray          # (e,) int64 element of each arc edge (an outer boundary face)
+    corners: np.ndarray          # (e, 2) int64 the edge's corners in that element (local edge k: k, k+1)
+    edge_stiffness: np.ndarray   # (e, 2) float64 k_c w of the edge's share at each end [N/m per m]
+    upper: np.ndarray            # (e,) bool: on the upper jaw (the indenter)
+
+    def node_arrays(self, triangles: np.ndarray, reference_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-node kernel data for the current topology: (nodes (c,) int64 ascending,
+        data (c, N_CUSHION) float64 with the CU_* columns). ``triangles`` (m, 3) current node ids,
+        ``reference_x`` (>= n, 2) reference positions (copied to split nodes) [m]."""
+        ends = triangles[self.element[:, None], self.corners]                  # (e, 2)
+        nodes = np.unique(ends)
+        row = np.searchsorted(nodes, ends)
+        data = np.zeros((nodes.size, N_CUSHION))
+        data[:, CU_STIFFNESS] = np.bincount(row.ravel(), weights=self.edge_stiffness.ravel(), minlength=nodes.size)
+        radial = reference_x[nodes] - np.asarray(self.centre)
+        normal = radial / np.linalg.norm(radial, axis=1)[:, None]
+        data[:, CU_NX], data[:, CU_NY] = normal[:, 0], normal[:, 1]
+        data[:, CU_OFFSET] = reference_x[nodes, 0] * normal[:, 0] + reference_x[nodes, 1] * normal[:, 1]
+        upper = np.zeros(nodes.size, dtype=bool)
+        upper[row[self.upper].ravel()] = True
+        data[:, CU_UPPER] = upper.astype(np.float64)
+        return nodes.astype(np.int64), data
+
+    def node_stiffness(self, triangles: np.ndarray, n_nodes: int) -> np.ndarray:
+        """(n_nodes,) k_i [N/m per m] of every node (0 off the cushioned arcs)."""
+        ends = triangles[self.element[:, None], self.corners]
+        return np.bincount(ends.ravel(), weights=self.edge_stiffness.ravel(), minlength=n_nodes)
+
+    def omega_sq(self, triangles: np.ndarray, mass: np.ndarray, corner_mass: np.ndarray | None) -> float:
+        """Largest k_i / m_i [1/s^2] of the springs, for the time step: over the mesh's nodes,
+        or, with ``corner_mass`` (m,) (fragmenting schemes: a corner may end up alone), over
+        element corners with the stiffness of their arc edges and one corner's mass."""
+        bound = float(np.max(self.node_stiffness(triangles, mass.size) / mass))
+        if corner_mass is not None:
+            corner_k = np.zeros(triangles.shape)
+            np.add.at(corner_k, (np.repeat(self.element, 2), self.corners.ravel()), self.edge_stiffness.ravel())
+            bound = max(bound, float(np.max(corner_k.sum(axis=1) / corner_mass)))
+        return bound
+
+
+def _profile(s: np.ndarray, half_width: float) -> np.ndarray:
+    """The cushion's stiffness profile 1 - (s/a)^2, clipped at 0 (arc ends within round-off)."""
+    return np.maximum(1.0 - (s / half_width) ** 2, 0.0)
+
+
+def disc_cushion(nodes: np.ndarray, triangles: np.ndarray, boundary: np.ndarray, width: float, stiffness: float,
+                 upper: bool, lower: bool) -> Cushion:
+    """The Cushion of a disc's loaded arcs (``disc_jaw_nodes``): the upper arc's if ``upper``,
+    the lower's if ``lower``. nodes (n, 2) [m], triangles (m, 3) CCW, boundary (k,) circle node
+    ids, width the chord [m], stiffness k_c [Pa/m]."""
+    xmin, ymin = nodes.min(axis=0)
+    xmax, ymax = nodes.max(axis=0)
+    centre = (0.5 * (xmin + xmax), 0.5 * (ymin + ymax))
+    top, bottom = disc_jaw_nodes(nodes, boundary, width)
+    on_jaw = np.zeros(nodes.shape[0], dtype=np.int8)     # 1 upper arc, 2 lower arc, 0 neither
+    if upper:
+        on_jaw[top] = 1
+    if lower:
+        on_jaw[bottom] = 2
+    _, element_edges = unique_edges(triangles)
+    outer = np.bincount(element_edges.ravel(), minlength=int(element_edges.max()) + 1)[element_edges] == 1
+    a, b = triangles, np.roll(triangles, -1, axis=1)     # local edge k runs from corner k to k + 1
+    arc = outer & (on_jaw[a] > 0) & (on_jaw[a] == on_jaw[b])
+    element, local = np.nonzero(arc)
+    corners = np.column_stack([local, (local + 1) % 3]).astype(np.int64)
+    s = nodes[triangles[element[:, None], corners], 0] - centre[0]          # (e, 2) chord coordinates
+    half = 0.5 * width
+    length = np.abs(s[:, 1] - s[:, 0])
+    p_a, p_m, p_b = _profile(s[:, 0], half), _profile(s.mean(axis=1), half), _profile(s[:, 1], half)
+    weights = np.column_stack([length / 6.0 * (p_a + 2.0 * p_m), length / 6.0 * (2.0 * p_m + p_b)])
+    return Cushion(stiffness=float(stiffness), half_width=half, centre=(float(centre[0]), float(centre[1])),
+                   element=element.astype(np.int64), corners=corners, edge_stiffness=stiffness * weights,
+                   upper=on_jaw[triangles[element, local]] == 1)
+
+
 def _disc_dof_kinds(mesh: Mesh, base: str, width: float | None) -> np.ndarray:
     """Supports of a disc: the lower jaw holds the arc mirroring the indenter's (``width`` its
-    chord [m]; None without an indenter, when the deck only allows base = "free")."""
+    chord [m]; None without an indenter, when the deck only allows base = "free"); a cushioned
+    lower jaw leaves the arc's dofs free (its springs hold it)."""
     kind = np.full((mesh.nodes.shape[0], 2), FREE, dtype=np.int8)
     if width is not None:
         _, bottom = disc_jaw_nodes(mesh.nodes, mesh.groups["boundary"], width)
@@ -393,7 +531,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
             # the upper jaw of the Brazilian test, bonded to the loaded arc; its face is the arc of
             # the circle centred at (D/2, D/2) (the top of the polygon may lie a sagitta below D)
             indenter = Indenter(centre, spec.width, spec.height, deck.geometry.diameter, spec.velocity,
-                                spec.contact == "bonded", stop, jaw_radius=0.5 * deck.geometry.diameter)
+                                spec.contact == "bonded", stop, jaw_radius=0.5 * deck.geometry.diameter,
+                                cushioned=spec.contact == "cushioned")
         else:
             indenter = Indenter(centre, spec.width, spec.height, float(ymax), spec.velocity,
                                 spec.contact == "bonded", stop)
@@ -406,9 +545,16 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
             if under.size == 0:
                 errors.append("indenter: no mesh node lies under the bonded indenter; refine mesh.size")
             dof_kind[under, :] = DRIVEN
-        else:
+        elif not indenter.cushioned:
             contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
+
+    cushion = None
+    if disc and spec is not None and (spec.contact == "cushioned" or deck.boundary.base == "cushioned"):
+        cushion = disc_cushion(nodes, triangles, mesh.groups["boundary"], spec.width, spec.cushion_stiffness,
+                               upper=spec.contact == "cushioned", lower=deck.boundary.base == "cushioned")
+        if cushion.element.size == 0:
+            errors.append("indenter: no boundary edge lies on the cushioned arcs; refine mesh.size")
 
     bodies = body_labels(triangles)
     joints = _vertex_only_joints(triangles, bodies)
@@ -428,9 +574,18 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         corner_mass = float(np.min(density * area / 3.0))
         contact_omega_sq = max(contact_omega_sq, CONTACT_MULTIPLICITY * 2.0 * deck.interface.normal_stiffness
                                * max_edge / corner_mass)
+    if cushion is not None and cushion.element.size:
+        # a cushioned node may also be pressed by contact springs: the stiffnesses add
+        fragmenting = deck.fracture.scheme in ("brittle", "brittle-viscoplastic")
+        contact_omega_sq += cushion.omega_sq(triangles, mass, density * area / 3.0 if fragmenting else None)
 
     quality = mesh_quality(mesh)
     c_p = p_wave_speed(e_mod, nu, density)
+    if not (WAVE_SPEED_RANGE[0] <= c_p <= WAVE_SPEED_RANGE[1] and math.isfinite(mass.sum())):
+        raise ModelError([f"material: youngs_modulus = {e_mod:g} Pa, poissons_ratio = {nu:g} and density = "
+                          f"{density:g} kg/m^3 give a P-wave speed of {c_p:g} m/s, outside "
+                          f"[{WAVE_SPEED_RANGE[0]:g}, {WAVE_SPEED_RANGE[1]:g}] m/s (rocks and ice: 1-7 km/s); "
+                          f"check the units of material.youngs_modulus and material.density"] + errors)
     limits = time_step_limits(
         min_altitude=quality.min_altitude, eta=deck.solver.eta, c_p=c_p,
         omega_elements=max_element_frequency(grad_n, area, lam, mu, density),
@@ -455,8 +610,10 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
     n_steps = max(1, math.ceil(end_time / dt * (1.0 - 1e-12)))
     if n_steps > MAX_STEPS:
         errors.append(f"solver: time step {dt:g} s (limit '{governing}') needs {n_steps:.3g} steps to reach "
-                      f"end_time = {end_time:g} s (more than {MAX_STEPS:.0e}); check the units of the "
-                      f"stiffnesses, the density and mesh.size")
+                      f"end_time = {end_time:g} s (more than {MAX_STEPS:.0e}); check the units of "
+                      f"{DT_INPUTS.get(governing, 'solver.time_step')}"
+                      + (f", and solver.safety = {deck.solver.safety:g} (the step is safety x the limit "
+                         f"{stable:g} s)" if governing != "deck" else ""))
     if errors:
         raise ModelError(errors)
     dt = end_time / n_steps
@@ -486,8 +643,8 @@ def build_model(deck, deck_path: Path | None = None) -> Model:
         frame_steps=frame_steps, history_interval=history_interval,
         checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
-        contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay, **fracture,
-        **_viscoplastic_settings(deck))
+        contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
+        cushion=cushion, **fracture, **_viscoplastic_settings(deck))
 
 
 def describe(model: Model) -> str:
@@ -506,12 +663,28 @@ def describe(model: Model) -> str:
     if model.indenter is not None and math.isfinite(model.indenter.jaw_radius):
         ind = model.indenter
         two_alpha = 2.0 * math.degrees(jaw_half_angle(2.0 * ind.jaw_radius, ind.width))
-        fixed = np.count_nonzero((model.dof_kind[:, 1] == FIXED) & (model.reference_nodes[:, 1] < ind.bottom_y
-                                                                    - ind.jaw_radius))
-        lines.append(f"Jaws:       bonded to arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the "
-                     f"vertical diameter; the upper moves {ind.speed:g} m/s down "
-                     f"({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes), the lower holds "
-                     f"({fixed} nodes)")
+        below = model.reference_nodes[:, 1] < ind.bottom_y - ind.jaw_radius
+        fixed = np.count_nonzero((model.dof_kind[:, 1] == FIXED) & below)
+        cushion = model.cushion
+        if cushion is None:
+            lines.append(f"Jaws:       bonded to arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the "
+                         f"vertical diameter; the upper moves {ind.speed:g} m/s down "
+                         f"({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes), the lower holds "
+                         f"({fixed} nodes)")
+        else:
+            k = cushion.node_stiffness(model.triangles, model.n_nodes)
+            on_lower = np.count_nonzero((k > 0) & below)
+            upper = (f"cushioned ({np.count_nonzero(k) - on_lower} nodes)" if ind.cushioned else
+                     f"bonded ({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes)")
+            if cushion.upper.all():
+                kind = "bonded" if np.any((model.dof_kind[:, 0] == FIXED) & below) else "on rollers"
+                lower = f"{kind} ({fixed} nodes)"
+            else:
+                lower = f"cushioned ({on_lower} nodes)"
+            lines.append(f"Jaws:       on arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the vertical "
+                         f"diameter; the upper, {upper}, moves {ind.speed:g} m/s down, the lower, {lower}, holds; "
+                         f"cushions of radial compression-only springs, k_c (1 - (s/a)^2) with "
+                         f"k_c = {cushion.stiffness:.4g} Pa/m")
     elif model.indenter is not None:
         ind = model.indenter
         lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "

@@ -6,7 +6,8 @@ v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
     W_ext = W_indenter + W_gravity + E_kinetic(t = 0)
     error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion)
 
-with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
+(E_contact includes the springs of a disc's cushioned jaws, W_indenter their work on the
+upper jaw's travel), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2, the form for which
 central differences conserve the energy of a linear system exactly (it differs from
 |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near the limit).
 Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver copies x and
@@ -29,17 +30,18 @@ from fragdem.contact.faces import node_face_incidence, remap_shear_history
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.nearest import face_contact
+from fragdem.contact.nearest import contact_buffer, face_contact
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
 from fragdem.kernels.elements import strain_energy
-from fragdem.kernels.enumerations import (CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT, N_VP, VH_DISSIPATION,
-                                          VH_EFFECTIVE, VH_TENSILE_FACTOR)
+from fragdem.kernels.enumerations import (CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT, N_CUSHION, N_VP,
+                                          VH_DISSIPATION, VH_EFFECTIVE, VH_TENSILE_FACTOR)
 from fragdem.kernels.viscoplastic import yield_values
 from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, FR_KP, FR_SEED,
-                                  FR_SHEAR_OFFSET, FR_TENSILE_STATES_ONLY, IND_BONDED, IND_BOTTOM, IND_HEIGHT, IND_PRESENT,
-                                  IND_SPEED, IND_STOP, IND_XMAX, IND_XMIN, N_FRACTURE, N_INDENTER, advance)
+                                  FR_SHEAR_OFFSET, FR_TENSILE_STATES_ONLY, IND_BONDED, IND_BOTTOM, IND_CUSHIONED,
+                                  IND_HEIGHT, IND_PRESENT, IND_SPEED, IND_STOP, IND_XMAX, IND_XMIN, N_FRACTURE,
+                                  N_INDENTER, advance)
 from fragdem.kernels.incidence import node_element_csr
 from fragdem.kernels.stress import element_rotations
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
@@ -146,6 +148,7 @@ class Solver:
             vector[IND_HEIGHT] = ind.height
             vector[IND_SPEED] = ind.speed
             vector[IND_STOP] = ind.stop_travel
+            vector[IND_CUSHIONED] = 1.0 if ind.cushioned else 0.0
         return vector
 
     # ---------------------------------------------------------------- topology bookkeeping
@@ -175,6 +178,11 @@ class Solver:
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
         self.driven_nodes = np.flatnonzero((s.dof_kind[:n] == DRIVEN).any(axis=1)).astype(np.int64)
+        # a split arc node's copies keep the cushion shares of their own elements' arc edges
+        if self.model.cushion is None:
+            self.cushion_nodes, self.cushion_data = np.zeros(0, np.int64), np.zeros((0, N_CUSHION))
+        else:
+            self.cushion_nodes, self.cushion_data = self.model.cushion.node_arrays(topo.triangles, s.reference_x)
         face_element, face_local_edge = contact_faces(topo)
         faces = face_nodes(topo, face_element, face_local_edge)
         reference_length = np.linalg.norm(s.reference_x[faces[:, 1]] - s.reference_x[faces[:, 0]], axis=1)
@@ -210,6 +218,7 @@ class Solver:
             s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
                                                           boundary, keys)
         s.boundary_nodes, s.face_id = boundary, keys
+        self.contact_entries = contact_buffer(boundary.shape[0])   # kept until the faces change
         s.face_body = self.fragment[face_element]
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
         # the rigid indenter presses on the outer surface: crack faces (which run into the
@@ -267,7 +276,8 @@ class Solver:
         n = s.n_nodes
         scratch = np.zeros((n, 2))
         stored = 0.0
-        if self.indenter[IND_PRESENT] > 0.0 and self.indenter[IND_BONDED] == 0.0:
+        ind = self.indenter
+        if ind[IND_PRESENT] > 0.0 and ind[IND_BONDED] == 0.0 and ind[IND_CUSHIONED] == 0.0:
             bottom = self.indenter[IND_BOTTOM] - s.scalars[TRAVEL]
             box = np.array([self.indenter[IND_XMIN], self.indenter[IND_XMAX], bottom,
                             bottom + self.indenter[IND_HEIGHT]])
@@ -324,9 +334,9 @@ class Solver:
         return advance(
             n_steps, s.step, m.dt, s.x[:n], s.v[:n], self.topology.triangles, m.grad_n, m.area, m.lam, m.mu,
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
-            s.dof_kind[:n], self.driven_nodes, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
+            s.dof_kind[:n], self.driven_nodes, self.cushion_nodes, self.cushion_data, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
             s.face_body, s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, *self.contact_entries, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,

@@ -61,6 +61,7 @@ class Deck(BaseModel):
                 )
         if self.indenter is not None and geometry.length is not None:
             problems += _indenter_problems(self.indenter, geometry.length)
+        problems += _cushion_problems(self)
         problems += _fracture_problems(self)
         raise_problems(problems)
         return self
@@ -118,9 +119,10 @@ DISC_MIN_ELEMENTS_ACROSS = 4
 def _disc_problems(deck: "Deck") -> list[tuple[str, str]]:
     """What a disc needs: an unstructured mesh finer than D/4, and jaws that make sense on it.
 
-    The indenter is the upper jaw, bonded to the arc |x - D/2| <= width/2 at the top; the base is
-    the mirror arc at the bottom. Flat platens in contact would need a second platen in the
-    time loop (not built), an off-centre jaw does not load a diameter, and a disc has no sides."""
+    The indenter is the upper jaw, bonded or cushioned on the arc |x - D/2| <= width/2 at the top;
+    the base is the mirror arc at the bottom. Flat platens in contact would need a second platen
+    in the time loop (not built), an off-centre jaw does not load a diameter, and a disc has no
+    sides."""
     diameter, mesh, indenter, boundary = deck.geometry.diameter, deck.mesh, deck.indenter, deck.boundary
     problems = []
     if mesh.kind == "file":
@@ -140,21 +142,22 @@ def _disc_problems(deck: "Deck") -> list[tuple[str, str]]:
         if diameter is not None and indenter.width >= diameter:
             problems.append(("indenter.width", f"must be smaller than geometry.diameter ({diameter:g} m): it is "
                              "the chord of the loaded arc"))
-        if indenter.contact != "bonded":
+        if indenter.contact not in ("bonded", "cushioned"):
             why = ("flat platens in contact need a second, fixed platen under the disc, which the time loop does "
                    "not have yet")
-            reason = (f'frictional platens on a disc are not supported yet ({why}); write contact = "bonded": '
-                      "the nodes of the loaded arc move with the jaw, the Brazilian loading over an arc")
+            reason = (f'frictional platens on a disc are not supported yet ({why}); write contact = "cushioned" '
+                      '(the jaw presses on the loaded arc through a cushion, the ISRM loading) or "bonded" (the '
+                      "nodes of the loaded arc move with the jaw)")
             if "contact" not in indenter.model_fields_set:
-                reason = (f'required for a disc: write contact = "bonded" (the default, "frictional", is not supported '
-                          f"yet on a disc: {why})")
+                reason = (f'required for a disc: write contact = "cushioned" or "bonded" (the default, "frictional", '
+                          f"is not supported yet on a disc: {why})")
             problems.append(("indenter.contact", reason))
         if indenter.position is not None:
             problems.append(("indenter.position", "does not apply to a disc: its jaws are centred on the vertical "
                              "diameter; remove it"))
         if boundary.base == "free":
             problems.append(("boundary.base", "a disc pushed by the indenter needs a lower jaw: write "
-                             'base = "bonded" (fixed arc) or "roller" (v_y = 0 on the arc)'))
+                             'base = "bonded" (fixed arc), "roller" (v_y = 0 on the arc) or "cushioned"'))
     elif boundary.base != "free":
         given = f'"{boundary.base}"' if "base" in boundary.model_fields_set else f'the default, "{boundary.base}",'
         problems.append(("boundary.base", f"on a disc, {given} supports the arc mirroring the indenter's (the "
@@ -162,6 +165,51 @@ def _disc_problems(deck: "Deck") -> list[tuple[str, str]]:
                          'base = "free"'))
     if "sides" in boundary.model_fields_set:
         problems.append(("boundary.sides", "does not apply to a disc (it has no sides): remove it"))
+    return problems
+
+
+def _short_number(value: float) -> str:
+    """``value`` to one significant digit as a user would write it: 9.97e9 -> "1e10"."""
+    mantissa, exponent = f"{value:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def cushion_stiffness_hint(deck: "Deck") -> str:
+    """A cushion stiffness to suggest [Pa/m], as text: a quarter of E / ((1 - nu^2) width), the
+    order of the disc's own stiffness under a load spread over the jaw width, so that the
+    cushion is the softer of the two and sets the pressure profile."""
+    material, width = deck.material, deck.indenter.width
+    value = material.youngs_modulus / ((1.0 - material.poissons_ratio ** 2) * width) / 4.0
+    return f'"{_short_number(value)} Pa/m" (a quarter of E / ((1 - nu^2) indenter.width), softer than the disc under ' \
+        "the jaw)"
+
+
+def _cushion_problems(deck: "Deck") -> list[tuple[str, str]]:
+    """Cushioned jaws: on a disc only, with a positive indenter.cushion_stiffness (one cushion
+    material serves both jaws)."""
+    indenter, base = deck.indenter, deck.boundary.base
+    upper = indenter is not None and indenter.contact == "cushioned"
+    lower = base == "cushioned"
+    problems = []
+    if deck.geometry.kind != "disc":
+        if upper:
+            problems.append(("indenter.contact", 'a cushioned jaw is for a disc (geometry.kind = "disc"): on a layer '
+                             'write "bonded" or "frictional"'))
+        if lower:
+            problems.append(("boundary.base", 'a cushioned jaw is for a disc (geometry.kind = "disc"): on a layer '
+                             'write "bonded", "roller" or "free"'))
+        return problems
+    if indenter is None or not (upper or lower):
+        return problems
+    which = " and ".join(f'{key} = "cushioned"' for key, on in (("indenter.contact", upper), ("boundary.base", lower))
+                         if on)
+    stiffness = indenter.cushion_stiffness
+    if stiffness is None:
+        problems.append(("indenter.cushion_stiffness", f"required by {which}: the stiffness per unit area of the "
+                         f"cushion, e.g. {cushion_stiffness_hint(deck)}"))
+    elif stiffness <= 0:
+        problems.append(("indenter.cushion_stiffness", "must be positive (the stiffness per unit area of the cushion, "
+                         f"the pressure per metre of squeeze), e.g. {cushion_stiffness_hint(deck)}"))
     return problems
 
 

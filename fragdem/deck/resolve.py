@@ -45,4 +45,9 @@ def unused_keys(deck: Deck) -> list[str]:
                      "(tensile states fragment instead of flowing)")
     if deck.mesh.kind == "file" and deck.mesh.size is not None:
         notes.append("mesh.size is not used by mesh.kind 'file'")
+    indenter = deck.indenter
+    if (indenter is not None and indenter.cushion_stiffness is not None and indenter.contact != "cushioned"
+            and deck.boundary.base != "cushioned"):
+        notes.append(f"indenter.cushion_stiffness is not used: neither indenter.contact ('{indenter.contact}') nor "
+                     f"boundary.base ('{deck.boundary.base}') is 'cushioned'")
     return notes

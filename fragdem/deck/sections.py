@@ -41,6 +41,14 @@ def _auto_or_positive(unit: str, what: str, example: str):
 TimeStep = _auto_or_positive("s", "time", "1e-6 s")
 CrackSpeed = _auto_or_positive("m/s", "speed", "500 m/s")
 
+# A stiffness per unit area whose sign the deck checks (fragdem.deck.models), so that the error
+# can suggest a value from the disc's modulus and jaw width; the schema still says > 0.
+CushionStiffness = Annotated[
+    float,
+    BeforeValidator(lambda value: parse_quantity(value, "Pa/m"), json_schema_input_type=Union[float, str]),
+    QuantityInfo("Pa/m", (("gt", 0.0),)),
+]
+
 
 class MetaSection(BaseModel):
     """Run identification."""
@@ -67,8 +75,9 @@ class GeometrySection(BaseModel):
     kind: Literal["layer", "disc"] = Field(
         "layer",
         description='"layer" (bonded to a rigid base, indented at mid-span; needs length and thickness) '
-        'or "disc" (a Brazilian disc, squeezed along its vertical diameter between two jaws bonded to arcs '
-        'of width indenter.width at its top and bottom; needs diameter and mesh.kind = "unstructured").',
+        'or "disc" (a Brazilian disc, squeezed along its vertical diameter between two jaws on arcs of width '
+        'indenter.width at its top and bottom, bonded or cushioned; needs diameter and mesh.kind = '
+        '"unstructured").',
     )
     length: Optional[Quantity("m", gt=0)] = Field(
         None, description="Layer length along x; required for a generated mesh of a layer."
@@ -282,7 +291,8 @@ class InterfaceSection(BaseModel):
 
 class IndenterSection(BaseModel):
     """Rigid indenter pushed down at constant velocity: a rectangle on the top of a layer, or,
-    on a disc, the upper jaw of the Brazilian test, bonded to the arc of the disc under it."""
+    on a disc, the upper jaw of the Brazilian test, bonded to the arc of the disc under it or
+    pressing on it through a cushion."""
 
     model_config = SECTION_CONFIG
 
@@ -299,10 +309,21 @@ class IndenterSection(BaseModel):
         "vertical diameter)."
     )
     velocity: Quantity("m/s", gt=0) = Field(description="Downward speed.")
-    contact: Literal["frictional", "bonded"] = Field(
+    contact: Literal["frictional", "bonded", "cushioned"] = Field(
         "frictional",
         description='"frictional" (the interface law) or "bonded" (touching nodes tied to the indenter). '
-        'A disc needs "bonded": the nodes of the loaded arc move with the jaw.',
+        'A disc needs "bonded" (the nodes of the loaded arc move with the jaw, a rigid punch whose pressure is '
+        'singular at the arc ends) or "cushioned" (disc only: the jaw presses on the arc through a cushion, as '
+        'in the ISRM test: each arc node is held by a compression-only spring along the disc\'s radius, '
+        'frictionless along the arc, of stiffness cushion_stiffness x (1 - (s/a)^2) per unit chord length, '
+        's = x - D/2, a = width/2, so the pressure tapers to zero at the arc ends).',
+    )
+    cushion_stiffness: Optional[CushionStiffness] = Field(
+        None,
+        description='Stiffness per unit area k_c of the cushions [Pa/m] (the pressure per unit squeeze at the '
+        'middle of the arc), required when contact or boundary.base is "cushioned"; it serves both jaws (the '
+        'same cushion material top and bottom, as in the test). Softer than the disc under the jaw, e.g. a '
+        'quarter of E / ((1 - nu^2) width); a cushion of modulus E_c and thickness t has k_c = E_c / t.',
     )
     stop_displacement: Optional[Quantity("m", gt=0)] = Field(
         None, description="Travel after which the indenter holds still; default: it never stops."
@@ -314,11 +335,13 @@ class BoundarySection(BaseModel):
 
     model_config = SECTION_CONFIG
 
-    base: Literal["bonded", "roller", "free"] = Field(
+    base: Literal["bonded", "roller", "free", "cushioned"] = Field(
         "bonded",
         description='Base y = 0 of a layer: "bonded" (fixed), "roller" (v_y = 0) or "free". On a disc, the '
         'lower jaw: the arc mirroring the indenter\'s at the bottom (|x - D/2| <= indenter.width/2) is '
-        '"bonded" (fixed) or on a "roller" (v_y = 0); "free" (no lower jaw) only without an indenter.',
+        '"bonded" (fixed), on a "roller" (v_y = 0) or "cushioned" (disc only: a fixed jaw pressing through a '
+        'cushion of indenter.cushion_stiffness, see indenter.contact); "free" (no lower jaw) only without an '
+        'indenter.',
     )
     sides: Literal["free", "roller", "fixed"] = Field(
         "roller",

@@ -57,3 +57,11 @@ W_JAC = 0         # H, 4 x 4 row-major
 W_SYSTEM = 16     # D^-1 + Omega dt H, 4 x 4 row-major, overwritten by the elimination
 W_RHS = 32        # right-hand side, then dsigma
 N_WORK = 36
+
+# Columns of the per-node data of the cushioned jaws of a disc (fragdem.kernels.cushion)
+CU_STIFFNESS = 0  # k_i [N/m per m thickness]
+CU_NX = 1         # outward unit normal n_i at the reference position
+CU_NY = 2
+CU_OFFSET = 3     # X_i . n_i [m]
+CU_UPPER = 4      # 1.0 on the upper jaw (the indenter), 0.0 on the lower
+N_CUSHION = 5

@@ -3,7 +3,9 @@
 Per step n (state x_n, v_{n-1/2}):
   1. element forces and stress at x_n (stiffness damping with v_{n-1/2}; for viscoplastic
      schemes the viscoplastic strain advanced from t_{n-1} to t_n first); gather to nodes;
-  2. contact at x_n: rigid indenter, then node-to-face contact between bodies;
+  2. contact at x_n: rigid indenter, then node-to-face contact between bodies, then the
+     cushion springs of a disc's cushioned jaws (fragdem.kernels.cushion; the upper jaw's
+     springs give the indenter force);
   3. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
   4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
   5. fragmentation criteria on the stress at x_n.
@@ -17,8 +19,9 @@ from numba import njit
 
 from fragdem.contact.grid import moved_more_than
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.nearest import face_contact
+from fragdem.contact.nearest import face_contact_buffered
 from fragdem.kernels.criteria import evaluate_criteria
+from fragdem.kernels.cushion import cushion_forces
 from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
 from fragdem.kernels.enumerations import DRIVEN
 from fragdem.kernels.nodes import update_nodes
@@ -27,8 +30,8 @@ from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDEN
                            INDENTER_SPEED, POWER_PLUS, TRAVEL, TIME)
 
 # Slots of the indenter parameter vector
-IND_PRESENT, IND_BONDED, IND_XMIN, IND_XMAX, IND_BOTTOM, IND_HEIGHT, IND_SPEED, IND_STOP = range(8)
-N_INDENTER = 8
+IND_PRESENT, IND_BONDED, IND_XMIN, IND_XMAX, IND_BOTTOM, IND_HEIGHT, IND_SPEED, IND_STOP, IND_CUSHIONED = range(9)
+N_INDENTER = 9
 
 # Slots of the fracture parameter vector
 FR_ACTIVE, FR_KP, FR_SHEAR_OFFSET, FR_SEED, FR_TENSILE_STATES_ONLY = range(5)
@@ -43,11 +46,11 @@ CONTACT_REBUILD = 2
 @njit(**JIT_FLAGS)
 def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, alpha, beta, gravity_x,
             gravity_y, mass,
-            node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes,
+            node_elem_ptr, node_elem_id, node_elem_corner, dof_kind, driven_nodes, cushion_nodes, cushion,
             boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
-            indenter_shear, candidate_ptr, candidate_face,
+            indenter_shear, candidate_ptr, candidate_face, contact_entry_node, contact_entry_force,
             slot_face, slot_spring, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
@@ -58,8 +61,12 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
-    fragdem.state.State; ``indenter`` (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
-    parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``faces`` all
+    fragdem.state.State; ``contact_entry_node``, ``contact_entry_force`` the buffer of
+    fragdem.contact.nearest.face_contact_buffered (``contact_buffer``); ``indenter``
+    (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
+    parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``cushion_nodes``
+    (c,) int64 and ``cushion`` (c, N_CUSHION) the springs of cushioned jaws (empty without
+    them; fragdem.kernels.cushion), their energy counted with the contact energy; ``faces`` all
     boundary faces (outer boundary and crack faces), ``face_contact_on`` whether they take
     part in body-to-body contact (there is a crack or more than one body); ``viscoplastic``
     selects the elastic-viscoplastic element kernel, with the arrays of
@@ -89,7 +96,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         fx = 0.0
         fy = 0.0
         stored = 0.0
-        if indenter[IND_PRESENT] > 0.0 and indenter[IND_BONDED] == 0.0:
+        if indenter[IND_PRESENT] > 0.0 and indenter[IND_BONDED] == 0.0 and indenter[IND_CUSHIONED] == 0.0:
             box[0] = indenter[IND_XMIN]
             box[1] = indenter[IND_XMAX]
             box[2] = indenter[IND_BOTTOM] - travel
@@ -100,12 +107,17 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             stored += stored_indenter
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
-            stored_faces, dissipated = face_contact(
+            stored_faces, dissipated = face_contact_buffered(
                 x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
                 node_face_ids, face_length, candidate_ptr, candidate_face, normal_stiffness, shear_stiffness, friction,
-                adhesion, depth_limit, slot_face, slot_spring, contact_force)
+                adhesion, depth_limit, slot_face, slot_spring, contact_force, contact_entry_node, contact_entry_force)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
+        if cushion_nodes.shape[0] > 0:
+            fx_cushion, fy_cushion, stored_cushion = cushion_forces(x, cushion_nodes, cushion, travel, contact_force)
+            fx += fx_cushion
+            fy += fy_cushion
+            stored += stored_cushion
         scalars[CONTACT_ENERGY] = stored
         update_nodes(x, v, node_force, contact_force, mass, alpha, gravity_x, gravity_y, dof_kind,
                      0.0, -speed, dt, reaction, node_damping)

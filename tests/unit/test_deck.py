@@ -426,12 +426,13 @@ def test_disc_deck(tmp_path):
     ('contact = "bonded"', 'contact = "frictional"\nposition = "0.5 m"', [
         'indenter.contact = "frictional": frictional platens on a disc are not supported yet (flat platens in '
         "contact need a second, fixed platen under the disc, which the time loop does not have yet); write "
-        'contact = "bonded": the nodes of the loaded arc move with the jaw, the Brazilian loading over an arc',
+        'contact = "cushioned" (the jaw presses on the loaded arc through a cushion, the ISRM loading) or '
+        '"bonded" (the nodes of the loaded arc move with the jaw)',
         'indenter.position = "0.5 m": does not apply to a disc: its jaws are centred on the vertical diameter; '
         "remove it"]),
     ('[solver]', '[boundary]\nbase = "free"\nsides = "roller"\n[solver]', [
         'boundary.base = "free": a disc pushed by the indenter needs a lower jaw: write base = "bonded" (fixed '
-        'arc) or "roller" (v_y = 0 on the arc)',
+        'arc), "roller" (v_y = 0 on the arc) or "cushioned"',
         'boundary.sides = "roller": does not apply to a disc (it has no sides): remove it']),
 ])
 def test_disc_problems_name_the_key_the_value_and_the_fix(tmp_path, old, new, messages):
@@ -447,6 +448,63 @@ def test_disc_jaws_need_an_indenter(tmp_path):
         'boundary.base: on a disc, the default, "bonded", supports the arc mirroring the indenter\'s (the lower '
         'jaw), so it needs an [indenter], whose width sets the arcs; add one, or write base = "free"']
     assert load_text(tmp_path, no_indenter + '[boundary]\nbase = "free"\n').boundary.base == "free"
+
+
+CUSHIONED_DISC = DISC_DECK.replace('contact = "bonded"', 'contact = "cushioned"\ncushion_stiffness = "1e10 Pa/m"') \
+    + '[boundary]\nbase = "cushioned"\n'
+
+
+def test_cushioned_disc_deck(tmp_path):
+    deck = load_text(tmp_path, CUSHIONED_DISC)
+    assert (deck.indenter.contact, deck.indenter.cushion_stiffness, deck.boundary.base) == (
+        "cushioned", 1e10, "cushioned")
+    assert unused_keys(deck) == []
+    # either jaw may be cushioned alone; the other keeps its support
+    for old, new in (('base = "cushioned"', 'base = "bonded"'), ('contact = "cushioned"', 'contact = "bonded"')):
+        assert load_text(tmp_path, CUSHIONED_DISC.replace(old, new)).indenter.cushion_stiffness == 1e10
+    assert load_deck(write(tmp_path, tomli_w.dumps(resolved_deck_dict(deck)), "r.toml")) == deck
+
+
+@pytest.mark.parametrize(("old", "new", "messages"), [
+    ('cushion_stiffness = "1e10 Pa/m"\n', "", [
+        'indenter.cushion_stiffness: required by indenter.contact = "cushioned" and boundary.base = "cushioned": '
+        'the stiffness per unit area of the cushion, e.g. "1e10 Pa/m" (a quarter of E / ((1 - nu^2) '
+        "indenter.width), softer than the disc under the jaw)"]),
+    ('cushion_stiffness = "1e10 Pa/m"', 'cushion_stiffness = "-2e10 Pa/m"', [
+        'indenter.cushion_stiffness = "-2e10 Pa/m": must be positive (the stiffness per unit area of the cushion, '
+        'the pressure per metre of squeeze), e.g. "1e10 Pa/m" (a quarter of E / ((1 - nu^2) indenter.width), '
+        "softer than the disc under the jaw)"]),
+    ('cushion_stiffness = "1e10 Pa/m"', "cushion_stiffness = 0", [
+        "indenter.cushion_stiffness = 0: must be positive (the stiffness per unit area of the cushion, the pressure "
+        'per metre of squeeze), e.g. "1e10 Pa/m" (a quarter of E / ((1 - nu^2) indenter.width), softer than the '
+        "disc under the jaw)"]),
+    ('cushion_stiffness = "1e10 Pa/m"', 'cushion_stiffness = "1e10 Pa"', [
+        'indenter.cushion_stiffness = "1e10 Pa": "1e10 Pa" is in Pa ([mass] / [length] / [time] ** 2), but '
+        'a stiffness per unit area in Pa/m is expected, e.g. "1e10 Pa/m"']),
+    ('contact = "cushioned"', 'contact = "padded"', [
+        'indenter.contact = "padded": must be one of "frictional", "bonded", "cushioned"']),
+])
+def test_cushion_problems_name_the_key_the_value_and_the_fix(tmp_path, old, new, messages):
+    assert CUSHIONED_DISC.count(old) == 1, old
+    assert deck_errors(tmp_path, CUSHIONED_DISC.replace(old, new)) == messages
+
+
+def test_cushions_are_for_a_disc(tmp_path):
+    layer = MINIMAL_DECK + ('[indenter]\nwidth = "1 m"\nvelocity = "0.1 m/s"\ncontact = "cushioned"\n'
+                            'cushion_stiffness = "1e10 Pa/m"\n[boundary]\nbase = "cushioned"\n')
+    assert deck_errors(tmp_path, layer) == [
+        'indenter.contact = "cushioned": a cushioned jaw is for a disc (geometry.kind = "disc"): on a layer write '
+        '"bonded" or "frictional"',
+        'boundary.base = "cushioned": a cushioned jaw is for a disc (geometry.kind = "disc"): on a layer write '
+        '"bonded", "roller" or "free"']
+
+
+def test_unused_cushion_stiffness_is_noted(tmp_path):
+    bonded = CUSHIONED_DISC.replace('contact = "cushioned"', 'contact = "bonded"').replace(
+        'base = "cushioned"', 'base = "roller"')
+    assert unused_keys(load_text(tmp_path, bonded)) == [
+        "indenter.cushion_stiffness is not used: neither indenter.contact ('bonded') nor boundary.base ('roller') "
+        "is 'cushioned'"]
 
 
 def test_resolved_disc_deck_round_trips_without_sides(tmp_path):
@@ -515,7 +573,7 @@ def test_resolved_deck_round_trips(tmp_path):
 def test_resolved_deck_omits_none_and_fills_defaults(tmp_path):
     resolved = resolved_deck_dict(load_text(tmp_path, MINIMAL_DECK))
     assert "indenter" not in resolved and "cohesion" not in resolved["material"]
-    assert resolved["output"] == {"frames": 20, "history_points": 1000}
+    assert resolved["output"] == {"frames": 20, "history_points": 1000, "checkpoint_frames": 5}
     assert resolved["meta"]["seed"] == 0
     assert load_deck(write(tmp_path, tomli_w.dumps(resolved), "r.toml")) == load_text(tmp_path, MINIMAL_DECK)
 

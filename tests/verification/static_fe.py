@@ -64,3 +64,33 @@ def driven_supports(dof_kind, fixed_kind, driven_kind, travel):
         elif kind_y == driven_kind:
             prescribed[2 * i + 1] = -travel
     return prescribed, np.flatnonzero(np.asarray(dof_kind)[:, 1] == driven_kind)
+
+
+def solve_cushioned(stiffness, nodes, centre, spring_nodes, spring_stiffness, normal, jaw_displacement):
+    """Static solve of a body held by linear springs along fixed directions (a disc's cushioned
+    jaws, fragdem.kernels.cushion, all springs taken as closed): node ``spring_nodes[j]`` (c,)
+    is joined by a spring of stiffness ``spring_stiffness[j]`` [N/m per m] along the unit
+    ``normal[j]`` (c, 2) to a jaw displaced by ``jaw_displacement[j]`` (c, 2) [m], so
+
+        (K + sum_j k_j n_j n_j^T) u = sum_j k_j (u_jaw,j . n_j) n_j.
+
+    Radial springs leave the rotation about ``centre`` free (n_j is normal to it and so is the
+    load), so r . u = 0 is imposed with a Lagrange multiplier, r the rotation field about
+    ``centre`` of the reference ``nodes`` (n, 2). Returns (u (2n,), closure (c,) = (u_j -
+    u_jaw,j) . n_j, spring force on the body (c, 2) = -k_j closure_j n_j)."""
+    n = stiffness.shape[0]
+    dofs = np.column_stack([2 * spring_nodes, 2 * spring_nodes + 1])             # (c, 2)
+    rows = np.repeat(dofs, 2, axis=1).ravel()
+    cols = np.tile(dofs, (1, 2)).ravel()
+    nn = spring_stiffness[:, None, None] * normal[:, :, None] * normal[:, None, :]   # (c, 2, 2)
+    springs = sp.coo_matrix((nn.ravel(), (rows, cols)), shape=(n, n))
+    load = np.zeros(n)
+    np.add.at(load, dofs.ravel(), ((spring_stiffness * np.einsum("ij,ij->i", jaw_displacement, normal))[:, None]
+                                    * normal).ravel())
+    rotation = np.column_stack([-(nodes[:, 1] - centre[1]), nodes[:, 0] - centre[0]]).ravel()
+    system = sp.bmat([[stiffness + springs, sp.csr_matrix(rotation[:, None])],
+                      [sp.csr_matrix(rotation[None, :]), None]]).tocsc()
+    u = spla.spsolve(system, np.concatenate([load, [0.0]]))[:n]
+    displacement = u.reshape(-1, 2)[spring_nodes]
+    closure = np.einsum("ij,ij->i", displacement - jaw_displacement, normal)
+    return u, closure, -(spring_stiffness * closure)[:, None] * normal
