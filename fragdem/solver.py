@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from fragdem.contact.faces import node_face_incidence, remap_shear_history
@@ -218,7 +219,8 @@ class Solver:
             s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
                                                           boundary, keys)
         s.boundary_nodes, s.face_id = boundary, keys
-        self.contact_entries = contact_buffer(boundary.shape[0])   # kept until the faces change
+        # kept until the faces change; empty on one thread (fragdem.contact.nearest.contact_buffer)
+        self.contact_entries = contact_buffer(boundary.shape[0], numba.get_num_threads())
         s.face_body = self.fragment[face_element]
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
         # the rigid indenter presses on the outer surface: crack faces (which run into the

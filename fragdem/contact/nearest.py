@@ -82,6 +82,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -138,12 +139,18 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _emit(entry_node, entry_force, row, count, end, node, fx, fy):
-    """Record the force contribution (fx, fy) on ``node`` as entry ``row + count`` of the
-    buffer (``row`` where the node's entries start); return count + 1. Entries from ``end`` on
-    (past the task's part of the buffer) are counted, not stored (the caller redoes such a node
-    with room for them)."""
-    if row + count < end:
+def _emit(sink, row, count, end, node, fx, fy):
+    """Record the force contribution (fx, fy) on ``node``; return count + 1. ``sink`` =
+    (entry_node, entry_force, contact_force, direct): with ``direct`` (one thread, rows in
+    order) it is added to contact_force at once, the same additions in the same order as the
+    buffered pass makes later; otherwise it is stored as entry ``row + count`` of the buffer
+    (``row`` where the node's entries start), and entries from ``end`` on (past the task's
+    part of the buffer) are counted, not stored (the caller redoes such a node with room)."""
+    entry_node, entry_force, contact_force, direct = sink
+    if direct:
+        contact_force[node, 0] += fx
+        contact_force[node, 1] += fy
+    elif row + count < end:
         entry_node[row + count] = node
         entry_force[row + count, 0] = fx
         entry_force[row + count, 1] = fy
@@ -152,7 +159,7 @@ def _emit(entry_node, entry_force, row, count, end, node, fx, fy):
 
 @njit(inline="always", **JIT_FLAGS)
 def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale,
-                         entry_node, entry_force, row, count, end):
+                         sink, row, count, end):
     """Emit -scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1), whose
     normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's unit
     tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
@@ -174,8 +181,8 @@ def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k,
         c = scale * 0.5 * face_length[g] / length
         fx = -c * (-ny - mu_ * ux)
         fy = -c * (nx - mu_ * uy)
-        count = _emit(entry_node, entry_force, row, count, end, g1, -fx, -fy)
-        count = _emit(entry_node, entry_force, row, count, end, g0, fx, fy)
+        count = _emit(sink, row, count, end, g1, -fx, -fy)
+        count = _emit(sink, row, count, end, g0, fx, fy)
     return count
 
 
@@ -189,7 +196,7 @@ def face_normal(x, faces, f):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, entry_node, entry_force, row, count, end):
+def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, row, count, end):
     """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
     the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
     a = faces[f, 0]
@@ -197,19 +204,19 @@ def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, entry_node, entry_force, r
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
-    count = _emit(entry_node, entry_force, row, count, end, b, gd * nx, gd * ny)
-    return _emit(entry_node, entry_force, row, count, end, a, -(gd * nx), -(gd * ny))
+    count = _emit(sink, row, count, end, b, gd * nx, gd * ny)
+    return _emit(sink, row, count, end, a, -(gd * nx), -(gd * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, entry_node, entry_force, row, count, end):
+def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, row, count, end):
     """Emit -scale * dp/dx for the distance p from node i to its nearest point on face f
     (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
     a = faces[f, 0]
     b = faces[f, 1]
-    count = _emit(entry_node, entry_force, row, count, end, i, scale * nx, scale * ny)
-    count = _emit(entry_node, entry_force, row, count, end, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
-    return _emit(entry_node, entry_force, row, count, end, b, -(scale * xi * nx), -(scale * xi * ny))
+    count = _emit(sink, row, count, end, i, scale * nx, scale * ny)
+    count = _emit(sink, row, count, end, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
+    return _emit(sink, row, count, end, b, -(scale * xi * nx), -(scale * xi * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -265,8 +272,8 @@ with room for all of them."""
 @njit(**JIT_FLAGS)
 def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, triangles, node_elem_ptr,
                   node_elem_id, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                  kn, ks, cf, friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, row_start,
-                  row_entries, row_contacts, contact_stored, contact_dissipated):
+                  kn, ks, cf, friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force,
+                  direct, row_start, row_entries, row_contacts, contact_stored, contact_dissipated):
     """The contacts of boundary rows row_first <= k < row_last (see ``face_contact``), in
     tasks of rows_per_task rows: this lane does tasks lane, lane + n_lanes, ...
 
@@ -277,10 +284,14 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
     row_entries[k], or -1 if they did not all fit (they were counted, not kept); its contacts'
     number, stored energy and slip dissipation to row_contacts[k], contact_stored[k],
     contact_dissipated[k]. Its shear slots slot_face[k], slot_spring[k] are rewritten only
-    when every entry was kept (a row that did not fit is redone from the same slots)."""
+    when every entry was kept (a row that did not fit is redone from the same slots).
+
+    With ``direct`` (one lane doing every row in order) the contributions go straight into
+    contact_force instead (see ``_emit``) and row_entries[k] is 0."""
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
     n_slots = slot_face.shape[1]
     room = entry_node.shape[0] // (row_last - row_first)   # entries per row
+    sink = (entry_node, entry_force, contact_force, direct)
     # per candidate face: squared distance to its nearest point (inf: not near), that point's
     # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
     # its slope, the face's outward normal N and the facing length with its gradient dl/dN
@@ -436,8 +447,8 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
                         anchor = xs1 - new_stretch / face_len
                     stretch = new_stretch
                 # normal spring: -dU/dx = -k p l dp/dx
-                count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, entry_node, entry_force, row,
-                                            count, end)
+                count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, sink, row, count,
+                                            end)
                 # shear spring: s = (x_i - x_a) . t - xi_0 L, -dU/dx = tau l ds/dx with ds/dx_i = t,
                 # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
                 # of the node from the face's line, N = (t_y, -t_x))
@@ -445,10 +456,10 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
                     gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
                     c_t = tau * length
                     c_n = c_t * gap / face_len
-                    count = _emit(entry_node, entry_force, row, count, end, i, c_t * tx, c_t * ty)
-                    count = _emit(entry_node, entry_force, row, count, end, b, -c_t * anchor * tx + c_n * ty,
+                    count = _emit(sink, row, count, end, i, c_t * tx, c_t * ty)
+                    count = _emit(sink, row, count, end, b, -c_t * anchor * tx + c_n * ty,
                                   -c_t * anchor * ty - c_n * tx)
-                    count = _emit(entry_node, entry_force, row, count, end, a, -c_t * (1.0 - anchor) * tx - c_n * ty,
+                    count = _emit(sink, row, count, end, a, -c_t * (1.0 - anchor) * tx - c_n * ty,
                                   -c_t * (1.0 - anchor) * ty + c_n * tx)
                 energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
                 # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
@@ -468,9 +479,9 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
                     fny = cand_ny[q]
                     scale = energy_scale * w / weight
                     count = _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
-                                                 entry_node, entry_force, row, count, end)
-                    count = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, entry_node, entry_force,
-                                                 row, count, end)
+                                                 sink, row, count, end)
+                    count = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, sink, row,
+                                                 count, end)
                     if dw != 0.0:
                         pf = math.sqrt(cand_d2[q])
                         xif = cand_xi[q]
@@ -478,19 +489,19 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
                         fny = cand_qy[q] / pf
                         # w_f = S(2 p1 / p_f - 1): dw = S' 2 (dp1 / p_f - p1 dp_f / p_f^2)
                         coef = energy_scale * (lf - length) / weight * dw * 2.0
-                        count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, entry_node, entry_force,
+                        count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, sink, row,
+                                                    count, end)
+                        count = _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), sink,
                                                     row, count, end)
-                        count = _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), entry_node,
-                                                    entry_force, row, count, end)
                 contact_stored[k, c] = energy_scale * length
                 new_anchor[c] = anchor
                 new_stretch_of[c] = stretch
             row_contacts[k] = n_contacts
             row_start[k] = row
             row_entries[k] = -1
-            if row + count <= end:
-                row_entries[k] = count
-                position += count
+            if direct or row + count <= end:
+                row_entries[k] = 0 if direct else count
+                position += row_entries[k]
                 for c in range(n_slots):
                     slot_face[k, c] = -1            # separation resets the shear history
                     slot_spring[k, c, 0] = 0.0
@@ -533,7 +544,7 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     This form allocates the buffer on every call; the time loop keeps one
     (``contact_buffer``) and calls ``face_contact_buffered``.
     """
-    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0])
+    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0], numba.get_num_threads())
     return face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
                                  node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness,
                                  shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring,
@@ -541,12 +552,16 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
 
 
 @njit(**JIT_FLAGS)
-def contact_buffer(n_rows):
-    """The buffer of ``face_contact_buffered`` for n_rows boundary nodes: (entry_node
-    (n_rows * ENTRIES_PER_ROW,) int64, entry_force (n_rows * ENTRIES_PER_ROW, 2) float64). Its
-    contents need no initial values; keeping it between steps saves mapping fresh pages for
-    it on every call (several MB at the end of a fragmenting run)."""
-    return np.empty(n_rows * ENTRIES_PER_ROW, np.int64), np.empty((n_rows * ENTRIES_PER_ROW, 2))
+def contact_buffer(n_rows, threads):
+    """The buffer of ``face_contact_buffered`` for n_rows boundary nodes and ``threads``
+    threads: (entry_node (n_rows * ENTRIES_PER_ROW,) int64, entry_force
+    (n_rows * ENTRIES_PER_ROW, 2) float64), or empty arrays for one thread, which select the
+    serial pass that adds the contributions where they arise (no buffer to fill and read
+    back). Either way the result is the same to the bit. The contents need no initial values;
+    keeping the buffer between steps saves mapping fresh pages for it on every call (several
+    MB at the end of a fragmenting run)."""
+    size = n_rows * ENTRIES_PER_ROW if threads > 1 else 0
+    return np.empty(size, np.int64), np.empty((size, 2))
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -554,7 +569,8 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
                           node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness,
                           friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, entry_node,
                           entry_force):
-    """``face_contact`` with its buffer from ``contact_buffer`` (for at least B rows; overwritten)."""
+    """``face_contact`` with its buffer from ``contact_buffer`` (for at least B rows, or empty for
+    the serial pass; overwritten)."""
     kn = 0.5 * normal_stiffness
     ks = 0.5 * shear_stiffness
     cf = 0.5 * adhesion
@@ -571,12 +587,20 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
     row_contacts = np.zeros(n_rows, np.int64)
     contact_stored = np.zeros((n_rows, n_slots))
     contact_dissipated = np.zeros((n_rows, n_slots))
-    for lane in prange(LANES):
-        _contact_rows(lane, LANES, ROWS_PER_TASK, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id,
-                      face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
-                      friction, limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
-                      entry_force[:n_rows * ENTRIES_PER_ROW], row_start, row_entries, row_contacts, contact_stored,
-                      contact_dissipated)
+    if entry_node.shape[0] == 0:
+        # no buffer (one thread): the contributions are added as they arise, in row order
+        _contact_rows(0, 1, n_rows, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+                      boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction,
+                      limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
+                      entry_force[:n_rows * ENTRIES_PER_ROW], contact_force, True, row_start, row_entries,
+                      row_contacts, contact_stored, contact_dissipated)
+    else:
+        for lane in prange(LANES):
+            _contact_rows(lane, LANES, ROWS_PER_TASK, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id,
+                          face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks,
+                          cf, friction, limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
+                          entry_force[:n_rows * ENTRIES_PER_ROW], contact_force, False, row_start, row_entries,
+                          row_contacts, contact_stored, contact_dissipated)
     stored = 0.0
     dissipated = 0.0
     for k in range(n_rows):
@@ -591,8 +615,8 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
             forces = np.empty((room, 2))
             _contact_rows(0, 1, 1, k, k + 1, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
                           boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
-                          friction, limit_sq, most, slot_face, slot_spring, nodes, forces, row_start, row_entries,
-                          row_contacts, contact_stored, contact_dissipated)
+                          friction, limit_sq, most, slot_face, slot_spring, nodes, forces, contact_force, False,
+                          row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
         begin = row_start[k]
         for e in range(begin, begin + row_entries[k]):
             node = nodes[e]
