@@ -336,6 +336,15 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
         message = "interrupted by the user (a second signal) before a checkpoint could be written"
         if checkpoint is not None:
             message += f"; the last checkpoint (step {checkpoint['step']}) can be resumed: fragdem run --resume {run_dir}"
+    except OSError as error:
+        # a full disk or a directory that became unwritable: every file is written whole or
+        # not at all (temporary names, rows cut back), so what is there is complete
+        status = "failed"
+        at = "" if final is None else f" after step {final['step']} (t = {final['time']:.6g} s)"
+        message = (f"cannot write to the run directory {run_dir}{at}: {error.strerror or error}"
+                   f"{' (' + str(error.filename) + ')' if error.filename else ''}; the frames and rows written "
+                   f"before are complete; free space and resume from the last checkpoint"
+                   f"{' (step ' + str(checkpoint['step']) + ')' if checkpoint else ''}")
     finally:
         history.close()
         frames.fragments.close()
@@ -362,10 +371,16 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
         "final": final,
         "scheme": model.scheme,
     }
-    tmp = run_dir / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, run_dir / "summary.json")
-    report(status, steps_done, message)
+    try:
+        tmp = run_dir / "summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        os.replace(tmp, run_dir / "summary.json")
+        report(status, steps_done, message)
+    except OSError as error:
+        if status == "finished":
+            status, message = "failed", f"cannot write summary.json in {run_dir}: {error.strerror or error}"
+        else:
+            message += f" (summary.json could not be written either: {error.strerror or error})"
     if status == "interrupted":
         raise RunInterrupted([message])
     if status != "finished":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 HISTORY_COLUMNS = (
@@ -30,24 +31,32 @@ HISTORY_COLUMNS = (
 )
 
 
-class HistoryWriter:
-    """Append rows of named values in the order of HISTORY_COLUMNS.
+class RowFile:
+    """An append-only text file of whole rows: each ``append`` is written unbuffered in one go
+    and, if the write fails (a full disk), the file is cut back to where it was, so it never
+    ends in a partial row. ``resume_at`` reopens an existing file cut back to that length
+    (a resumed run drops the rows written after its checkpoint); ``header`` starts a new file."""
 
-    Rows are flushed as written; ``offset()`` is the length of the file after the last
-    complete row, and ``HistoryWriter(path, resume_at=offset)`` reopens a file cut back to it
-    (a run resumed from a checkpoint drops the rows written after the checkpoint)."""
-
-    def __init__(self, path: Path, resume_at: int | None = None):
-        self._file = open_resumable(path, resume_at)
-        self._writer = csv.writer(self._file)
+    def __init__(self, path: Path, header: str, resume_at: int | None = None):
         if resume_at is None:
-            self._writer.writerow([name for name, _, _ in HISTORY_COLUMNS])
-            self._file.flush()
+            self._file = open(path, "wb", buffering=0)
+            self.append(header)
+        else:
+            self._file = open(path, "r+b", buffering=0)
+            self._file.truncate(resume_at)
+            self._file.seek(resume_at)
 
-    def write(self, row: dict[str, float]) -> None:
-        self._writer.writerow([repr(row[name]) if isinstance(row[name], float) else row[name]
-                               for name, _, _ in HISTORY_COLUMNS])
-        self._file.flush()
+    def append(self, text: str) -> None:
+        data = text.encode("utf-8")
+        good = self._file.tell()
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[self._file.write(view):]
+        except OSError:
+            self._file.truncate(good)
+            self._file.seek(good)
+            raise
 
     def offset(self) -> int:
         return self._file.tell()
@@ -56,11 +65,26 @@ class HistoryWriter:
         self._file.close()
 
 
-def open_resumable(path: Path, resume_at: int | None):
-    """A text file for appending CSV rows: new (``resume_at`` None) or the existing file cut
-    back to ``resume_at`` bytes."""
-    if resume_at is None:
-        return open(path, "w", newline="", encoding="utf-8")
-    with open(path, "r+b") as handle:
-        handle.truncate(resume_at)
-    return open(path, "a", newline="", encoding="utf-8")
+def csv_rows(rows) -> str:
+    """Rows (lists of values) as CSV text."""
+    buffer = io.StringIO()
+    csv.writer(buffer).writerows(rows)
+    return buffer.getvalue()
+
+
+class HistoryWriter:
+    """Append rows of named values in the order of HISTORY_COLUMNS (each row written whole,
+    see ``RowFile``); ``offset()`` / ``resume_at`` as for RowFile."""
+
+    def __init__(self, path: Path, resume_at: int | None = None):
+        self._rows = RowFile(path, csv_rows([[name for name, _, _ in HISTORY_COLUMNS]]), resume_at)
+
+    def write(self, row: dict[str, float]) -> None:
+        self._rows.append(csv_rows([[repr(row[name]) if isinstance(row[name], float) else row[name]
+                                     for name, _, _ in HISTORY_COLUMNS]]))
+
+    def offset(self) -> int:
+        return self._rows.offset()
+
+    def close(self) -> None:
+        self._rows.close()

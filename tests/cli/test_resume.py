@@ -98,3 +98,64 @@ def test_info_reports_a_killed_run_as_interrupted(small_deck, tmp_path):
     assert killed.exit_code == 0 and "status:     interrupted" in killed.output, killed.output
     bad = runner.invoke(app, ["info", str(tmp_path / "nowhere")])
     assert bad.exit_code == 1 and "no such directory" in bad.output
+
+
+def test_a_full_disk_stops_the_run_cleanly_and_keeps_what_was_written(small_deck, tmp_path, monkeypatch):
+    """The disk fills up while the third frame is written: the run reports it (exit code 1, no
+    traceback), the frames before it and the PVD index are complete, and history.csv holds
+    whole rows only."""
+    import errno
+
+    import meshio
+
+    import fragdem.run as run_module
+
+    calls = {"frames": 0}
+    real_write_vtu = run_module.write_vtu
+
+    def filling_write_vtu(path, *args, **kwargs):
+        if path.parent.name == "frames":
+            calls["frames"] += 1
+            if calls["frames"] == 3:
+                raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return real_write_vtu(path, *args, **kwargs)
+
+    monkeypatch.setattr(run_module, "write_vtu", filling_write_vtu)
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
+    text = " ".join(result.output.split())
+    assert result.exit_code == 1 and "No space left on device" in text and "Traceback" not in result.output
+    listed = (out / "series.pvd").read_text()
+    assert listed.count("<DataSet") == 2
+    for name in ("frame_0000.vtu", "frame_0001.vtu"):
+        assert meshio.read(out / "frames" / name).points.shape[0] > 0
+    lines = (out / "history.csv").read_bytes().split(b"\r\n")
+    assert lines[-1] == b"" and all(len(line.split(b",")) == len(lines[0].split(b",")) for line in lines[:-1])
+
+
+def test_a_row_that_does_not_fit_on_the_disk_is_cut_back(tmp_path):
+    """fragdem.output.history.RowFile: a write that fails half-way leaves the file as it was."""
+    import errno
+
+    from fragdem.output.history import RowFile
+
+    path = tmp_path / "rows.csv"
+    rows = RowFile(path, "a,b\r\n")
+    rows.append("1,2\r\n")
+    real = rows._file
+
+    class FillingFile:
+        def write(self, data):
+            real.write(bytes(data[: len(data) // 2]))
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    rows._file = FillingFile()
+    with pytest.raises(OSError):
+        rows.append("3,4\r\n")
+    rows._file = real
+    rows.append("5,6\r\n")
+    rows.close()
+    assert path.read_bytes() == b"a,b\r\n1,2\r\n5,6\r\n"
