@@ -159,3 +159,17 @@ def test_a_row_that_does_not_fit_on_the_disk_is_cut_back(tmp_path):
     rows.append("5,6\r\n")
     rows.close()
     assert path.read_bytes() == b"a,b\r\n1,2\r\n5,6\r\n"
+
+
+def test_an_unwritable_run_directory_is_refused_clearly(small_deck, tmp_path):
+    """A run directory that cannot be created (here under a regular file, which fails for
+    every user, root included) or that is a file: exit code 1, the path and the reason."""
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("not a directory")
+    for out, expected in ((blocker / "run", "cannot create the run directory"),
+                          (blocker, "exists and is not a directory")):
+        result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
+        text = " ".join(result.output.split())
+        assert result.exit_code == 1 and expected in text and str(out) in text, text
+        assert "Traceback" not in result.output
+    assert blocker.read_text() == "not a directory"
