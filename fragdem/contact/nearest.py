@@ -82,7 +82,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import njit, prange
 
@@ -270,12 +269,15 @@ with room for all of them."""
 
 
 @njit(**JIT_FLAGS)
-def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, triangles, node_elem_ptr,
-                  node_elem_id, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                  kn, ks, cf, friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force,
-                  direct, row_start, row_entries, row_contacts, contact_stored, contact_dissipated):
+def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
+                  node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction, limit_sq, most,
+                  slot_face, slot_spring, entry_node, entry_force, contact_force, direct, row_start, row_entries,
+                  row_contacts, contact_stored, contact_dissipated):
     """The contacts of boundary rows row_first <= k < row_last (see ``face_contact``), in
-    tasks of rows_per_task rows: this lane does tasks lane, lane + n_lanes, ...
+    tasks of rows_per_task rows: this lane does tasks lane, lane + n_lanes, ...;
+    span = (n_lanes, rows_per_task, row_first, row_last) int64 (an array, and lane an int64,
+    so that the calls share their types: numba compiles this long function once per
+    combination of literal arguments, here only once per value of ``direct``).
 
     Task t's rows (from r_t = row_first + t rows_per_task) put their force contributions
     (node, f) one after another into its part of entry_node / entry_force, entries
@@ -288,6 +290,7 @@ def _contact_rows(lane, n_lanes, rows_per_task, row_first, row_last, x, faces, t
 
     With ``direct`` (one lane doing every row in order) the contributions go straight into
     contact_force instead (see ``_emit``) and row_entries[k] is 0."""
+    n_lanes, rows_per_task, row_first, row_last = span[0], span[1], span[2], span[3]
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
     n_slots = slot_face.shape[1]
     room = entry_node.shape[0] // (row_last - row_first)   # entries per row
@@ -541,10 +544,10 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     to their sums, node by node in row order: the same additions in the same order as a serial
     loop over the nodes, whatever the thread count.
 
-    This form allocates the buffer on every call; the time loop keeps one
-    (``contact_buffer``) and calls ``face_contact_buffered``.
+    This form runs the serial pass (same result); the time loop keeps a buffer
+    (``contact_buffer``) and calls ``face_contact_buffered``, in parallel on several threads.
     """
-    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0], numba.get_num_threads())
+    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0], 1)   # the serial pass: no buffer
     return face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
                                  node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness,
                                  shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring,
@@ -587,20 +590,27 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
     row_contacts = np.zeros(n_rows, np.int64)
     contact_stored = np.zeros((n_rows, n_slots))
     contact_dissipated = np.zeros((n_rows, n_slots))
+    most = np.int64(most)
+    span = np.empty(4, np.int64)
+    span[2] = 0
+    span[3] = n_rows
     if entry_node.shape[0] == 0:
-        # no buffer (one thread): the contributions are added as they arise, in row order
-        _contact_rows(0, 1, n_rows, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+        # no buffer (one thread): one lane does every row in order, adding the contributions as
+        # they arise (``direct`` is passed as a constant, so that pass compiles without the buffer)
+        span[0] = 1
+        span[1] = n_rows
+        _contact_rows(np.int64(0), span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
                       boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction,
-                      limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
-                      entry_force[:n_rows * ENTRIES_PER_ROW], contact_force, True, row_start, row_entries,
-                      row_contacts, contact_stored, contact_dissipated)
+                      limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force, True,
+                      row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
     else:
+        span[0] = LANES
+        span[1] = ROWS_PER_TASK
         for lane in prange(LANES):
-            _contact_rows(lane, LANES, ROWS_PER_TASK, 0, n_rows, x, faces, triangles, node_elem_ptr, node_elem_id,
-                          face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks,
-                          cf, friction, limit_sq, most, slot_face, slot_spring, entry_node[:n_rows * ENTRIES_PER_ROW],
-                          entry_force[:n_rows * ENTRIES_PER_ROW], contact_force, False, row_start, row_entries,
-                          row_contacts, contact_stored, contact_dissipated)
+            _contact_rows(np.int64(lane), span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+                          boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
+                          friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force,
+                          False, row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
     stored = 0.0
     dissipated = 0.0
     for k in range(n_rows):
@@ -613,7 +623,12 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
             room = n_slots * (6 + (ptr[k + 1] - ptr[k]) * (2 * own + 8))
             nodes = np.empty(room, np.int64)
             forces = np.empty((room, 2))
-            _contact_rows(0, 1, 1, k, k + 1, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+            one_row = np.empty(4, np.int64)
+            one_row[0] = 1
+            one_row[1] = 1
+            one_row[2] = k
+            one_row[3] = k + 1
+            _contact_rows(np.int64(0), one_row, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
                           boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
                           friction, limit_sq, most, slot_face, slot_spring, nodes, forces, contact_force, False,
                           row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
