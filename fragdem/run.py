@@ -268,7 +268,8 @@ def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) ->
 
 
 def _checkpoint(run_dir: Path, solver, progress: dict, next_event: int, history, frames, wall_time: float,
-                event_step: int) -> None:
+                event_step: int) -> dict:
+    """Write checkpoint.pkl for a continuation at event ``next_event``; return its {step, time}."""
     progress = {**progress, "next_event": next_event, "wall_time_s": wall_time,
                 "history": history.offset(), "frames": frames.positions(),
                 "checkpoint": {"step": event_step, "time": event_step * solver.model.dt}}
