@@ -15,20 +15,19 @@ history.csv, fragments.csv) and carry the deck title, the seeds and the fragdem 
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
-from fragdem.plot import PlotError
-from fragdem.sweep import RESULT_COLUMNS, SWEEP_FILE, last_frame_sizes
+from fragdem.plot import PlotError, RunData
+from fragdem.sweep import RESULT_COLUMNS, SWEEP_FILE
 
 SIZE_POINTS = 60
 """Logarithmic d points of the size distribution."""
 DISPLACEMENT_POINTS = 200
 
 
-def _groups(sweep_dir: Path) -> tuple[dict[str, list[Path]], list[int], dict]:
+def _groups(sweep_dir: Path) -> tuple[dict[str, list[Path]], list[int]]:
     with open(sweep_dir / SWEEP_FILE, newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     if not rows:
@@ -44,15 +43,16 @@ def _groups(sweep_dir: Path) -> tuple[dict[str, list[Path]], list[int], dict]:
         seeds.append(int(row["seed"]))
     if not groups:
         raise PlotError([f"{sweep_dir}: no finished member to plot"])
-    first = json.loads((next(iter(groups.values()))[0] / "summary.json").read_text(encoding="utf-8"))
-    return groups, sorted(set(seeds)), first
+    return groups, sorted(set(seeds))
 
 
-def _history(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    with open(run_dir / "history.csv", newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    return (np.array([float(r["indenter_displacement"]) for r in rows]),
-            np.array([float(r["indenter_force"]) for r in rows]))
+def _save(plt, fig, ax, footer: str, path: Path) -> Path:
+    ax.legend(fontsize=8)
+    fig.text(0.01, 0.005, footer, fontsize=6)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
 
 
 def _band(ax, x, curves, label, colour):
@@ -70,14 +70,16 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None) -> list[Path]:
     sweep_dir = Path(sweep_dir)
     out = Path(out) if out is not None else sweep_dir / "plots"
     out.mkdir(parents=True, exist_ok=True)
-    groups, seeds, first = _groups(sweep_dir)
+    groups, seeds = _groups(sweep_dir)
+    runs = {label: [RunData(d) for d in dirs] for label, dirs in groups.items()}
+    first = next(iter(runs.values()))[0].summary
     footer = (f"{first.get('title', '')} - sweep {sweep_dir.name}: seeds {seeds[0]}-{seeds[-1]} "
               f"({len(seeds)}), scheme {first.get('scheme')}, mesh {first.get('mesh')}; "
               f"fragdem {first.get('fragdem_version')}")
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     paths = []
 
-    sizes = {label: [last_frame_sizes(d) for d in dirs] for label, dirs in groups.items()}
+    sizes = {label: [run.last_fragments()[2] for run in group] for label, group in runs.items()}
     every = np.concatenate([s for group in sizes.values() for s in group])
     every = every[every > 0]
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -89,26 +91,16 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None) -> list[Path]:
     ax.set_xscale("log")
     ax.set(xlabel="fragment size d = sqrt(4A/pi) [m]", ylabel="fraction of fragments finer than d",
            title="Fragment size distribution at the last frame")
-    ax.legend(fontsize=8)
-    fig.text(0.01, 0.005, footer, fontsize=6)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    paths.append(out / "sweep_fragment_sizes.png")
-    fig.savefig(paths[-1], dpi=150)
-    plt.close(fig)
+    paths.append(_save(plt, fig, ax, footer, out / "sweep_fragment_sizes.png"))
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for k, (label, dirs) in enumerate(groups.items()):
-        histories = [_history(d) for d in dirs]
+    for k, (label, group) in enumerate(runs.items()):
+        histories = [(run.history["indenter_displacement"], run.history["indenter_force"]) for run in group]
         reach = min(u.max() for u, _ in histories)
         u = np.linspace(0.0, reach, DISPLACEMENT_POINTS)
         curves = [np.interp(u, ud, f) / 1e6 for ud, f in histories]
         _band(ax, u * 1e3, curves, label, colours[k % len(colours)])
     ax.set(xlabel="indenter displacement [mm]", ylabel="indenter force [MN/m]",
            title="Force against displacement")
-    ax.legend(fontsize=8)
-    fig.text(0.01, 0.005, footer, fontsize=6)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    paths.append(out / "sweep_force_displacement.png")
-    fig.savefig(paths[-1], dpi=150)
-    plt.close(fig)
+    paths.append(_save(plt, fig, ax, footer, out / "sweep_force_displacement.png"))
     return paths

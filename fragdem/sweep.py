@@ -109,28 +109,19 @@ def members(grid: list[tuple[str, list[str]]], seeds: list[int]) -> list[Member]
 
 def member_result(run_dir: Path) -> dict:
     """The result columns of a member from its run directory (reads what the run wrote)."""
-    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    from fragdem.plot import RunData
+
+    run = RunData(run_dir)
+    summary = run.summary
     final = summary.get("final") or {}
     row = {"status": summary["status"], "error": "" if summary["status"] == "finished" else summary["message"],
            "wall_time_s": summary["wall_time_s"], "cracks_tensile": final.get("cracks_tensile", ""),
-           "cracks_shear": final.get("cracks_shear", ""), "fragments": final.get("fragments", "")}
-    with open(run_dir / "history.csv", newline="", encoding="utf-8") as handle:
-        forces = [float(r["indenter_force"]) for r in csv.DictReader(handle)]
-    row["peak_indenter_force"] = max(forces) if forces else ""
-    sizes = last_frame_sizes(run_dir)
+           "cracks_shear": final.get("cracks_shear", ""), "fragments": final.get("fragments", ""),
+           "peak_indenter_force": float(run.history["indenter_force"].max())}
+    sizes = run.last_fragments()[2]
     for p in SIZE_PERCENTILES:
         row[f"size_p{p}"] = float(np.percentile(sizes, p)) if sizes.size else ""
     return row
-
-
-def last_frame_sizes(run_dir: Path) -> np.ndarray:
-    """Fragment sizes d [m] of the last frame in fragments.csv."""
-    with open(run_dir / "fragments.csv", newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    if not rows:
-        return np.zeros(0)
-    last = max(int(r["frame"]) for r in rows)
-    return np.array([float(r["size"]) for r in rows if int(r["frame"]) == last])
 
 
 def run_member(deck_path: str, overrides: list[str], run_dir: str) -> dict:
@@ -151,9 +142,11 @@ def run_member(deck_path: str, overrides: list[str], run_dir: str) -> dict:
         pass                              # recorded in summary.json, read below
     except Exception as error:            # a crash of one member must not stop the sweep
         return {**failed, "error": f"{type(error).__name__}: {error}", "wall_time_s": time.perf_counter() - start}
+    from fragdem.plot import PlotError
+
     try:
         return member_result(Path(run_dir))
-    except (OSError, ValueError, KeyError) as error:
+    except (OSError, ValueError, KeyError, PlotError) as error:
         return {**failed, "error": f"unreadable results ({error})", "wall_time_s": time.perf_counter() - start}
 
 
