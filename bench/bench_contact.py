@@ -24,7 +24,7 @@ import numpy as np
 from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
-from fragdem.contact.nearest import face_contact
+from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.mesh import layer_mesh
 from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN, node_element_incidence
@@ -83,12 +83,14 @@ def main() -> None:
         assert not overflow
         slot_face, slot_spring = empty_shear_history(nodes.shape[0])
         force = np.zeros_like(x)
+        lane_force = contact_lanes(x.shape[0], numba.get_num_threads())
+        quantum = force_quantum(1e10, depth_limit, 0.0, float(lengths.max()))
 
         def narrow():
             force[:] = 0.0
             return face_contact(x, faces, tri, node_elem_ptr, node_elem_id, np.arange(len(faces)) // 3, nodes,
                                 node_face_ptr, node_face_ids, lengths, ptr, face_ids, 1e10, 1e10, 0.577, 0.0,
-                                depth_limit, slot_face, slot_spring, force)
+                                depth_limit, slot_face, slot_spring, force, lane_force, quantum)
 
         t_narrow = median_time(narrow, args.repeats)
         reference = x[nodes].copy()

@@ -33,7 +33,7 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
     """Median wall time [s] of one call of the contact kernels on the solver's current state
     (on copies of the history arrays, so the state is untouched)."""
     from fragdem.contact.indenter import indenter_contact
-    from fragdem.contact.nearest import face_contact_buffered
+    from fragdem.contact.nearest import face_contact
     from fragdem.kernels.step import IND_BOTTOM, IND_HEIGHT, IND_XMAX, IND_XMIN
     from fragdem.state import TRAVEL
 
@@ -51,11 +51,11 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
                          box, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
                          s.indenter_shear.copy(), force)
         if solver.face_contact_on:
-            face_contact_buffered(x, s.faces, solver.topology.triangles, s.node_elem_ptr, s.node_elem_id,
-                                  s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
-                                  c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
-                                  m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(), force,
-                                  *solver.contact_entries)
+            face_contact(x, s.faces, solver.topology.triangles, s.node_elem_ptr, s.node_elem_id, s.face_body,
+                         s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length, c.ptr, c.face_ids,
+                         m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit,
+                         s.slot_face.copy(), s.slot_spring.copy(), force, solver.contact_lane_force,
+                         solver.contact_quantum)
         times.append(time.perf_counter() - start)
     return float(np.median(times))
 

@@ -31,7 +31,7 @@ from fragdem.contact.faces import node_face_incidence, remap_shear_history
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.nearest import contact_buffer, face_contact
+from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
@@ -120,6 +120,11 @@ class Solver:
         # faces up to twice the deepest accepted depth weigh in a contact's tributary length
         # (fragdem.contact.nearest), hence cutoff >= 2 depth_limit + skin
         self.candidates = CandidateList(cutoff=2.0 * model.contact_depth_limit + model.contact_skin)
+        # the fixed-point unit of the body-contact force sums, from the longest edge (any face)
+        corners = model.reference_nodes[model.triangles]
+        longest = float(np.max(np.linalg.norm(corners - np.roll(corners, -1, axis=1), axis=2)))
+        self.contact_quantum = force_quantum(model.normal_stiffness, model.contact_depth_limit, model.adhesion,
+                                             longest)
         if model.fragmenting:
             self.fracture[FR_ACTIVE] = 1.0
             phi = model.friction_angle
@@ -219,8 +224,9 @@ class Solver:
             s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
                                                           boundary, keys)
         s.boundary_nodes, s.face_id = boundary, keys
-        # kept until the faces change; empty on one thread (fragdem.contact.nearest.contact_buffer)
-        self.contact_entries = contact_buffer(boundary.shape[0], numba.get_num_threads())
+        # one fixed-point force sum per thread (fragdem.contact.nearest.face_contact), kept
+        # until the nodes change
+        self.contact_lane_force = contact_lanes(n, numba.get_num_threads())
         s.face_body = self.fragment[face_element]
         s.faces, s.face_element, s.face_length = faces, face_element, reference_length
         # the rigid indenter presses on the outer surface: crack faces (which run into the
@@ -292,7 +298,7 @@ class Solver:
                                    s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
                                    c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
                                    m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(),
-                                   scratch)[0]
+                                   scratch, self.contact_lane_force, self.contact_quantum)[0]
         return float(stored)
 
     def _split_parents(self, old_n: int) -> np.ndarray:
@@ -338,7 +344,7 @@ class Solver:
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, self.cushion_nodes, self.cushion_data, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
             s.face_body, s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, *self.contact_entries, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, self.contact_lane_force, self.contact_quantum, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,

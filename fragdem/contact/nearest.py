@@ -138,27 +138,25 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _emit(sink, row, count, end, node, fx, fy):
-    """Record the force contribution (fx, fy) on ``node``; return count + 1. ``sink`` =
-    (entry_node, entry_force, contact_force, direct): with ``direct`` (one thread, rows in
-    order) it is added to contact_force at once, the same additions in the same order as the
-    buffered pass makes later; otherwise it is stored as entry ``row + count`` of the buffer
-    (``row`` where the node's entries start), and entries from ``end`` on (past the task's
-    part of the buffer) are counted, not stored (the caller redoes such a node with room)."""
-    entry_node, entry_force, contact_force, direct = sink
-    if direct:
-        contact_force[node, 0] += fx
-        contact_force[node, 1] += fy
-    elif row + count < end:
-        entry_node[row + count] = node
-        entry_force[row + count, 0] = fx
-        entry_force[row + count, 1] = fy
-    return count + 1
+def _emit(sink, bad, node, fx, fy):
+    """Add the force contribution (fx, fy) on ``node`` to the lane's fixed-point sums; return
+    ``bad``, plus one if the contribution is not finite or beyond QUANTA_LIMIT quanta (it is
+    then left out: the caller marks the node's force as non-finite). ``sink`` = (lane_force
+    (n, 2) int64, quanta per newton [1/N]): each component is rounded to a whole number of
+    quanta (``force_quantum``), so that the sums do not depend on the order of the additions."""
+    lane_force, per_quantum = sink
+    ux = fx * per_quantum
+    uy = fy * per_quantum
+    if not (abs(ux) < QUANTA_LIMIT and abs(uy) < QUANTA_LIMIT):     # also refuses NaN
+        return bad + 1
+    lane_force[node, 0] += math.floor(ux + 0.5)
+    lane_force[node, 1] += math.floor(uy + 0.5)
+    return bad
 
 
 @njit(inline="always", **JIT_FLAGS)
 def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale,
-                         sink, row, count, end):
+                         sink, bad):
     """Emit -scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1), whose
     normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's unit
     tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
@@ -180,9 +178,9 @@ def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k,
         c = scale * 0.5 * face_length[g] / length
         fx = -c * (-ny - mu_ * ux)
         fy = -c * (nx - mu_ * uy)
-        count = _emit(sink, row, count, end, g1, -fx, -fy)
-        count = _emit(sink, row, count, end, g0, fx, fy)
-    return count
+        bad = _emit(sink, bad, g1, -fx, -fy)
+        bad = _emit(sink, bad, g0, fx, fy)
+    return bad
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -195,7 +193,7 @@ def face_normal(x, faces, f):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, row, count, end):
+def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
     """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
     the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
     a = faces[f, 0]
@@ -203,19 +201,19 @@ def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, row, count, end):
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
-    count = _emit(sink, row, count, end, b, gd * nx, gd * ny)
-    return _emit(sink, row, count, end, a, -(gd * nx), -(gd * ny))
+    bad = _emit(sink, bad, b, gd * nx, gd * ny)
+    return _emit(sink, bad, a, -(gd * nx), -(gd * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, row, count, end):
+def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
     """Emit -scale * dp/dx for the distance p from node i to its nearest point on face f
     (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
     a = faces[f, 0]
     b = faces[f, 1]
-    count = _emit(sink, row, count, end, i, scale * nx, scale * ny)
-    count = _emit(sink, row, count, end, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
-    return _emit(sink, row, count, end, b, -(scale * xi * nx), -(scale * xi * ny))
+    bad = _emit(sink, bad, i, scale * nx, scale * ny)
+    bad = _emit(sink, bad, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
+    return _emit(sink, bad, b, -(scale * xi * nx), -(scale * xi * ny))
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -253,48 +251,57 @@ def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
 
 ROWS_PER_TASK = 128
 """Boundary nodes (rows) per task of the parallel pass: consecutive rows, which lie near one
-another, so a task works on data that stays in cache."""
+another, so a task works on data that stays in cache. Lane j (one per thread) does tasks
+j, j + T, j + 2T, ...: contacts cluster in space, and the split nodes, numbered last, all lie
+where the body breaks, so equal blocks of rows per thread would load one of them."""
 
-LANES = 16
-"""The parallel pass runs 16 lanes, lane j doing tasks j, j + 16, j + 32, ... (the threads
-share out the lanes). Contacts cluster in space, and the split nodes, numbered last, all lie
-where the body breaks, so equal blocks of rows per thread would load one of them. Rows are
-independent: how they are shared out changes nothing in the results."""
+QUANTUM_BITS = 48
+"""The force quantum is 2^-48 of the reference force (``force_quantum``): 3.6e-15 of it."""
 
-ENTRIES_PER_ROW = 24
-"""Room per row in a task's part of the buffer (a contact with one face in its blend leaves
-about 12 force contributions, each further face about 12 more; most nodes touch nothing).
-A node whose contributions no longer fit in its task's part is redone in the serial pass
-with room for all of them."""
+QUANTA_LIMIT = 2.0 ** 56
+"""Largest contribution accepted, in quanta: 2^8 = 256 reference forces (a contribution is at
+most a few: contacts are capped at depth_limit, the shear force at the cap). 128 of that size
+on one node still do not overflow the int64 sum (a node receives a few dozen)."""
+
+
+def force_quantum(normal_stiffness: float, depth_limit: float, adhesion: float, longest_face: float) -> float:
+    """The fixed-point unit [N/m] of the contact force sums: the power of two at or above
+    2^-QUANTUM_BITS F_ref, F_ref = (k_n depth_limit + c_f) L_max the normal force of a contact
+    at the depth limit, or the adhesion, over the longest face (depth and tributary length are
+    capped by these, the shear force by the normal force and the adhesion).
+
+    Why fixed point: threads add their contributions into their own sums, one per lane;
+    integer sums do not depend on the order of the additions, so the forces are the same to
+    the bit for any thread count and any sharing out of the rows, without a serial pass over
+    a buffer of the contributions. Rounding each contribution to the quantum moves a force by
+    at most half a quantum per contribution (~1e-13 of F_ref for the few dozen a node gets),
+    far below what the physics resolves (deterministic force accumulation in some molecular
+    dynamics codes rests on the same idea)."""
+    reference = (normal_stiffness * depth_limit + adhesion) * longest_face
+    if not (math.isfinite(reference) and reference >= 0.0):
+        raise ValueError(f"contact force scale (k_n depth_limit + c_f) L_max = {reference} must be finite and >= 0")
+    if reference == 0.0:
+        return 1.0          # no contact forces to add up
+    return 2.0 ** (math.ceil(math.log2(reference)) - QUANTUM_BITS)
 
 
 @njit(**JIT_FLAGS)
-def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
+def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
                   node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction, limit_sq, most,
-                  slot_face, slot_spring, entry_node, entry_force, contact_force, direct, row_start, row_entries,
-                  row_contacts, contact_stored, contact_dissipated):
-    """The contacts of boundary rows row_first <= k < row_last (see ``face_contact``), in
-    tasks of rows_per_task rows: this lane does tasks lane, lane + n_lanes, ...;
-    span = (n_lanes, rows_per_task, row_first, row_last) int64 (an array, and lane an int64,
-    so that the calls share their types: numba compiles this long function once per
-    combination of literal arguments, here only once per value of ``direct``).
-
-    Task t's rows (from r_t = row_first + t rows_per_task) put their force contributions
-    (node, f) one after another into its part of entry_node / entry_force, entries
-    (r_t - row_first) E to (r_t - row_first + rows_per_task) E (E = the buffer's length over
-    the rows). Row k writes where its entries start to row_start[k] and their number to
-    row_entries[k], or -1 if they did not all fit (they were counted, not kept); its contacts'
-    number, stored energy and slip dissipation to row_contacts[k], contact_stored[k],
-    contact_dissipated[k]. Its shear slots slot_face[k], slot_spring[k] are rewritten only
-    when every entry was kept (a row that did not fit is redone from the same slots).
-
-    With ``direct`` (one lane doing every row in order) the contributions go straight into
-    contact_force instead (see ``_emit``) and row_entries[k] is 0."""
-    n_lanes, rows_per_task, row_first, row_last = span[0], span[1], span[2], span[3]
+                  slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
+                  contact_dissipated):
+    """The contacts of the boundary rows in tasks lane, lane + n_lanes, ... of ROWS_PER_TASK
+    rows (see ``face_contact``). Zeroes lane_force (n, 2) int64, then adds the force
+    contributions to it in quanta (1 / per_quantum newtons, ``_emit``). Row k writes its
+    contacts' number, stored energy and slip dissipation to row_contacts[k],
+    contact_stored[k], contact_dissipated[k], the number of contributions left out as not
+    finite or too large to row_bad[k], and its new shear history to slot_face[k],
+    slot_spring[k]."""
+    lane_force[:, :] = 0
+    n_rows = boundary_nodes.shape[0]
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
     n_slots = slot_face.shape[1]
-    room = entry_node.shape[0] // (row_last - row_first)   # entries per row
-    sink = (entry_node, entry_force, contact_force, direct)
+    sink = (lane_force, per_quantum)
     # per candidate face: squared distance to its nearest point (inf: not near), that point's
     # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
     # its slope, the face's outward normal N and the facing length with its gradient dl/dN
@@ -320,14 +327,11 @@ def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, 
     c_last = np.empty(n_slots)              # the spring's stretch after the last step
     new_anchor = np.empty(n_slots)          # the slots to write once the row is done
     new_stretch_of = np.empty(n_slots)
-    n_tasks = (row_last - row_first + rows_per_task - 1) // rows_per_task
+    n_tasks = (n_rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
     for task in range(lane, n_tasks, n_lanes):
-        first = row_first + task * rows_per_task
-        position = (first - row_first) * room
-        end = min(entry_node.shape[0], position + rows_per_task * room)
-        for k in range(first, min(row_last, first + rows_per_task)):
-            row = position
-            count = 0
+        first = task * ROWS_PER_TASK
+        for k in range(first, min(n_rows, first + ROWS_PER_TASK)):
+            bad = 0
             i = boundary_nodes[k]
             start = ptr[k]
             n_bodies = 0
@@ -450,8 +454,7 @@ def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, 
                         anchor = xs1 - new_stretch / face_len
                     stretch = new_stretch
                 # normal spring: -dU/dx = -k p l dp/dx
-                count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, sink, row, count,
-                                            end)
+                bad = _add_depth_gradient(faces, f1, i, xi1, nx, ny, kn * p1 * length, sink, bad)
                 # shear spring: s = (x_i - x_a) . t - xi_0 L, -dU/dx = tau l ds/dx with ds/dx_i = t,
                 # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
                 # of the node from the face's line, N = (t_y, -t_x))
@@ -459,10 +462,10 @@ def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, 
                     gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
                     c_t = tau * length
                     c_n = c_t * gap / face_len
-                    count = _emit(sink, row, count, end, i, c_t * tx, c_t * ty)
-                    count = _emit(sink, row, count, end, b, -c_t * anchor * tx + c_n * ty,
+                    bad = _emit(sink, bad, i, c_t * tx, c_t * ty)
+                    bad = _emit(sink, bad, b, -c_t * anchor * tx + c_n * ty,
                                   -c_t * anchor * ty - c_n * tx)
-                    count = _emit(sink, row, count, end, a, -c_t * (1.0 - anchor) * tx - c_n * ty,
+                    bad = _emit(sink, bad, a, -c_t * (1.0 - anchor) * tx - c_n * ty,
                                   -c_t * (1.0 - anchor) * ty + c_n * tx)
                 energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
                 # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
@@ -481,10 +484,9 @@ def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, 
                     fnx = cand_nx[q]
                     fny = cand_ny[q]
                     scale = energy_scale * w / weight
-                    count = _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
-                                                 sink, row, count, end)
-                    count = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, sink, row,
-                                                 count, end)
+                    bad = _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
+                                               sink, bad)
+                    bad = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, sink, bad)
                     if dw != 0.0:
                         pf = math.sqrt(cand_d2[q])
                         xif = cand_xi[q]
@@ -492,33 +494,27 @@ def _contact_rows(lane, span, x, faces, triangles, node_elem_ptr, node_elem_id, 
                         fny = cand_qy[q] / pf
                         # w_f = S(2 p1 / p_f - 1): dw = S' 2 (dp1 / p_f - p1 dp_f / p_f^2)
                         coef = energy_scale * (lf - length) / weight * dw * 2.0
-                        count = _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, sink, row,
-                                                    count, end)
-                        count = _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), sink,
-                                                    row, count, end)
+                        bad = _add_depth_gradient(faces, f1, i, xi1, nx, ny, coef / pf, sink, bad)
+                        bad = _add_depth_gradient(faces, f, i, xif, fnx, fny, -coef * p1 / (pf * pf), sink, bad)
                 contact_stored[k, c] = energy_scale * length
                 new_anchor[c] = anchor
                 new_stretch_of[c] = stretch
             row_contacts[k] = n_contacts
-            row_start[k] = row
-            row_entries[k] = -1
-            if direct or row + count <= end:
-                row_entries[k] = 0 if direct else count
-                position += row_entries[k]
-                for c in range(n_slots):
-                    slot_face[k, c] = -1            # separation resets the shear history
-                    slot_spring[k, c, 0] = 0.0
-                    slot_spring[k, c, 1] = 0.0
-                for c in range(n_contacts):
-                    slot_face[k, c] = face_ids[start + c_cand[c]]
-                    slot_spring[k, c, 0] = new_anchor[c]
-                    slot_spring[k, c, 1] = new_stretch_of[c]
+            row_bad[k] = bad
+            for c in range(n_slots):
+                slot_face[k, c] = -1            # separation resets the shear history
+                slot_spring[k, c, 0] = 0.0
+                slot_spring[k, c, 1] = 0.0
+            for c in range(n_contacts):
+                slot_face[k, c] = face_ids[start + c_cand[c]]
+                slot_spring[k, c, 0] = new_anchor[c]
+                slot_spring[k, c, 1] = new_stretch_of[c]
 
 
-@njit(**JIT_FLAGS)
+@njit(**PARALLEL_JIT_FLAGS)
 def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
                  node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness, friction, adhesion,
-                 depth_limit, slot_face, slot_spring, contact_force):
+                 depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
     x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
@@ -537,43 +533,24 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
 
     Returns (stored_energy [J/m], dissipated [J/m]) after this step.
 
-    Two passes, so that the result does not depend on the number of threads: the boundary
-    nodes' contacts are worked out in parallel, each node's force contributions kept in its own
-    row of a buffer (reactions scatter to nodes that several contacts share, so they cannot be
-    added where they arise); then one serial pass adds them to contact_force, and the energies
-    to their sums, node by node in row order: the same additions in the same order as a serial
-    loop over the nodes, whatever the thread count.
+    contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
+    lane_force (T, n, 2) int64 scratch (``contact_lanes``): one fixed-point force sum per lane;
+    quantum [N/m] the fixed-point unit (``force_quantum``).
 
-    This form runs the serial pass (same result); the time loop keeps a buffer
-    (``contact_buffer``) and calls ``face_contact_buffered``, in parallel on several threads.
+    Returns (stored_energy [J/m], dissipated [J/m]) after this step.
+
+    The boundary nodes' contacts are worked out in parallel, T lanes (one per thread) of
+    interleaved ROWS_PER_TASK-row tasks. Reactions scatter to nodes that several contacts
+    share, so each lane adds its force contributions into its own sums, in whole quanta; the
+    lanes' integer sums are then added node by node. Integer addition does not depend on its
+    order, so the forces are the same to the bit for any T and thread count (``force_quantum``);
+    the energies are added row by row in row order. A contribution that is not finite or
+    beyond QUANTA_LIMIT quanta (a blow-up: contacts are capped at depth_limit) is left out and
+    the force on the node whose contact made it set to NaN, so the run's finiteness check
+    stops it.
     """
-    entry_node, entry_force = contact_buffer(boundary_nodes.shape[0], 1)   # the serial pass: no buffer
-    return face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
-                                 node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness,
-                                 shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring,
-                                 contact_force, entry_node, entry_force)
-
-
-@njit(**JIT_FLAGS)
-def contact_buffer(n_rows, threads):
-    """The buffer of ``face_contact_buffered`` for n_rows boundary nodes and ``threads``
-    threads: (entry_node (n_rows * ENTRIES_PER_ROW,) int64, entry_force
-    (n_rows * ENTRIES_PER_ROW, 2) float64), or empty arrays for one thread, which select the
-    serial pass that adds the contributions where they arise (no buffer to fill and read
-    back). Either way the result is the same to the bit. The contents need no initial values;
-    keeping the buffer between steps saves mapping fresh pages for it on every call (several
-    MB at the end of a fragmenting run)."""
-    size = n_rows * ENTRIES_PER_ROW if threads > 1 else 0
-    return np.empty(size, np.int64), np.empty((size, 2))
-
-
-@njit(**PARALLEL_JIT_FLAGS)
-def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
-                          node_face_ptr, node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness,
-                          friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, entry_node,
-                          entry_force):
-    """``face_contact`` with its buffer from ``contact_buffer`` (for at least B rows, or empty for
-    the serial pass; overwritten)."""
+    if lane_force.shape[0] < 1 or lane_force.shape[1] != contact_force.shape[0]:
+        raise ValueError("face_contact: lane_force must be (T >= 1, n, 2) for n = contact_force.shape[0]")
     kn = 0.5 * normal_stiffness
     ks = 0.5 * shear_stiffness
     cf = 0.5 * adhesion
@@ -585,60 +562,41 @@ def face_contact_buffered(x, faces, triangles, node_elem_ptr, node_elem_id, face
     most = 0
     for k in range(n_rows):
         most = max(most, ptr[k + 1] - ptr[k])
-    row_start = np.zeros(n_rows, np.int64)
-    row_entries = np.zeros(n_rows, np.int64)
+    most = np.int64(most)
     row_contacts = np.zeros(n_rows, np.int64)
+    row_bad = np.zeros(n_rows, np.int64)
     contact_stored = np.zeros((n_rows, n_slots))
     contact_dissipated = np.zeros((n_rows, n_slots))
-    most = np.int64(most)
-    span = np.empty(4, np.int64)
-    span[2] = 0
-    span[3] = n_rows
-    if entry_node.shape[0] == 0:
-        # no buffer (one thread): one lane does every row in order, adding the contributions as
-        # they arise (``direct`` is passed as a constant, so that pass compiles without the buffer)
-        span[0] = 1
-        span[1] = n_rows
-        _contact_rows(np.int64(0), span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
+    per_quantum = 1.0 / quantum
+    n_lanes = np.int64(lane_force.shape[0])
+    for lane in prange(n_lanes):
+        _contact_rows(np.int64(lane), n_lanes, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
                       boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction,
-                      limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force, True,
-                      row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
-    else:
-        span[0] = LANES
-        span[1] = ROWS_PER_TASK
-        for lane in prange(LANES):
-            _contact_rows(np.int64(lane), span, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
-                          boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
-                          friction, limit_sq, most, slot_face, slot_spring, entry_node, entry_force, contact_force,
-                          False, row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
+                      limit_sq, most, slot_face, slot_spring, lane_force[lane], per_quantum, row_contacts, row_bad,
+                      contact_stored, contact_dissipated)
+    for node in prange(contact_force.shape[0]):
+        sum_x = lane_force[0, node, 0]
+        sum_y = lane_force[0, node, 1]
+        for lane in range(1, n_lanes):
+            sum_x += lane_force[lane, node, 0]
+            sum_y += lane_force[lane, node, 1]
+        contact_force[node, 0] += sum_x * quantum
+        contact_force[node, 1] += sum_y * quantum
     stored = 0.0
     dissipated = 0.0
     for k in range(n_rows):
-        nodes = entry_node
-        forces = entry_force
-        if row_entries[k] < 0:
-            # redo this row with room for every contribution: per contact 3 + 3, and per face of
-            # its blend 2 per own face + 2 + 6
-            own = node_face_ptr[k + 1] - node_face_ptr[k]
-            room = n_slots * (6 + (ptr[k + 1] - ptr[k]) * (2 * own + 8))
-            nodes = np.empty(room, np.int64)
-            forces = np.empty((room, 2))
-            one_row = np.empty(4, np.int64)
-            one_row[0] = 1
-            one_row[1] = 1
-            one_row[2] = k
-            one_row[3] = k + 1
-            _contact_rows(np.int64(0), one_row, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
-                          boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf,
-                          friction, limit_sq, most, slot_face, slot_spring, nodes, forces, contact_force, False,
-                          row_start, row_entries, row_contacts, contact_stored, contact_dissipated)
-        begin = row_start[k]
-        for e in range(begin, begin + row_entries[k]):
-            node = nodes[e]
-            contact_force[node, 0] += forces[e, 0]
-            contact_force[node, 1] += forces[e, 1]
+        if row_bad[k] > 0:
+            contact_force[boundary_nodes[k], 0] = np.nan
+            contact_force[boundary_nodes[k], 1] = np.nan
         for c in range(row_contacts[k]):
             if contact_dissipated[k, c] != 0.0:
                 dissipated += contact_dissipated[k, c]
             stored += contact_stored[k, c]
     return stored, dissipated
+
+
+def contact_lanes(n_nodes: int, threads: int) -> np.ndarray:
+    """Scratch fixed-point force sums of ``face_contact`` for ``threads`` lanes and n_nodes
+    nodes: (threads, n_nodes, 2) int64 (no initial values needed; the kernel zeroes them).
+    Keeping them between steps saves mapping fresh pages on every call."""
+    return np.empty((max(1, int(threads)), int(n_nodes), 2), np.int64)

@@ -19,7 +19,7 @@ from numba import njit
 
 from fragdem.contact.grid import moved_more_than
 from fragdem.contact.indenter import indenter_contact
-from fragdem.contact.nearest import face_contact_buffered
+from fragdem.contact.nearest import face_contact
 from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.cushion import cushion_forces
 from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
@@ -50,7 +50,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
-            indenter_shear, candidate_ptr, candidate_face, contact_entry_node, contact_entry_force,
+            indenter_shear, candidate_ptr, candidate_face, contact_lane_force, contact_quantum,
             slot_face, slot_spring, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
@@ -61,8 +61,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
-    fragdem.state.State; ``contact_entry_node``, ``contact_entry_force`` the buffer of
-    fragdem.contact.nearest.face_contact_buffered (``contact_buffer``); ``indenter``
+    fragdem.state.State; ``contact_lane_force`` the per-lane fixed-point force sums and
+    ``contact_quantum`` their unit [N/m] (fragdem.contact.nearest.face_contact); ``indenter``
     (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
     parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``cushion_nodes``
     (c,) int64 and ``cushion`` (c, N_CUSHION) the springs of cushioned jaws (empty without
@@ -107,10 +107,10 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             stored += stored_indenter
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
-            stored_faces, dissipated = face_contact_buffered(
+            stored_faces, dissipated = face_contact(
                 x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
                 node_face_ids, face_length, candidate_ptr, candidate_face, normal_stiffness, shear_stiffness, friction,
-                adhesion, depth_limit, slot_face, slot_spring, contact_force, contact_entry_node, contact_entry_force)
+                adhesion, depth_limit, slot_face, slot_spring, contact_force, contact_lane_force, contact_quantum)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
         if cushion_nodes.shape[0] > 0:

@@ -16,7 +16,8 @@ import pytest
 from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
                                    faces_from_local_edges, node_face_incidence, remap_shear_history)
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
-from fragdem.contact.nearest import face_contact, facing_length
+from fragdem.contact.nearest import contact_lanes, facing_length, force_quantum
+from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.mesh import layer_mesh
 from fragdem.model import node_element_incidence
@@ -84,6 +85,20 @@ def contact_nodes(faces, reference_length, n_nodes):
     (boundary_nodes (B,), node_face_ptr (B + 1,), node_face_ids (2F,))."""
     nodes, _ = boundary_nodes_and_tributary(faces, reference_length, n_nodes)
     return (nodes,) + node_face_incidence(faces, nodes)
+
+
+def face_contact(*args, lanes=None):
+    """``face_contact`` with what the solver adds: one fixed-point lane per thread (or
+    ``lanes``) and the quantum from k_n, the depth limit and the longest face."""
+    lane_force = contact_lanes(args[-1].shape[0], lanes or numba.get_num_threads())
+    return face_contact_lanes(*args, lane_force, quantum_of(*args))
+
+
+def quantum_of(*args):
+    """The force quantum [N/m] the solver would pass with these ``face_contact`` arguments."""
+    lengths, normal_stiffness, adhesion, depth_limit = args[9], args[12], args[15], args[16]
+    longest = float(np.max(lengths)) if len(lengths) else 1.0
+    return force_quantum(normal_stiffness, depth_limit, adhesion, longest)
 
 
 def elements(triangles, n_nodes):
@@ -552,6 +567,71 @@ def test_narrow_phase_is_deterministic():
     assert a[4] == b[4]
     assert a[4][0][0] > 0.0 and a[4][2][1] > 0.0     # contacts active, friction slipping
     np.testing.assert_allclose(a[2].sum(axis=0), 0.0, atol=1e-9 * np.abs(a[2]).max())
+
+
+
+def pressed_patch(seed=0):
+    """A shattered patch whose neighbours overlap (every element its own body, grown by 0.2%
+    about its centroid, nodes jittered by 30 um), as ``face_contact`` arguments up to the
+    shear history: most nodes are in contact."""
+    mesh = layer_mesh(0.4, 0.4, 0.1, "crossed")
+    x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=2e-3)
+    x = x + np.random.default_rng(seed).normal(scale=3e-5, size=x.shape)
+    n = x.shape[0]
+    nodes = np.arange(n, dtype=np.int64)
+    nf_ptr, nf_ids = node_face_incidence(faces, nodes)
+    ptr, ids = brute_force_candidates(x, faces, face_element, tri, nodes, 0.08)
+    return (x, faces, *elements(tri, n), face_element, nodes, nf_ptr, nf_ids, face_lengths(x, faces), ptr, ids,
+            KN, KS, MU, CF, 0.025)
+
+
+def test_narrow_phase_same_to_the_bit_for_any_number_of_lanes():
+    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count) and
+    nearest.py ``force_quantum``: each lane sums its force contributions in whole quanta, and
+    integer sums do not depend on how the rows are shared out. 1, 2, 3 and 7 lanes, on 1 and
+    on all threads, give the same forces, energies and shear histories."""
+    args = pressed_patch()
+    before = numba.get_num_threads()
+    out = []
+    try:
+        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+            numba.set_num_threads(threads)
+            for lanes in (1, 2, 3, 7):
+                slots = empty_shear_history(len(args[6]))
+                force = np.zeros_like(args[0])
+                energy = face_contact(*args, *slots, force, lanes=lanes)
+                out.append((force, slots, energy))
+    finally:
+        numba.set_num_threads(before)
+    assert out[0][2][0] > 10.0 and np.count_nonzero(out[0][0]) > 0.8 * out[0][0].size
+    for force, slots, energy in out[1:]:
+        np.testing.assert_array_equal(force, out[0][0])
+        np.testing.assert_array_equal(slots[0], out[0][1][0])
+        np.testing.assert_array_equal(slots[1], out[0][1][1])
+        assert energy == out[0][2]
+
+
+def test_contribution_beyond_the_fixed_point_range_is_marked_not_dropped():
+    """Reference: nearest.py ``face_contact``: a contribution that is not finite or beyond
+    QUANTA_LIMIT quanta cannot be summed in fixed point; it is left out and the force on the
+    node whose contact made it is set to NaN, so that the run's finiteness check stops the run
+    instead of the node losing its contact force unnoticed. A quantum of 1e-300 N/m puts every
+    non-zero contribution beyond the range: the nodes in contact get NaN, all but the few whose
+    contacts have no tributary length (their own faces turn away: zero force), and no others."""
+    args = pressed_patch()
+    x, nodes = args[0], args[6]
+    slots = empty_shear_history(len(nodes))
+    force = np.zeros_like(x)
+    face_contact(*args, *slots, force)
+    assert np.isfinite(force).all()
+    pressed = slots[0][:, 0] >= 0
+    assert pressed.sum() > 0.5 * len(nodes)
+    slots = empty_shear_history(len(nodes))
+    force = np.zeros_like(x)
+    face_contact_lanes(*args, *slots, force, contact_lanes(x.shape[0], 2), 1e-300)
+    marked = np.isnan(force).any(axis=1)
+    assert not marked[nodes[~pressed]].any()
+    assert marked[nodes[pressed]].sum() > 0.95 * pressed.sum()
 
 
 # --- face helpers ------------------------------------------------------------------------------
