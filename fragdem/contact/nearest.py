@@ -142,8 +142,8 @@ def _emit(sink, bad, node, fx, fy):
     """Add the force contribution (fx, fy) on ``node`` to the lane's fixed-point sums; return
     ``bad``, plus one if the contribution is not finite or beyond QUANTA_LIMIT quanta (it is
     then left out: the caller marks the node's force as non-finite). ``sink`` = (lane_force
-    (n, 2) int64, quanta per newton [1/N]): each component is rounded to a whole number of
-    quanta (``force_quantum``), so that the sums do not depend on the order of the additions."""
+    (n, 2) int64, 1 / quantum [m/N]): each component is rounded to a whole number of quanta
+    (``force_quantum``), so that the sums do not depend on the order of the additions."""
     lane_force, per_quantum = sink
     ux = fx * per_quantum
     uy = fy * per_quantum
@@ -529,10 +529,6 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     depth_limit [m]
     slot_face (B, S) int64, slot_spring (B, S, 2) float64: in/out shear history, per slot the
         face and (anchor xi_0, stretch after the step [m]) of the spring
-    contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
-
-    Returns (stored_energy [J/m], dissipated [J/m]) after this step.
-
     contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
     lane_force (T, n, 2) int64 scratch (``contact_lanes``): one fixed-point force sum per lane;
     quantum [N/m] the fixed-point unit (``force_quantum``).
