@@ -5,7 +5,8 @@ cracked, every element its own fragment, so every element edge is a face and eve
 boundary node), each element enlarged by 1 % about its centroid so that all crack faces
 overlap and every boundary node is in contact. Prints medians of several repeats of
   - build:  build_candidates (cutoff = 2 depth_limit + skin, as the solver), on 1 thread and on all threads,
-  - narrow: face_contact (serial), one call = one time step,
+  - plan:   build_entry_plan of those lists (the solver builds it with them), on all threads,
+  - narrow: face_contact (all threads), one call = one time step,
   - check:  the Verlet check moved_more_than (every step),
 and the cost per face; O(N) shows as a flat ns/face column.
 
@@ -26,6 +27,7 @@ from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, f
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
 from fragdem.contact.pairs import empty_shear_history
+from fragdem.contact.plan import build_entry_plan
 from fragdem.mesh import layer_mesh
 from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN, node_element_incidence
 
@@ -63,7 +65,7 @@ def main() -> None:
     print(f"contact between bodies, shattered crossed layer 4 m x 1 m; medians of {args.repeats}; "
           f"threads: 1 and {all_threads}")
     print(f"{'size':>7} {'faces':>8} {'cand/node':>9} {'build 1t':>10} {f'build {all_threads}t':>10} "
-          f"{'narrow':>10} {'check':>9} {'build ns/face':>14} {'narrow ns/face':>15}")
+          f"{'plan':>10} {'narrow':>10} {'check':>9} {'build ns/face':>14} {'narrow ns/face':>15}")
     for size in SIZES:
         x, tri, faces, face_element = shattered_layer(size)
         lengths = face_lengths(x, faces)
@@ -81,6 +83,10 @@ def main() -> None:
             builds[threads] = median_time(build, args.repeats)
         ptr, face_ids, overflow = build()
         assert not overflow
+        body = np.arange(len(faces)) // 3
+        plan_args = (faces, body, tri, node_elem_ptr, node_elem_id, nodes, ptr, face_ids, all_threads, 1)
+        t_plan = median_time(lambda: build_entry_plan(*plan_args), args.repeats)
+        plan = build_entry_plan(*plan_args)
         slot_face, slot_spring = empty_shear_history(nodes.shape[0])
         force = np.zeros_like(x)
         lane_force = contact_lanes(x.shape[0], numba.get_num_threads())
@@ -88,9 +94,9 @@ def main() -> None:
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, faces, tri, node_elem_ptr, node_elem_id, np.arange(len(faces)) // 3, nodes,
-                                node_face_ptr, node_face_ids, lengths, ptr, face_ids, 1e10, 1e10, 0.577, 0.0,
-                                depth_limit, slot_face, slot_spring, force, lane_force, quantum)
+            return face_contact(x, faces, body, nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids, *plan,
+                                1e10, 1e10, 0.577, 0.0, depth_limit, slot_face, slot_spring, force, lane_force,
+                                quantum)
 
         t_narrow = median_time(narrow, args.repeats)
         reference = x[nodes].copy()
@@ -99,7 +105,8 @@ def main() -> None:
         assert n_active > 0.9 * nodes.shape[0], n_active
         n_faces = faces.shape[0]
         print(f"{size:>7.4f} {n_faces:>8d} {ptr[-1] / nodes.shape[0]:>9.1f} {builds[1] * 1e3:>7.2f} ms "
-              f"{builds[all_threads] * 1e3:>7.2f} ms {t_narrow * 1e3:>7.2f} ms {t_check * 1e6:>6.0f} us "
+              f"{builds[all_threads] * 1e3:>7.2f} ms {t_plan * 1e3:>7.2f} ms {t_narrow * 1e3:>7.2f} ms "
+              f"{t_check * 1e6:>6.0f} us "
               f"{builds[1] / n_faces * 1e9:>14.0f} {t_narrow / n_faces * 1e9:>15.0f}")
 
 

@@ -243,7 +243,7 @@ class Solver:
         if not self.face_contact_on:
             return
         self.candidates.build(s.x[: s.n_nodes], s.faces, s.face_element, self.topology.triangles,
-                              s.boundary_nodes)
+                              s.boundary_nodes, s.face_body, s.node_elem_ptr, s.node_elem_id)
 
     def _insert_failures(self) -> None:
         """Crack the failing elements of the last step (descending overstress, ties by id)."""
@@ -294,10 +294,9 @@ class Solver:
                                        m.friction, m.adhesion, s.indenter_shear.copy(), scratch)[2]
         if self.face_contact_on:
             c = self.candidates
-            stored += face_contact(s.x[:n], s.faces, self.topology.triangles, s.node_elem_ptr, s.node_elem_id,
-                                   s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
-                                   c.ptr, c.face_ids, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
-                                   m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(),
+            stored += face_contact(s.x[:n], s.faces, s.face_body, s.boundary_nodes, s.node_face_ptr,
+                                   s.node_face_ids, s.face_length, c.ptr, c.face_ids, *c.plan, m.normal_stiffness,
+                                   m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(),
                                    scratch, self.contact_lane_force, self.contact_quantum)[0]
         return float(stored)
 
@@ -344,7 +343,7 @@ class Solver:
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, self.cushion_nodes, self.cushion_data, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
             s.face_body, s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, self.contact_lane_force, self.contact_quantum, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, *c.plan, self.contact_lane_force, self.contact_quantum, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,

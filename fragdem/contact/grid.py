@@ -27,10 +27,12 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from fragdem.contact.plan import build_entry_plan, empty_entry_plan
 
 # Upper bound on cells per boundary node; growing h beyond the face length only lengthens
 # the per-cell scans, never changes the result.
@@ -261,7 +263,10 @@ class CandidateList:
     ``cutoff`` [m] should be depth_limit + skin (see module docstring). Attributes after
     ``build``: ``ptr`` (B + 1,) int64, ``face_ids`` (capacity,) int64, ``boundary_nodes``
     (B,) int64, ``reference_x`` (B, 2) float64 positions at the build, ``capacity`` int,
-    ``n_builds`` and ``n_overflows`` counters.
+    ``n_builds`` and ``n_overflows`` counters, and ``plan``: the entered-body plan of the
+    narrow phase (``fragdem.contact.plan.build_entry_plan``, a tuple of arrays to pass on to
+    ``face_contact``), built with the lists whenever the body and incidence arrays are given,
+    else None (the empty plan before the first build).
     """
 
     def __init__(self, cutoff: float, capacity: int = 0):
@@ -273,16 +278,21 @@ class CandidateList:
         self.reference_x = np.empty((0, 2))
         self.n_builds = 0
         self.n_overflows = 0
+        self.plan = empty_entry_plan()      # matches the empty lists
         self._valid = False
 
     @property
     def n_candidates(self) -> int:
         return int(self.ptr[-1])
 
-    def build(self, x, faces, face_element, triangles, boundary_nodes) -> None:
+    def build(self, x, faces, face_element, triangles, boundary_nodes, face_body=None, node_elem_ptr=None,
+              node_elem_id=None) -> None:
         """(Re)build the lists at positions x; on overflow double the capacity and rebuild.
 
-        The first build with capacity 0 starts at 8 candidates per boundary node.
+        The first build with capacity 0 starts at 8 candidates per boundary node. With
+        face_body (F,) and the node -> element incidence (node_elem_ptr, node_elem_id) the
+        narrow phase's entered-body plan is built too (the solver always passes them; the
+        broad phase alone needs none of them).
         """
         boundary_nodes = np.ascontiguousarray(boundary_nodes, dtype=np.int64)
         if self.capacity <= 0:
@@ -298,6 +308,12 @@ class CandidateList:
             ptr, face_ids, overflow = build_candidates(*args, self.capacity)
             assert not overflow
         self.ptr, self.face_ids = ptr, face_ids
+        self.plan = None
+        if face_body is not None:
+            self.plan = build_entry_plan(args[1], np.ascontiguousarray(face_body, dtype=np.int64), args[3],
+                                         np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
+                                         np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes, ptr,
+                                         face_ids, numba.get_num_threads(), 1)
         self.boundary_nodes = boundary_nodes.copy()
         self.reference_x = np.array(x[boundary_nodes], dtype=np.float64)
         self.n_builds += 1

@@ -70,7 +70,10 @@ The node has entered B if it lies inside one of B's elements at the ends of B's 
 it (within 2 depth_limit; not only the nearest face's: where B's own crack faces meet, split
 copies of a vertex lie side by side, and a node 1 mm inside an element at one copy was
 nearest to the other copy, whose elements do not hold it: it went in unresisted and met the
-full depth at once, +125 J, when the nearest copy changed).
+full depth at once, +125 J, when the nearest copy changed). The elements to test are laid
+out once per candidate build (``fragdem.contact.plan``): per body, the distinct elements at
+the ends of its candidate faces with a mask of the candidates they belong to, tested in one
+flat loop against the candidates near the node this step.
 
 Remaining discontinuities of U: a node reaching depth_limit; more bodies entered at once
 than slots (the deepest is dropped); a node inside B but in no element at the ends of B's
@@ -89,7 +92,8 @@ from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
-from fragdem.contact.pairs import _inside_elements_at, capped_spring, smoothstep
+from fragdem.contact.pairs import capped_spring, smoothstep
+from fragdem.contact.plan import MASK_BITS, inside_entries
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -112,32 +116,6 @@ def nearest_point(x, faces, f, i):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
-    """l_f = sum_g (L_g / 2) max(0, -n_g . n) [m] over boundary node k's faces g (L_g the
-    reference length, n_g the current outward normal) against a surface of outward normal n,
-    and G = dl/dn (2,)."""
-    total = 0.0
-    gx = 0.0
-    gy = 0.0
-    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
-        g = node_face_ids[q]
-        dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
-        dy = x[faces[g, 1], 1] - x[faces[g, 0], 1]
-        length = math.sqrt(dx * dx + dy * dy)
-        if not length > 0.0:
-            continue
-        ngx = dy / length
-        ngy = -dx / length
-        facing = -(ngx * nx + ngy * ny)
-        if facing > 0.0:
-            half = 0.5 * face_length[g]
-            total += half * facing
-            gx -= half * ngx
-            gy -= half * ngy
-    return total, gx, gy
-
-
-@njit(inline="always", **JIT_FLAGS)
 def _emit(sink, bad, node, fx, fy):
     """Add the force contribution (fx, fy) on ``node`` to the lane's fixed-point sums; return
     ``bad``, plus one if the contribution is not finite or beyond QUANTA_LIMIT quanta (it is
@@ -154,12 +132,18 @@ def _emit(sink, bad, node, fx, fy):
     return bad
 
 
+OWN_LENGTH, OWN_REFERENCE, OWN_NX, OWN_NY, OWN_UX, OWN_UY = range(6)
+N_OWN = 6
+"""Columns of the per-row table of the node's own faces (``_own_faces``)."""
+
+
 @njit(inline="always", **JIT_FLAGS)
-def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny, scale,
-                         sink, bad):
-    """Emit -scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1), whose
-    normals turn with their ends: the facing c_g = -n_g . n = -m . u with u the face's unit
-    tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u) / |g| = -dc_g/dx_0."""
+def _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends):
+    """Fill own[m] (current length, reference length L_g, outward normal n_g, unit tangent u) and
+    own_ends[m] (the ends) of boundary row k's faces g, m = 0, 1, ...; return their number.
+    A row's contacts face each of the body's near faces with the same own faces, so their
+    square roots and divisions are worked out once per row."""
+    m = 0
     for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[q]
         g0 = faces[g, 0]
@@ -167,20 +151,74 @@ def _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k,
         dx = x[g1, 0] - x[g0, 0]
         dy = x[g1, 1] - x[g0, 1]
         length = math.sqrt(dx * dx + dy * dy)
+        own[m, OWN_LENGTH] = length
+        own[m, OWN_REFERENCE] = face_length[g]
+        if length > 0.0:
+            own[m, OWN_NX] = dy / length
+            own[m, OWN_NY] = -dx / length
+            own[m, OWN_UX] = dx / length
+            own[m, OWN_UY] = dy / length
+        own_ends[m, 0] = g0
+        own_ends[m, 1] = g1
+        m += 1
+    return m
+
+
+@njit(inline="always", **JIT_FLAGS)
+def own_facing_length(own, n_own, nx, ny):
+    """l_f = sum_g (L_g / 2) max(0, -n_g . n) [m] over the node's faces g (L_g the reference
+    length, n_g the current outward normal; the row's table ``_own_faces``) against a surface
+    of outward normal n, and G = dl/dn (2,)."""
+    total = 0.0
+    gx = 0.0
+    gy = 0.0
+    for m in range(n_own):
+        if not own[m, OWN_LENGTH] > 0.0:
+            continue
+        ngx = own[m, OWN_NX]
+        ngy = own[m, OWN_NY]
+        facing = -(ngx * nx + ngy * ny)
+        if facing > 0.0:
+            half = 0.5 * own[m, OWN_REFERENCE]
+            total += half * facing
+            gx -= half * ngx
+            gy -= half * ngy
+    return total, gx, gy
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _add_facing_gradient(own, own_ends, n_own, nx, ny, scale, sink, bad):
+    """Emit -scale * dl_f/dx at fixed n through the node's own faces g = (x_0, x_1) (the row's
+    table ``_own_faces``), whose normals turn with their ends: the facing c_g = -n_g . n =
+    -m . u with u the face's unit tangent and m = (-n_y, n_x), so dc_g/dx_1 = -(m - (m . u) u)
+    / |g| = -dc_g/dx_0."""
+    for m in range(n_own):
+        length = own[m, OWN_LENGTH]
         if not length > 0.0:
             continue
-        ux = dx / length
-        uy = dy / length
+        ux = own[m, OWN_UX]
+        uy = own[m, OWN_UY]
         facing = -(uy * nx - ux * ny)
         if not facing > 0.0:
             continue
         mu_ = -ny * ux + nx * uy
-        c = scale * 0.5 * face_length[g] / length
+        c = scale * 0.5 * own[m, OWN_REFERENCE] / length
         fx = -c * (-ny - mu_ * ux)
         fy = -c * (nx - mu_ * uy)
-        bad = _emit(sink, bad, g1, -fx, -fy)
-        bad = _emit(sink, bad, g0, fx, fy)
+        bad = _emit(sink, bad, own_ends[m, 1], -fx, -fy)
+        bad = _emit(sink, bad, own_ends[m, 0], fx, fy)
     return bad
+
+
+@njit(**JIT_FLAGS)
+def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
+    """``own_facing_length`` of boundary row k (its faces from node_face_ptr / node_face_ids)
+    against a surface of outward normal n: (l_f [m], dl/dn_x, dl/dn_y)."""
+    n_faces = node_face_ptr[k + 1] - node_face_ptr[k]
+    own = np.empty((max(n_faces, 1), N_OWN))
+    own_ends = np.empty((max(n_faces, 1), 2), np.int64)
+    n_own = _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
+    return own_facing_length(own, n_own, nx, ny)
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -286,8 +324,9 @@ def force_quantum(normal_stiffness: float, depth_limit: float, adhesion: float, 
 
 
 @njit(**JIT_FLAGS)
-def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes,
-                  node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction, limit_sq, most,
+def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
+                  ptr, face_ids, cand_group, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
+                  limit_sq, most, most_own,
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
                   contact_dissipated):
     """The contacts of the boundary rows in tasks lane, lane + n_lanes, ... of ROWS_PER_TASK
@@ -317,16 +356,22 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
     cand_gy = np.empty(max(most, 1))
     cand_nx = np.empty(max(most, 1))
     cand_ny = np.empty(max(most, 1))
-    body_id = np.empty(max(most, 1), np.int64)     # bodies near the node, their nearest candidate
+    # bodies near the node (by their row-local candidate group), their nearest candidate, and
+    # the bits of their candidates near the node (fragdem.contact.plan)
+    group_slot = np.empty(max(most, 1), np.int64)  # group -> body slot (-1: none near yet)
+    body_group = np.empty(max(most, 1), np.int64)
+    near_bits = np.empty((max(most, 1), entry_mask.shape[1]), np.uint64)
     body_best = np.empty(max(most, 1), np.int64)
     body_d2 = np.empty(max(most, 1))
-    c_body = np.empty(n_slots, np.int64)            # the node's contacts (one per entered body)
+    c_group = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body)
     c_cand = np.empty(n_slots, np.int64)
     c_d2 = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
     c_last = np.empty(n_slots)              # the spring's stretch after the last step
     new_anchor = np.empty(n_slots)          # the slots to write once the row is done
     new_stretch_of = np.empty(n_slots)
+    own = np.empty((max(most_own, 1), N_OWN))      # the row's own faces (``_own_faces``)
+    own_ends = np.empty((max(most_own, 1), 2), np.int64)
     n_tasks = (n_rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
     for task in range(lane, n_tasks, n_lanes):
         first = task * ROWS_PER_TASK
@@ -335,6 +380,8 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
             i = boundary_nodes[k]
             start = ptr[k]
             n_bodies = 0
+            for g in range(ptr[k + 1] - start):
+                group_slot[g] = -1
             for p in range(start, ptr[k + 1]):
                 q = p - start
                 cand_d2[q] = np.inf
@@ -345,20 +392,21 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                 if not d2 < reach_sq:           # also refuses NaN
                     continue
                 cand_d2[q] = d2
-                body = face_body[f]
-                slot = -1
-                for j in range(n_bodies):
-                    if body_id[j] == body:
-                        slot = j
-                        break
+                g = cand_group[p]
+                slot = group_slot[g]
                 if slot < 0:
-                    body_id[n_bodies] = body
-                    body_best[n_bodies] = q
-                    body_d2[n_bodies] = d2
+                    slot = n_bodies
                     n_bodies += 1
+                    group_slot[g] = slot
+                    body_group[slot] = g
+                    body_best[slot] = q
+                    body_d2[slot] = d2
+                    for w in range(near_bits.shape[1]):
+                        near_bits[slot, w] = 0
                 elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
                     body_best[slot] = q
                     body_d2[slot] = d2
+                near_bits[slot, q // MASK_BITS] |= np.uint64(1) << np.uint64(q % MASK_BITS)
             # the bodies the node has entered, the shallowest n_slots of them
             n_contacts = 0
             for j in range(n_bodies):
@@ -368,17 +416,9 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                 # inside B: in one of B's elements at the ends of its faces near the node (not only
                 # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
                 # side by side, and the nearest copy's elements need not hold the node)
-                f = face_ids[start + body_best[j]]
-                inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 0], i)
-                          or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[f, 1], i))
-                p = start
-                while not inside and p < ptr[k + 1]:
-                    g = face_ids[p]
-                    if g != f and cand_d2[p - start] < reach_sq and face_body[g] == body_id[j]:
-                        inside = (_inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 0], i)
-                                  or _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, faces[g, 1], i))
-                    p += 1
-                if not inside:
+                group = start + body_group[j]
+                if not inside_entries(x, entry_corner, entry_mask, group_start[group], group_stop[group],
+                                      near_bits[j], i):
                     continue
                 if n_contacts < n_slots:
                     c = n_contacts
@@ -390,9 +430,12 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                             c = m
                     if not d2 < c_d2[c]:
                         continue
-                c_body[c] = body_id[j]
+                c_group[c] = body_group[j]
                 c_cand[c] = body_best[j]
                 c_d2[c] = d2
+            n_own = 0
+            if n_contacts > 0:
+                n_own = _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
             # anchors of all contacts are read before any slot is rewritten
             for c in range(n_contacts):
                 f = face_ids[start + c_cand[c]]
@@ -407,13 +450,13 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                 p1 = math.sqrt(d2)
                 nx = cand_qx[q1] / p1
                 ny = cand_qy[q1] / p1
-                body = c_body[c]
+                group = c_group[c]
                 # tributary length, averaged over the near faces of the body
                 weight = 0.0
                 length = 0.0
                 for p in range(start, ptr[k + 1]):
                     q = p - start
-                    if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                    if not cand_d2[q] < 4.0 * d2 or cand_group[p] != group:
                         continue
                     f = face_ids[p]
                     w = 1.0
@@ -425,8 +468,7 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                     if w == 0.0:
                         continue
                     cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
-                    cand_l[q], cand_gx[q], cand_gy[q] = facing_length(x, faces, node_face_ptr, node_face_ids,
-                                                                      face_length, k, cand_nx[q], cand_ny[q])
+                    cand_l[q], cand_gx[q], cand_gy[q] = own_facing_length(own, n_own, cand_nx[q], cand_ny[q])
                     weight += w
                     length += w * cand_l[q]
                 length /= weight
@@ -471,7 +513,7 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                 # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
                 for p in range(start, ptr[k + 1]):
                     q = p - start
-                    if not cand_d2[q] < 4.0 * d2 or face_body[face_ids[p]] != body:
+                    if not cand_d2[q] < 4.0 * d2 or cand_group[p] != group:
                         continue
                     f = face_ids[p]
                     w = cand_w[q]
@@ -484,8 +526,7 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
                     fnx = cand_nx[q]
                     fny = cand_ny[q]
                     scale = energy_scale * w / weight
-                    bad = _add_facing_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, fnx, fny, scale,
-                                               sink, bad)
+                    bad = _add_facing_gradient(own, own_ends, n_own, fnx, fny, scale, sink, bad)
                     bad = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, sink, bad)
                     if dw != 0.0:
                         pf = math.sqrt(cand_d2[q])
@@ -512,18 +553,19 @@ def _contact_rows(lane, n_lanes, x, faces, triangles, node_elem_ptr, node_elem_i
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
-                 node_face_ids, face_length, ptr, face_ids, normal_stiffness, shear_stiffness, friction, adhesion,
-                 depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
+def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
+                 cand_group, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
+                 friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
     x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
-    faces: (F, 2) int64 node ids a -> b (body on the left); triangles (m, 3) int64 current
-    corners and node_elem_ptr (n + 1,), node_elem_id int64 the node -> element incidence (to
-    test that a node is inside the target); face_body (F,) int64 the body each face bounds;
-    boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids int64 CSR of each
-    boundary node's faces; face_length (F,) float64 reference lengths [m];
+    faces: (F, 2) int64 node ids a -> b (body on the left); face_body (F,) int64 the body each
+    face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids int64 CSR of
+    each boundary node's faces; face_length (F,) float64 reference lengths [m];
     ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
+    cand_group, group_start, group_stop, entry_corner, entry_mask: the entered-body plan of those
+        candidates (``fragdem.contact.plan.build_entry_plan``, built with them: it holds the
+        elements' corners, so it is rebuilt whenever the triangles change)
     normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
         interface values; each pass uses half of k_n, k_s and c_f
     depth_limit [m]
@@ -559,6 +601,10 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     for k in range(n_rows):
         most = max(most, ptr[k + 1] - ptr[k])
     most = np.int64(most)
+    most_own = 0
+    for k in range(n_rows):
+        most_own = max(most_own, node_face_ptr[k + 1] - node_face_ptr[k])
+    most_own = np.int64(most_own)
     row_contacts = np.zeros(n_rows, np.int64)
     row_bad = np.zeros(n_rows, np.int64)
     contact_stored = np.zeros((n_rows, n_slots))
@@ -566,10 +612,10 @@ def face_contact(x, faces, triangles, node_elem_ptr, node_elem_id, face_body, bo
     per_quantum = 1.0 / quantum
     n_lanes = np.int64(lane_force.shape[0])
     for lane in prange(n_lanes):
-        _contact_rows(np.int64(lane), n_lanes, x, faces, triangles, node_elem_ptr, node_elem_id, face_body,
-                      boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids, kn, ks, cf, friction,
-                      limit_sq, most, slot_face, slot_spring, lane_force[lane], per_quantum, row_contacts, row_bad,
-                      contact_stored, contact_dissipated)
+        _contact_rows(np.int64(lane), n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
+                      face_length, ptr, face_ids, cand_group, group_start, group_stop, entry_corner, entry_mask, kn, ks,
+                      cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,
+                      row_contacts, row_bad, contact_stored, contact_dissipated)
     for node in prange(contact_force.shape[0]):
         sum_x = lane_force[0, node, 0]
         sum_y = lane_force[0, node, 1]

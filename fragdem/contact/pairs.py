@@ -4,8 +4,6 @@
   Coulomb-adhesion cap;
 - ``smoothstep`` / ``blend_ramp`` / ``blend_tributary``: smooth weights (zero slope at both
   ends, so forces built from them do not jump);
-- ``_inside_elements_at``: whether a node lies inside an element at a given vertex (body
-  contact only acts on a node that has entered the target, fragdem.contact.nearest);
 - ``contact_length`` / ``contact_length_gradient``: the tributary length of a node pressed
   into the rigid indenter (fragdem.contact.indenter), where the part of a face in contact
   (2 p / r of it, r its rise off the flat side) makes a corner of the layer poking into the
@@ -23,28 +21,6 @@ import numpy as np
 from numba import njit
 
 from fragdem.kernels.options import JIT_FLAGS
-
-
-# inline="always" on helpers that take arrays: a real call would incref/decref every array.
-@njit(inline="always", **JIT_FLAGS)
-def _left_of(x, p, q, i):
-    """Node i lies on the left of (or on) the directed line p -> q (inside a CCW element)."""
-    return ((x[q, 0] - x[p, 0]) * (x[i, 1] - x[p, 1]) - (x[q, 1] - x[p, 1]) * (x[i, 0] - x[p, 0])) >= 0.0
-
-
-@njit(inline="always", **JIT_FLAGS)
-def _inside_elements_at(x, triangles, node_elem_ptr, node_elem_id, vertex, i):
-    """Node i lies inside (or on) one of the elements that hold node ``vertex``."""
-    for q in range(node_elem_ptr[vertex], node_elem_ptr[vertex + 1]):
-        e = node_elem_id[q]
-        t0 = triangles[e, 0]
-        t1 = triangles[e, 1]
-        t2 = triangles[e, 2]
-        if t0 == i or t1 == i or t2 == i:
-            continue
-        if _left_of(x, t0, t1, i) and _left_of(x, t1, t2, i) and _left_of(x, t2, t0, i):
-            return True
-    return False
 
 
 BLEND_FROM = 0.5

@@ -50,7 +50,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
-            indenter_shear, candidate_ptr, candidate_face, contact_lane_force, contact_quantum,
+            indenter_shear, candidate_ptr, candidate_face, cand_group, group_start, group_stop, entry_corner,
+            entry_mask, contact_lane_force, contact_quantum,
             slot_face, slot_spring, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
@@ -61,7 +62,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
-    fragdem.state.State; ``contact_lane_force`` the per-lane fixed-point force sums and
+    fragdem.state.State; ``cand_group`` .. ``entry_mask`` the entered-body plan of the candidate
+    lists (fragdem.contact.plan); ``contact_lane_force`` the per-lane fixed-point force sums and
     ``contact_quantum`` their unit [N/m] (fragdem.contact.nearest.face_contact); ``indenter``
     (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
     parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``cushion_nodes``
@@ -108,9 +110,10 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             scalars[FRICTION_ENERGY] += dissipated
         if face_contact_on:
             stored_faces, dissipated = face_contact(
-                x, faces, triangles, node_elem_ptr, node_elem_id, face_body, boundary_nodes, node_face_ptr,
-                node_face_ids, face_length, candidate_ptr, candidate_face, normal_stiffness, shear_stiffness, friction,
-                adhesion, depth_limit, slot_face, slot_spring, contact_force, contact_lane_force, contact_quantum)
+                x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
+                candidate_face, cand_group, group_start, group_stop, entry_corner, entry_mask, normal_stiffness,
+                shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring, contact_force,
+                contact_lane_force, contact_quantum)
             stored += stored_faces
             scalars[FRICTION_ENERGY] += dissipated
         if cushion_nodes.shape[0] > 0:

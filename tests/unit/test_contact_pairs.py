@@ -19,6 +19,7 @@ from fragdem.contact.grid import CandidateList, brute_force_candidates, build_ca
 from fragdem.contact.nearest import contact_lanes, facing_length, force_quantum
 from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.pairs import empty_shear_history
+from fragdem.contact.plan import build_entry_plan, inside_entries
 from fragdem.mesh import layer_mesh
 from fragdem.model import node_element_incidence
 
@@ -87,11 +88,26 @@ def contact_nodes(faces, reference_length, n_nodes):
     return (nodes,) + node_face_incidence(faces, nodes)
 
 
-def face_contact(*args, lanes=None):
-    """``face_contact`` with what the solver adds: one fixed-point lane per thread (or
-    ``lanes``) and the quantum from k_n, the depth limit and the longest face."""
+def face_contact(*args, lanes=None, min_words=1):
+    """``face_contact`` with what the solver adds, taking the element data (``elements``)
+    after the faces: the entered-body plan of the candidates (``build_entry_plan``, with
+    ``min_words`` mask words), one fixed-point lane per thread (or ``lanes``) and the quantum
+    from k_n, the depth limit and the longest face."""
+    return face_contact_plan(*args, plan=plan_of(*args, min_words=min_words), lanes=lanes)
+
+
+def plan_of(*args, min_words=1, lanes=None):
+    """The entered-body plan of the wrapper's ``face_contact`` arguments."""
+    _, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes, _, _, _, ptr, ids = args[:12]
+    return build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, nodes, ptr, ids,
+                            lanes or numba.get_num_threads(), min_words)
+
+
+def face_contact_plan(*args, plan, lanes=None, quantum=None):
+    """``face_contact`` on the arguments of the wrapper above with a given plan (and quantum)."""
     lane_force = contact_lanes(args[-1].shape[0], lanes or numba.get_num_threads())
-    return face_contact_lanes(*args, lane_force, quantum_of(*args))
+    quantum = quantum_of(*args) if quantum is None else quantum
+    return face_contact_lanes(*args[:2], *args[5:12], *plan, *args[12:], lane_force, quantum)
 
 
 def quantum_of(*args):
@@ -628,10 +644,126 @@ def test_contribution_beyond_the_fixed_point_range_is_marked_not_dropped():
     assert pressed.sum() > 0.5 * len(nodes)
     slots = empty_shear_history(len(nodes))
     force = np.zeros_like(x)
-    face_contact_lanes(*args, *slots, force, contact_lanes(x.shape[0], 2), 1e-300)
+    face_contact_plan(*args, *slots, force, plan=plan_of(*args), lanes=2, quantum=1e-300)
     marked = np.isnan(force).any(axis=1)
     assert not marked[nodes[~pressed]].any()
     assert marked[nodes[pressed]].sum() > 0.95 * pressed.sum()
+
+
+
+def pieces_patch(seed=0, pieces=4):
+    """A patch cut into pieces x pieces bodies of many elements each (every piece its own
+    nodes), each grown by 0.3% about its centroid and jittered by 30 um, so that the pieces
+    overlap along their cuts and nodes lie inside elements of fans of several elements: as
+    ``face_contact`` arguments up to the shear history."""
+    mesh = layer_mesh(0.6, 0.6, 0.025, "crossed")
+    centroid = mesh.nodes[mesh.triangles].mean(axis=1)
+    piece = (np.minimum((centroid[:, 0] / 0.6 * pieces).astype(int), pieces - 1) * pieces
+             + np.minimum((centroid[:, 1] / 0.6 * pieces).astype(int), pieces - 1))
+    xs, tris, n = [], [], 0
+    for b in range(pieces * pieces):
+        tri = mesh.triangles[piece == b]
+        used, local = np.unique(tri, return_inverse=True)
+        body_x = mesh.nodes[used]
+        middle = body_x.mean(axis=0)
+        xs.append(middle + 1.003 * (body_x - middle))
+        tris.append(local.reshape(-1, 3) + n)
+        n += used.size
+    x = np.vstack(xs) + np.random.default_rng(seed).normal(scale=3e-5, size=(n, 2))
+    tri = np.vstack(tris).astype(np.int64)
+    faces, face_element = boundary_faces(tri)
+    nodes, nf_ptr, nf_ids = contact_nodes(faces, face_lengths(x, faces), n)
+    ptr, ids = brute_force_candidates(x, faces, face_element, tri, nodes, 0.03)
+    body = np.repeat(np.arange(pieces * pieces), [np.count_nonzero(piece == b) for b in range(pieces * pieces)])
+    return (x, faces, *elements(tri, n), body[face_element].astype(np.int64), nodes, nf_ptr, nf_ids,
+            face_lengths(x, faces), ptr, ids, KN, KS, MU, CF, 0.006)
+
+
+@numba.njit
+def _plan_inside(x, plan, start, group, near, i):
+    cand_group, group_start, group_stop, entry_corner, entry_mask = plan
+    return inside_entries(x, entry_corner, entry_mask, group_start[start + group], group_stop[start + group], near, i)
+
+
+def fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i, near_faces):
+    """Brute-force entered-body test: node i inside (or on) an element that holds an end of
+    one of ``near_faces``, other than i's own elements (the same cross products, >= 0)."""
+    for f in near_faces:
+        for v in faces[f]:
+            for e in node_elem_id[node_elem_ptr[v]:node_elem_ptr[v + 1]]:
+                t = triangles[e]
+                if i in t:
+                    continue
+                a, b, c = x[t]
+                p = x[i]
+                if (((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])) >= 0.0
+                        and ((c[0] - b[0]) * (p[1] - b[1]) - (c[1] - b[1]) * (p[0] - b[0])) >= 0.0
+                        and ((a[0] - c[0]) * (p[1] - c[1]) - (a[1] - c[1]) * (p[0] - c[0])) >= 0.0):
+                    return True
+    return False
+
+
+@pytest.mark.parametrize("words", [1, 2])
+def test_entry_plan_decides_as_the_fan_by_fan_test(words):
+    """Reference: fragdem/contact/plan.py docstring: per row and body, the plan lists the
+    distinct elements at the ends of the body's candidate faces (less the node's own) with a
+    mask of the candidates they belong to, so ORing the bits of the candidates near the node
+    and testing the listed elements decides exactly as testing the fans at each near face's
+    ends one by one. Checked against that brute force for every row and body of a patch of
+    overlapping many-element pieces, with random sets of near candidates (one and two mask
+    words), and the plan is the same for 1, 2 and 5 lanes."""
+    args = pieces_patch()
+    x, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes = args[:7]
+    ptr, ids = args[10], args[11]
+    plan = plan_of(*args, min_words=words)
+    assert plan[4].shape[1] == words
+    for lanes in (1, 5):
+        other = plan_of(*args, min_words=words, lanes=lanes)
+        np.testing.assert_array_equal(other[0], plan[0])
+        for k in range(len(nodes)):
+            for g in range(len(set(face_body[ids[ptr[k]:ptr[k + 1]]]))):
+                q = ptr[k] + g
+                np.testing.assert_array_equal(other[3][other[1][q]:other[2][q]], plan[3][plan[1][q]:plan[2][q]])
+                np.testing.assert_array_equal(other[4][other[1][q]:other[2][q]], plan[4][plan[1][q]:plan[2][q]])
+    rng = np.random.default_rng(1)
+    tested = inside = shared = 0
+    for k, i in enumerate(nodes):
+        cands = ids[ptr[k]:ptr[k + 1]]
+        bodies = list(dict.fromkeys(face_body[cands]))          # groups in order of first candidate
+        np.testing.assert_array_equal(plan[0][ptr[k]:ptr[k + 1]], [bodies.index(b) for b in face_body[cands]])
+        for g, body in enumerate(bodies):
+            members = np.flatnonzero(face_body[cands] == body)
+            listed = plan[3][plan[1][ptr[k] + g]:plan[2][ptr[k] + g]]
+            assert len({tuple(t) for t in listed}) == len(listed)         # each element once
+            shared += sum(1 for m in plan[4][plan[1][ptr[k] + g]:plan[2][ptr[k] + g], 0] if bin(int(m)).count("1") > 1)
+            for subset in (members, members[rng.random(members.size) < 0.5], members[:1]):
+                near = np.zeros(words, np.uint64)
+                for q in subset:
+                    near[q // 64] |= np.uint64(1) << np.uint64(q % 64)
+                expected = fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i, cands[subset])
+                assert _plan_inside(x, plan, ptr[k], g, near, i) == expected, (k, g, subset)
+                tested += 1
+                inside += expected
+    assert tested > 2000 and 0.1 * tested < inside < 0.9 * tested
+    assert shared > 1000            # elements at the ends of several candidates are listed once
+
+
+def test_narrow_phase_same_to_the_bit_with_two_mask_words():
+    """Reference: fragdem/contact/plan.py (the masks take as many 64-bit words as the longest
+    row needs): two words where one suffices give the same forces, energies and shear
+    histories to the bit, so rows of more than 64 candidates take the same path."""
+    args = pieces_patch(seed=2)
+    out = []
+    for words in (1, 2):
+        slots = empty_shear_history(len(args[6]))
+        force = np.zeros_like(args[0])
+        energy = face_contact(*args, *slots, force, min_words=words)
+        out.append((force, slots, energy))
+    assert out[0][2][0] > 1.0 and np.count_nonzero(out[0][1][0][:, 0] >= 0) > 100
+    np.testing.assert_array_equal(out[1][0], out[0][0])
+    np.testing.assert_array_equal(out[1][1][0], out[0][1][0])
+    np.testing.assert_array_equal(out[1][1][1], out[0][1][1])
+    assert out[1][2] == out[0][2]
 
 
 # --- face helpers ------------------------------------------------------------------------------

@@ -1,0 +1,210 @@
+"""The entered-body test of the narrow phase, laid out once per candidate build.
+
+Body contact acts on boundary node i and body B only if i lies inside one of B's elements at
+the ends of B's faces near i (``fragdem.contact.nearest``): near means within the reach of
+the narrow phase (twice the depth limit), which changes from step to step, but the faces
+that can be near are the node's candidates, which only change when the candidate lists are
+rebuilt. So at every build, per boundary row k:
+
+- the candidates are grouped by the body their face bounds, groups numbered in the order of
+  their first candidate (``cand_group``, row-local: group g of row k is ptr[k] + g in the
+  plan's group arrays);
+- per group, the distinct elements at the ends of the group's candidate faces, less those
+  that have node i as a corner (i is not inside its own elements), are listed once with
+  their corners (``entry_corner``) and a bit mask of the candidates whose face ends they are
+  at (``entry_mask``, bit q for the row's candidate q, words of 64 bits).
+
+The narrow phase then ORs the bits of the candidates near the node this step and tests each
+listed element whose mask meets them, in one flat branch-free loop: the same elements, and
+so the same decision, as testing the fans at each near face's ends one by one (where most
+fans hold one to three elements, and the loop overheads and mispredicted exits cost more
+than the tests; elements shared by the fans of neighbouring faces are tested once).
+
+The corners are copied from the triangles at build time: the solver rebuilds the candidate
+lists after every topology change, which is the only time triangles change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+
+MASK_BITS = 64
+"""Candidates per mask word (uint64)."""
+
+ROWS_PER_TASK = 128
+"""Boundary rows per task of the parallel build (lane j does tasks j, j + T, ...)."""
+
+
+@njit(**JIT_FLAGS)
+def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, cand_group,
+                 row_body, vertex, vertex_mask, owner, slot, out, entry_corner, entry_mask, group_stop):
+    """Groups and entries of one row (node i, candidates start .. stop - 1), written from
+    index ``out`` of entry_corner / entry_mask (the row's room: at least the summed fan sizes
+    of its candidates' face ends). Returns the number of groups; group g's entries end at
+    group_stop[g] (row_body[g] its body). ``vertex`` and ``vertex_mask`` are
+    scratch for twice the row's candidates; owner and slot (m,) int64 per element the last
+    group that listed it (as ``start + g``, unique to the row and group; -1 before any) and
+    its entry there.
+
+    Per group, the distinct face ends are collected first with the bits of the candidates that
+    end there (neighbouring faces share an end), then each end's fan is listed once: an
+    element's mask is the OR of the masks of the group's ends it holds."""
+    n_groups = 0
+    for p in range(start, stop):
+        body = face_body[face_ids[p]]
+        g = -1
+        for j in range(n_groups):
+            if row_body[j] == body:
+                g = j
+                break
+        if g < 0:
+            g = n_groups
+            row_body[g] = body
+            n_groups += 1
+        cand_group[p] = g
+    words = entry_mask.shape[1]
+    n = out
+    for g in range(n_groups):
+        n_vertices = 0
+        for p in range(start, stop):
+            if cand_group[p] != g:
+                continue
+            q = p - start
+            for end in range(2):
+                v = faces[face_ids[p], end]
+                m = 0
+                while m < n_vertices and vertex[m] != v:
+                    m += 1
+                if m == n_vertices:
+                    vertex[m] = v
+                    for w in range(words):
+                        vertex_mask[m, w] = 0
+                    n_vertices += 1
+                vertex_mask[m, q // MASK_BITS] |= np.uint64(1) << np.uint64(q % MASK_BITS)
+        for m in range(n_vertices):
+            v = vertex[m]
+            for r in range(node_elem_ptr[v], node_elem_ptr[v + 1]):
+                e = node_elem_id[r]
+                t0 = triangles[e, 0]
+                t1 = triangles[e, 1]
+                t2 = triangles[e, 2]
+                if t0 == i or t1 == i or t2 == i:
+                    continue
+                if owner[e] == start + g:
+                    t = slot[e]
+                else:
+                    t = n
+                    owner[e] = start + g
+                    slot[e] = t
+                    entry_corner[t, 0] = t0
+                    entry_corner[t, 1] = t1
+                    entry_corner[t, 2] = t2
+                    for w in range(words):
+                        entry_mask[t, w] = 0
+                    n += 1
+                for w in range(words):
+                    entry_mask[t, w] |= vertex_mask[m, w]
+        group_stop[g] = n
+    return n_groups
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, boundary_nodes, ptr, face_ids,
+                     n_lanes, min_words):
+    """The entered-body plan of the candidate lists (ptr, face_ids) (module docstring).
+
+    faces (F, 2), face_body (F,), triangles (m, 3), node_elem_ptr (n + 1,), node_elem_id,
+    boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as ``fragdem.contact.nearest.face_contact``
+    takes them; n_lanes >= 1 the parallel lanes (the result does not depend on it);
+    min_words >= 1 the least number of mask words (tests use 2 to cover wide rows).
+
+    Returns (cand_group, group_start, group_stop (ptr[B],) int64, entry_corner (E, 3) int64,
+    entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64)) for the longest row's
+    ``most`` candidates. Row k's group g is number ptr[k] + g (a row has at most as many
+    groups as candidates), and its entries are group_start[ptr[k] + g] .. group_stop[ptr[k] +
+    g] - 1, in the order first met (the group's face ends in candidate order, a face's first
+    end before its second, each end's fan in incidence order). Each row has room for the
+    summed fan sizes of its candidates' face ends, so the entry arrays have gaps between rows
+    (not compacted: the narrow phase reads each group's run, and a compacting pass cost as
+    much as the listing).
+    """
+    n_rows = boundary_nodes.shape[0]
+    n_cand = ptr[n_rows]
+    most = 0
+    for k in range(n_rows):
+        most = max(most, ptr[k + 1] - ptr[k])
+    words = max(min_words, (most + MASK_BITS - 1) // MASK_BITS)
+    # room per row: the summed fan sizes of its candidates' face ends (an upper bound)
+    face_fans = np.empty(faces.shape[0], np.int64)
+    for f in prange(faces.shape[0]):
+        a = faces[f, 0]
+        b = faces[f, 1]
+        face_fans[f] = node_elem_ptr[a + 1] - node_elem_ptr[a] + node_elem_ptr[b + 1] - node_elem_ptr[b]
+    room = np.zeros(n_rows + 1, np.int64)
+    for k in prange(n_rows):
+        total = 0
+        for p in range(ptr[k], ptr[k + 1]):
+            total += face_fans[face_ids[p]]
+        room[k + 1] = total
+    for k in range(n_rows):
+        room[k + 1] += room[k]
+    cand_group = np.empty(n_cand, np.int64)
+    group_start = np.empty(n_cand, np.int64)
+    group_stop = np.empty(n_cand, np.int64)
+    entry_corner = np.empty((room[n_rows], 3), np.int64)
+    entry_mask = np.empty((room[n_rows], words), np.uint64)
+    n_tasks = (n_rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
+    for lane in prange(n_lanes):
+        row_body = np.empty(max(most, 1), np.int64)
+        vertex = np.empty(2 * max(most, 1), np.int64)
+        vertex_mask = np.empty((2 * max(most, 1), words), np.uint64)
+        owner = np.full(triangles.shape[0], -1, np.int64)
+        slot = np.empty(triangles.shape[0], np.int64)
+        for task in range(lane, n_tasks, n_lanes):
+            for k in range(task * ROWS_PER_TASK, min(n_rows, (task + 1) * ROWS_PER_TASK)):
+                start = ptr[k]
+                stop = ptr[k + 1]
+                n_groups = _row_entries(boundary_nodes[k], start, stop, faces, face_body, triangles, node_elem_ptr,
+                                        node_elem_id, face_ids, cand_group, row_body, vertex, vertex_mask, owner,
+                                        slot, room[k], entry_corner, entry_mask, group_stop[start:stop])
+                for g in range(n_groups):
+                    group_start[start + g] = room[k] if g == 0 else group_stop[start + g - 1]
+    return cand_group, group_start, group_stop, entry_corner, entry_mask
+
+
+@njit(inline="always", **JIT_FLAGS)
+def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
+    """Node i lies inside (or on) one of the elements entry_corner[first:stop] whose mask
+    meets ``near`` (W,) uint64, the bits of the candidates near the node: the element test
+    of every fan at the ends of the near faces, without branches (the fans are tiny)."""
+    px = x[i, 0]
+    py = x[i, 1]
+    inside = False
+    for e in range(first, stop):
+        hit = False
+        for w in range(entry_mask.shape[1]):
+            hit |= (entry_mask[e, w] & near[w]) != 0
+        t0 = entry_corner[e, 0]
+        t1 = entry_corner[e, 1]
+        t2 = entry_corner[e, 2]
+        ax = x[t0, 0]
+        ay = x[t0, 1]
+        bx = x[t1, 0]
+        by = x[t1, 1]
+        cx = x[t2, 0]
+        cy = x[t2, 1]
+        # the signs of the three edge cross products, as fragdem.contact.pairs._left_of
+        left0 = (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
+        left1 = (cx - bx) * (py - by) - (cy - by) * (px - bx) >= 0.0
+        left2 = (ax - cx) * (py - cy) - (ay - cy) * (px - cx) >= 0.0
+        inside |= hit & left0 & left1 & left2
+    return inside
+
+
+def empty_entry_plan():
+    """The plan of empty candidate lists."""
+    return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3), np.int64),
+            np.empty((0, 1), np.uint64))
