@@ -93,7 +93,7 @@ from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
 from fragdem.contact.pairs import capped_spring, smoothstep
-from fragdem.contact.plan import MASK_BITS, inside_entries
+from fragdem.contact.plan import candidate_bit, inside_entries
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -361,6 +361,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
     group_slot = np.empty(max(most, 1), np.int64)  # group -> body slot (-1: none near yet)
     body_group = np.empty(max(most, 1), np.int64)
     near_bits = np.empty((max(most, 1), entry_mask.shape[1]), np.uint64)
+    blend = np.empty(max(most, 1), np.int64)
     body_best = np.empty(max(most, 1), np.int64)
     body_d2 = np.empty(max(most, 1))
     c_group = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body)
@@ -406,7 +407,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
                     body_best[slot] = q
                     body_d2[slot] = d2
-                near_bits[slot, q // MASK_BITS] |= np.uint64(1) << np.uint64(q % MASK_BITS)
+                word, bit = candidate_bit(q)
+                near_bits[slot, word] |= bit
             # the bodies the node has entered, the shallowest n_slots of them
             n_contacts = 0
             for j in range(n_bodies):
@@ -454,6 +456,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 # tributary length, averaged over the near faces of the body
                 weight = 0.0
                 length = 0.0
+                n_blend = 0                     # the faces of the blend (w > 0), for the gradient below
                 for p in range(start, ptr[k + 1]):
                     q = p - start
                     if not cand_d2[q] < 4.0 * d2 or cand_group[p] != group:
@@ -469,6 +472,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                         continue
                     cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
                     cand_l[q], cand_gx[q], cand_gy[q] = own_facing_length(own, n_own, cand_nx[q], cand_ny[q])
+                    blend[n_blend] = q
+                    n_blend += 1
                     weight += w
                     length += w * cand_l[q]
                 length /= weight
@@ -511,14 +516,10 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                                   -c_t * (1.0 - anchor) * ty + c_n * tx)
                 energy_scale = 0.5 * kn * d2 + 0.5 * ks * stretch * stretch     # U = energy_scale * l
                 # U's dependence on l: -energy_scale / W sum_f (w_f dl_f/dx + (l_f - l) dw_f/dx)
-                for p in range(start, ptr[k + 1]):
-                    q = p - start
-                    if not cand_d2[q] < 4.0 * d2 or cand_group[p] != group:
-                        continue
-                    f = face_ids[p]
+                for m in range(n_blend):
+                    q = blend[m]
+                    f = face_ids[start + q]
                     w = cand_w[q]
-                    if w == 0.0:
-                        continue
                     dw = cand_dw[q]
                     lf = cand_l[q]
                     gx = cand_gx[q]

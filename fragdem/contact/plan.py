@@ -31,8 +31,17 @@ from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
-MASK_BITS = 64
-"""Candidates per mask word (uint64)."""
+MASK_SHIFT = 6
+"""Candidates per mask word (uint64): 2^6 = 64; candidate q is bit q & 63 of word q >> 6
+(shifts, not // and %, whose Python semantics for signed integers cost branches)."""
+MASK_BITS = 1 << MASK_SHIFT
+MASK_LOW = MASK_BITS - 1
+
+
+@njit(inline="always", **JIT_FLAGS)
+def candidate_bit(q):
+    """(word, bit) of row-local candidate q >= 0 in a mask."""
+    return q >> MASK_SHIFT, np.uint64(1) << np.uint64(q & MASK_LOW)
 
 ROWS_PER_TASK = 128
 """Boundary rows per task of the parallel build (lane j does tasks j, j + T, ...)."""
@@ -83,7 +92,8 @@ def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, nod
                     for w in range(words):
                         vertex_mask[m, w] = 0
                     n_vertices += 1
-                vertex_mask[m, q // MASK_BITS] |= np.uint64(1) << np.uint64(q % MASK_BITS)
+                word, bit = candidate_bit(q)
+                vertex_mask[m, word] |= bit
         for m in range(n_vertices):
             v = vertex[m]
             for r in range(node_elem_ptr[v], node_elem_ptr[v + 1]):
