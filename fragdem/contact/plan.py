@@ -43,6 +43,7 @@ def candidate_bit(q):
     """(word, bit) of row-local candidate q >= 0 in a mask."""
     return q >> MASK_SHIFT, np.uint64(1) << np.uint64(q & MASK_LOW)
 
+
 ROWS_PER_TASK = 128
 """Boundary rows per task of the parallel build (lane j does tasks j, j + T, ...)."""
 
@@ -138,8 +139,8 @@ def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, b
     g] - 1, in the order first met (the group's face ends in candidate order, a face's first
     end before its second, each end's fan in incidence order). Each row has room for the
     summed fan sizes of its candidates' face ends, so the entry arrays have gaps between rows
-    (not compacted: the narrow phase reads each group's run, and a compacting pass cost as
-    much as the listing).
+    (not compacted: the narrow phase reads each group's run, and a compacting pass cost
+    nearly as much as the listing).
     """
     n_rows = boundary_nodes.shape[0]
     n_cand = ptr[n_rows]
@@ -206,7 +207,8 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
         by = x[t1, 1]
         cx = x[t2, 0]
         cy = x[t2, 1]
-        # the signs of the three edge cross products, as fragdem.contact.pairs._left_of
+        # a counter-clockwise element holds the node if it lies on the left of (or on) each
+        # edge: the three edge cross products are >= 0
         left0 = (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
         left1 = (cx - bx) * (py - by) - (cy - by) * (px - bx) >= 0.0
         left2 = (ax - cx) * (py - cy) - (ay - cy) * (px - cx) >= 0.0
