@@ -74,11 +74,12 @@ def _excluded(i, f, faces, face_element, triangles):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _accepts(px, py, cell_box, cell_end, p, cutoff_sq):
+def _accepts(px, py, cell_seg, p, cutoff_sq):
     """Distance test of point p against cell entry p: box rejection, then the exact distance."""
-    if px < cell_box[p, 0] or px > cell_box[p, 1] or py < cell_box[p, 2] or py > cell_box[p, 3]:
+    if px < cell_seg[p, 0] or px > cell_seg[p, 1] or py < cell_seg[p, 2] or py > cell_seg[p, 3]:
         return False
-    return _segment_distance_sq(px, py, cell_end[p, 0], cell_end[p, 1], cell_end[p, 2], cell_end[p, 3]) <= cutoff_sq
+    return _segment_distance_sq(px, py, cell_seg[p, 4], cell_seg[p, 5],
+                                cell_seg[p, 6], cell_seg[p, 7]) <= cutoff_sq
 
 
 @njit(**JIT_FLAGS)
@@ -178,12 +179,10 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
         cell_ptr[c + 1] += cell_ptr[c]
     cell_fill = cell_ptr[:-1].copy()
     cell_faces = np.empty(cell_ptr[nx * ny], np.int64)
-    # Per entry: the face's expanded box, and apart from it its end points. The node scans
-    # below stream through the boxes and reject most entries with four comparisons (32 bytes
-    # read) instead of gathering x[a], x[b] and evaluating a distance; the ends are read only
-    # for the entries whose box holds the node.
-    cell_box = np.empty((cell_ptr[nx * ny], 4))
-    cell_end = np.empty((cell_ptr[nx * ny], 4))
+    # Per entry: the face's expanded box, then its end points. The node scans below stream
+    # through this contiguous array and reject most entries with four comparisons instead of
+    # gathering x[a], x[b] and evaluating a distance.
+    cell_seg = np.empty((cell_ptr[nx * ny], 8))
     for f in range(n_faces):
         a = faces[f, 0]
         b = faces[f, 1]
@@ -195,14 +194,14 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
             for ii in range(i0, i1 + 1):
                 q = cell_fill[j * nx + ii]
                 cell_faces[q] = f
-                cell_box[q, 0] = min(x[a, 0], x[b, 0]) - reach
-                cell_box[q, 1] = max(x[a, 0], x[b, 0]) + reach
-                cell_box[q, 2] = min(x[a, 1], x[b, 1]) - reach
-                cell_box[q, 3] = max(x[a, 1], x[b, 1]) + reach
-                cell_end[q, 0] = x[a, 0]
-                cell_end[q, 1] = x[a, 1]
-                cell_end[q, 2] = x[b, 0]
-                cell_end[q, 3] = x[b, 1]
+                cell_seg[q, 0] = min(x[a, 0], x[b, 0]) - reach
+                cell_seg[q, 1] = max(x[a, 0], x[b, 0]) + reach
+                cell_seg[q, 2] = min(x[a, 1], x[b, 1]) - reach
+                cell_seg[q, 3] = max(x[a, 1], x[b, 1]) + reach
+                cell_seg[q, 4] = x[a, 0]
+                cell_seg[q, 5] = x[a, 1]
+                cell_seg[q, 6] = x[b, 0]
+                cell_seg[q, 7] = x[b, 1]
                 cell_fill[j * nx + ii] = q + 1
 
     # --- pass 1: count candidates per node (each node writes only its own count)
@@ -215,7 +214,7 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
         py = x[i, 1]
         count = 0
         for p in range(cell_ptr[c], cell_ptr[c + 1]):
-            if _accepts(px, py, cell_box, cell_end, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
+            if _accepts(px, py, cell_seg, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
                                                                           face_element, triangles):
                 count += 1
         ptr[k + 1] = count
@@ -232,7 +231,7 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
         py = x[i, 1]
         q = ptr[k]
         for p in range(cell_ptr[c], cell_ptr[c + 1]):
-            if _accepts(px, py, cell_box, cell_end, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
+            if _accepts(px, py, cell_seg, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
                                                                           face_element, triangles):
                 face_ids[q] = cell_faces[p]
                 q += 1
