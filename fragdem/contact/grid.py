@@ -112,8 +112,10 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
       overflow: True if ptr[B] > capacity, in which case face_ids is NOT filled and the caller
            must rebuild with capacity >= ptr[B] (``CandidateList`` does this).
 
-    Two passes (count, then fill at the counted offsets), each node writing only its own
-    entries, so the result is bitwise identical for any number of threads.
+    One scan per node, writing its accepted faces into its own stretch of a scratch list (as
+    long as its cell's list, an upper bound), then a copy to the counted offsets: each node
+    writes only its own entries, so the result is bitwise identical for any number of
+    threads. (Counting first and scanning again to fill took 1.6-1.7x as long.)
     """
     n_boundary = boundary_nodes.shape[0]
     n_faces = faces.shape[0]
@@ -204,37 +206,39 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
                 cell_seg[q, 7] = x[b, 1]
                 cell_fill[j * nx + ii] = q + 1
 
-    # --- pass 1: count candidates per node (each node writes only its own count)
+    # --- scan: each node's accepted faces into its own stretch of scratch (its cell's length)
     node_cell = np.empty(n_boundary, np.int64)
+    room = np.zeros(n_boundary + 1, np.int64)
     for k in prange(n_boundary):
         i = boundary_nodes[k]
         c = _cell_index(x[i, 1], ymin, h, ny) * nx + _cell_index(x[i, 0], xmin, h, nx)
         node_cell[k] = c
-        px = x[i, 0]
-        py = x[i, 1]
-        count = 0
-        for p in range(cell_ptr[c], cell_ptr[c + 1]):
-            if _accepts(px, py, cell_seg, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
-                                                                          face_element, triangles):
-                count += 1
-        ptr[k + 1] = count
+        room[k + 1] = cell_ptr[c + 1] - cell_ptr[c]
     for k in range(n_boundary):
-        ptr[k + 1] += ptr[k]
-    if ptr[n_boundary] > capacity:
-        return ptr, face_ids, True
-
-    # --- pass 2: fill at the counted offsets; cell order = ascending face id
+        room[k + 1] += room[k]
+    scratch = np.empty(room[n_boundary], np.int64)
     for k in prange(n_boundary):
         i = boundary_nodes[k]
         c = node_cell[k]
         px = x[i, 0]
         py = x[i, 1]
-        q = ptr[k]
+        q = room[k]
         for p in range(cell_ptr[c], cell_ptr[c + 1]):
             if _accepts(px, py, cell_seg, p, cutoff_sq) and not _excluded(i, cell_faces[p], faces,
                                                                           face_element, triangles):
-                face_ids[q] = cell_faces[p]
+                scratch[q] = cell_faces[p]      # cell order = ascending face id
                 q += 1
+        ptr[k + 1] = q - room[k]
+    for k in range(n_boundary):
+        ptr[k + 1] += ptr[k]
+    if ptr[n_boundary] > capacity:
+        return ptr, face_ids, True
+
+    # --- copy to the counted offsets
+    for k in prange(n_boundary):
+        first = room[k]
+        for q in range(ptr[k + 1] - ptr[k]):
+            face_ids[ptr[k] + q] = scratch[first + q]
     return ptr, face_ids, False
 
 
