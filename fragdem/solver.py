@@ -296,7 +296,8 @@ class Solver:
             c = self.candidates
             stored += face_contact(s.x[:n], s.faces, s.face_body, s.boundary_nodes, s.node_face_ptr,
                                    s.node_face_ids, s.face_length, c.ptr, c.face_ids, *c.plan, m.normal_stiffness,
-                                   m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit, s.slot_face.copy(), s.slot_spring.copy(),
+                                   m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit,
+                                   s.slot_face.copy(), s.slot_spring.copy(),
                                    scratch, self.contact_lane_force, self.contact_quantum)[0]
         return float(stored)
 

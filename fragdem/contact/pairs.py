@@ -24,13 +24,12 @@ from fragdem.kernels.options import JIT_FLAGS
 
 
 BLEND_FROM = 0.5
-
-
 """Depth ratio (shallowest / runner-up, two faces meeting at a vertex of the target) above
 which the tributary length is blended between the two faces: from none at this ratio to half
 each at 1, where the shallowest face switches, along a smoothstep (``blend_ramp``)."""
 
 
+# inline="always" on helpers that take arrays: a real call would incref/decref every array.
 @njit(inline="always", **JIT_FLAGS)
 def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny):
     """Tributary length of boundary node k (node id i) pressed ``depth`` [m] into a surface
