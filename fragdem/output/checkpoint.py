@@ -3,7 +3,10 @@
 - ``checkpoint.pkl``: everything a run needs to continue as if it had not stopped (the
   solver with its model and state, where the event list and the output files had got to).
   It is a pickle, so it is only to be loaded from run directories one trusts, and by the
-  fragdem version that wrote it (the version is checked).
+  fragdem build that wrote it: the version and a fingerprint of the package's sources are
+  checked, since a pickled solver holds the internal arrays of the code that made it (a
+  change between commits of one version, e.g. a new array the narrow phase needs, would
+  otherwise fail deep inside the resumed run).
 - ``status.json``: what ``fragdem info`` reports (running / finished / failed / interrupted,
   progress, the last checkpoint), rewritten at every frame and checkpoint.
 
@@ -14,6 +17,8 @@ or the new one, never a truncated one.
 from __future__ import annotations
 
 import datetime
+import functools
+import hashlib
 import json
 import os
 import pickle
@@ -27,7 +32,19 @@ STATUS_FILE = "status.json"
 
 
 class CheckpointError(Exception):
-    """A checkpoint cannot be read or does not belong to this version."""
+    """A checkpoint cannot be read or does not belong to this build."""
+
+
+@functools.lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """The first 16 hex digits of a SHA-256 over the package's Python sources (names and
+    contents): the build of fragdem whose solver objects a checkpoint holds."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for source in sorted(root.rglob("*.py")):
+        digest.update(source.relative_to(root).as_posix().encode())
+        digest.update(source.read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def write_atomic(path: Path, data: bytes) -> None:
@@ -41,7 +58,7 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 
 def save_checkpoint(run_dir: Path, payload: dict) -> None:
-    payload = {"fragdem_version": __version__, **payload}
+    payload = {"fragdem_version": __version__, "fragdem_sources": source_fingerprint(), **payload}
     write_atomic(Path(run_dir) / CHECKPOINT_FILE, pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL))
 
 
@@ -59,6 +76,11 @@ def load_checkpoint(run_dir: Path) -> dict:
     if version != __version__:
         raise CheckpointError(f"{path}: written by fragdem {version}, this is {__version__}; resume it with "
                               f"that version or start the run again")
+    sources = payload.get("fragdem_sources")
+    if sources != source_fingerprint():
+        raise CheckpointError(f"{path}: written by another build of fragdem {version} (sources {sources}, "
+                              f"these are {source_fingerprint()}): its saved solver need not fit this code; "
+                              f"resume it with that build or start the run again")
     return payload
 
 
