@@ -45,6 +45,7 @@ from fragdem.kernels.step import (CONTACT_REBUILD, ELEMENTS_FAILED, FR_ACTIVE, F
                                   N_INDENTER, advance)
 from fragdem.kernels.incidence import node_element_csr
 from fragdem.kernels.stress import element_rotations
+from fragdem.mesh.geometry import element_edge_lengths
 from fragdem.state import (CONTACT_ENERGY, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
                            INDENTER_SPEED, INSERTION_ENERGY, POWER_PLUS, SHEAR_SLOTS, TIME, TRAVEL, State)
 
@@ -121,8 +122,7 @@ class Solver:
         # (fragdem.contact.nearest), hence cutoff >= 2 depth_limit + skin
         self.candidates = CandidateList(cutoff=2.0 * model.contact_depth_limit + model.contact_skin)
         # the fixed-point unit of the body-contact force sums, from the longest edge (any face)
-        corners = model.reference_nodes[model.triangles]
-        longest = float(np.max(np.linalg.norm(corners - np.roll(corners, -1, axis=1), axis=2)))
+        longest = float(np.max(element_edge_lengths(model.reference_nodes, model.triangles)))
         self.contact_quantum = force_quantum(model.normal_stiffness, model.contact_depth_limit, model.adhesion,
                                              longest)
         if model.fragmenting:

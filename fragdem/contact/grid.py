@@ -301,9 +301,9 @@ class CandidateList:
         boundary_nodes = np.ascontiguousarray(boundary_nodes, dtype=np.int64)
         if self.capacity <= 0:
             self.capacity = 8 * max(1, boundary_nodes.shape[0])
-        args = (x, np.ascontiguousarray(faces, dtype=np.int64),
-                np.ascontiguousarray(face_element, dtype=np.int64),
-                np.ascontiguousarray(triangles, dtype=np.int64), boundary_nodes, self.cutoff)
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        triangles = np.ascontiguousarray(triangles, dtype=np.int64)
+        args = (x, faces, np.ascontiguousarray(face_element, dtype=np.int64), triangles, boundary_nodes, self.cutoff)
         ptr, face_ids, overflow = build_candidates(*args, self.capacity)
         if overflow:
             self.n_overflows += 1
@@ -314,7 +314,7 @@ class CandidateList:
         self.ptr, self.face_ids = ptr, face_ids
         self.plan = None
         if face_body is not None:
-            self.plan = build_entry_plan(args[1], np.ascontiguousarray(face_body, dtype=np.int64), args[3],
+            self.plan = build_entry_plan(faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
                                          np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
                                          np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes, ptr,
                                          face_ids, numba.get_num_threads(), 1)

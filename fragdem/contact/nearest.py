@@ -598,13 +598,12 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
         return 0.0, 0.0
     n_slots = slot_face.shape[1]
     limit_sq = depth_limit * depth_limit
-    most = 0
-    for k in range(n_rows):
-        most = max(most, ptr[k + 1] - ptr[k])
-    most = np.int64(most)
+    most = 0                        # the longest row's candidates and own faces (scratch sizes)
     most_own = 0
     for k in range(n_rows):
+        most = max(most, ptr[k + 1] - ptr[k])
         most_own = max(most_own, node_face_ptr[k + 1] - node_face_ptr[k])
+    most = np.int64(most)
     most_own = np.int64(most_own)
     row_contacts = np.zeros(n_rows, np.int64)
     row_bad = np.zeros(n_rows, np.int64)
