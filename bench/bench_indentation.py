@@ -5,10 +5,19 @@ element-steps per second, the number of fragments and boundary nodes, and the sh
 tenth's wall time spent in the compiled step loop, in crack insertion with its rebuilds
 (node incidence, contact faces, candidate lists; Python and numba), in building the contact
 candidate lists with their entered-body plan (after insertions and on the Verlet rule; part
-of the other two), and in contact. The contact share is measured in the same run: the
-contact kernels (body-to-body and indenter) are timed on the state at the end of the tenth
-(median of 5 calls) and multiplied by the tenth's steps, plus the list builds (contact work
-done between steps).
+of the other two), in evaluating the contact energy before and after each insertion (which
+books the change as insertion energy; part of the insertion), and in contact.
+
+How the contact share is measured: at the end of each tenth, copies of the solver step on
+in alternation from the state reached, one with contact between bodies and one without (the
+indenter's contact kept), in pairs of batches of about BATCH_SECONDS (at most MAX_BATCH_STEPS steps),
+each side about TIMED_SECONDS in all. The median times per step (``step [ms]`` and ``bare``)
+and the median of the pairs' differences give the contact's fraction of the compiled loop,
+``in loop`` = median(with - without) / median(with). That fraction of the
+tenth's loop time, plus its list builds and insertion energies (contact work done between
+steps), over the tenth's wall time is the ``contact`` column. Timing the contact kernel on its own in a repeated call
+(``call``, median of 5, as a fraction of ``step [ms]``) finds its data in the caches, which in the loop the
+element pass has evicted: it reads lower than the difference. Both are printed.
 
     python3 bench/bench_indentation.py [--mesh-size 0.1] [--end-time 0.006]
 
@@ -19,6 +28,7 @@ The defaults are a quick look (6 ms on the 0.1 m mesh); the whole Fig. 3 case is
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 from pathlib import Path
 
@@ -29,6 +39,11 @@ from fragdem.model import build_model
 from fragdem.solver import Solver
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "indentation.toml"
+BATCH_SECONDS = 0.2     # a timed batch: long enough to average over the machine's jitter,
+MAX_BATCH_STEPS = 50    # short enough to stay near the measured state
+TIMED_SECONDS = 1.0     # each side timed for about this long in all, in
+MIN_REPEATS, MAX_REPEATS = 7, 41    # this many pairs of batches
+TIMED = ("_call_advance", "_insert_failures", "_contact_energy_now")     # solver methods the bench wraps with timers
 
 
 def contact_call_time(solver: Solver, repeats: int = 5) -> float:
@@ -61,6 +76,53 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
     return float(np.median(times))
 
 
+def step_time(solver: Solver, steps: int, contact_on: bool | None = None) -> float:
+    """Wall time [s] per step of the compiled loop over ``steps`` steps; the lists are
+    rebuilt and failures inserted outside the timing, as the run would between calls.
+    ``contact_on`` overrides the solver's switch of contact between bodies after every
+    insertion (which sets it)."""
+    from fragdem.kernels.step import CONTACT_REBUILD, ELEMENTS_FAILED
+
+    spent, done_all = 0.0, 0
+    while done_all < steps:
+        start = time.perf_counter()
+        done, reason = solver._call_advance(steps - done_all)
+        spent += time.perf_counter() - start
+        solver.state.step += done
+        done_all += done
+        if reason == ELEMENTS_FAILED:
+            solver._insert_failures()
+            if contact_on is not None:
+                solver.face_contact_on = contact_on
+        elif reason == CONTACT_REBUILD:
+            solver._rebuild_candidates()
+    return spent / max(done_all, 1)
+
+
+def contact_fraction(solver: Solver) -> tuple[float, float, float]:
+    """(with, without, fraction): median time per step [s] of the compiled loop with and
+    without contact between bodies, from fresh copies of the solver stepped in alternation
+    (each batch starts from the measured state, so the copies do not run ahead of it), and
+    the contact's fraction (with - without) / with of the loop."""
+    def twin(contact_on: bool) -> Solver:
+        copied = copy.deepcopy(solver)
+        for name in TIMED:                  # the copies run unwrapped
+            copied.__dict__.pop(name, None)
+        copied.candidates.__dict__.pop("build", None)
+        copied.face_contact_on = contact_on
+        return copied
+
+    first = step_time(twin(solver.face_contact_on), 3)
+    batch = int(np.clip(BATCH_SECONDS / first, 1, MAX_BATCH_STEPS))
+    repeats = int(np.clip(TIMED_SECONDS / (batch * first), MIN_REPEATS, MAX_REPEATS))
+    # pairs back to back, so that the machine's drifts mostly cancel in each pair's difference
+    times = np.array([[step_time(twin(on), batch, on) for on in (solver.face_contact_on, False)]
+                      for _ in range(repeats)])
+    with_contact, without = np.median(times, axis=0)
+    difference = float(np.median(times[:, 0] - times[:, 1]))
+    return float(with_contact), float(without), max(0.0, difference) / float(with_contact)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--deck", type=Path, default=CASE)
@@ -71,10 +133,10 @@ def main() -> None:
     model = build_model(deck)
     solver = Solver(model)
     solver.warm_up()
-    # time the compiled loop and the insertions separately, wrapping the solver's two calls
-    spent = {"loop": 0.0, "insert": 0.0, "lists": 0.0}
+    # time the compiled loop, the insertions and their contact work, wrapping the solver's calls
+    spent = {"loop": 0.0, "insert": 0.0, "lists": 0.0, "energy": 0.0}
     for name, method in (("loop", solver._call_advance), ("insert", solver._insert_failures),
-                         ("lists", solver.candidates.build)):
+                         ("lists", solver.candidates.build), ("energy", solver._contact_energy_now)):
         def wrapped(*a, _method=method, _name=name):
             start = time.perf_counter()
             try:
@@ -86,18 +148,22 @@ def main() -> None:
     tenth = max(1, model.n_steps // 10)
     print(f"{args.deck.name}: {model.n_elements} elements, {model.n_steps} steps to {args.end_time} s")
     print(f"{'tenth':>5} {'t [ms]':>7} {'fragments':>9} {'boundary':>8} {'M el-steps/s':>12} "
-          f"{'loop':>6} {'insert':>6} {'lists':>6} {'contact':>7}")
+          f"{'loop':>6} {'insert':>6} {'lists':>6} {'energy':>6} {'step [ms]':>9} {'bare':>6} {'in loop':>7} {'call':>6} "
+          f"{'contact':>7}")
     for part in range(10):
-        spent["loop"] = spent["insert"] = spent["lists"] = 0.0
+        for name in spent:
+            spent[name] = 0.0
         start = time.perf_counter()
         solver._advance(tenth)
         elapsed = time.perf_counter() - start
-        contact = contact_call_time(solver) * tenth + spent["lists"]
+        with_contact, without, fraction = contact_fraction(solver)
+        call = contact_call_time(solver) / with_contact
+        contact = fraction * spent["loop"] + spent["lists"] + spent["energy"]
         print(f"{part + 1:>5} {solver.state.step * model.dt * 1e3:>7.2f} {solver.n_fragments:>9} "
               f"{solver.state.boundary_nodes.size:>8} {model.n_elements * tenth / elapsed / 1e6:>12.2f} "
               f"{spent['loop'] / elapsed:>6.0%} {spent['insert'] / elapsed:>6.0%} {spent['lists'] / elapsed:>6.0%} "
-              f"{contact / elapsed:>7.0%}")
-
+              f"{spent['energy'] / elapsed:>6.0%} "
+              f"{with_contact * 1e3:>9.2f} {without * 1e3:>6.2f} {fraction:>7.0%} {call:>6.0%} {contact / elapsed:>7.0%}")
 
 if __name__ == "__main__":
     main()
