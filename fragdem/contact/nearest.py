@@ -89,6 +89,7 @@ import numpy as np
 from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from fragdem.kernels.options import unsigned as _u
 
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
@@ -101,17 +102,18 @@ def nearest_point(x, faces, f, i):
     """(d2, xi, xs, qx, qy) of node i against face f = (a, b): the squared distance to the
     nearest point c of the segment, its parameter xi (clipped to [0, 1]), the unclipped
     projection xs and q = c - x_i. d2 is inf for a degenerate face."""
-    a = faces[f, 0]
-    b = faces[f, 1]
+    a = _u(faces[_u(f), 0])
+    b = _u(faces[_u(f), 1])
+    n = _u(i)
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     dd = dx * dx + dy * dy
     if not dd > 0.0:
         return np.inf, 0.0, 0.0, 0.0, 0.0
-    xs = ((x[i, 0] - x[a, 0]) * dx + (x[i, 1] - x[a, 1]) * dy) / dd
+    xs = ((x[n, 0] - x[a, 0]) * dx + (x[n, 1] - x[a, 1]) * dy) / dd
     xi = min(1.0, max(0.0, xs))
-    qx = x[a, 0] + xi * dx - x[i, 0]
-    qy = x[a, 1] + xi * dy - x[i, 1]
+    qx = x[a, 0] + xi * dx - x[n, 0]
+    qy = x[a, 1] + xi * dy - x[n, 1]
     return qx * qx + qy * qy, xi, xs, qx, qy
 
 
@@ -127,8 +129,8 @@ def _emit(sink, bad, node, fx, fy):
     uy = fy * per_quantum
     if not (abs(ux) < QUANTA_LIMIT and abs(uy) < QUANTA_LIMIT):     # also refuses NaN
         return bad + 1
-    lane_force[node, 0] += math.floor(ux + 0.5)
-    lane_force[node, 1] += math.floor(uy + 0.5)
+    lane_force[_u(node), 0] += math.floor(ux + 0.5)
+    lane_force[_u(node), 1] += math.floor(uy + 0.5)
     return bad
 
 
@@ -146,13 +148,13 @@ def _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_
     m = 0
     for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[q]
-        g0 = faces[g, 0]
-        g1 = faces[g, 1]
-        dx = x[g1, 0] - x[g0, 0]
-        dy = x[g1, 1] - x[g0, 1]
+        g0 = faces[_u(g), 0]
+        g1 = faces[_u(g), 1]
+        dx = x[_u(g1), 0] - x[_u(g0), 0]
+        dy = x[_u(g1), 1] - x[_u(g0), 1]
         length = math.sqrt(dx * dx + dy * dy)
         own[m, OWN_LENGTH] = length
-        own[m, OWN_REFERENCE] = face_length[g]
+        own[m, OWN_REFERENCE] = face_length[_u(g)]
         if length > 0.0:
             own[m, OWN_NX] = dy / length
             own[m, OWN_NY] = -dx / length
@@ -224,8 +226,10 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 @njit(inline="always", **JIT_FLAGS)
 def face_normal(x, faces, f):
     """Outward unit normal N = (t_y, -t_x) of face f = (a, b) at positions x (body on the left)."""
-    dx = x[faces[f, 1], 0] - x[faces[f, 0], 0]
-    dy = x[faces[f, 1], 1] - x[faces[f, 0], 1]
+    a = _u(faces[_u(f), 0])
+    b = _u(faces[_u(f), 1])
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
     length = math.sqrt(dx * dx + dy * dy)
     return dy / length, -dx / length
 
@@ -234,8 +238,8 @@ def face_normal(x, faces, f):
 def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
     """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
     the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
-    a = faces[f, 0]
-    b = faces[f, 1]
+    a = _u(faces[_u(f), 0])
+    b = _u(faces[_u(f), 1])
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
@@ -247,8 +251,8 @@ def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
 def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
     """Emit -scale * dp/dx for the distance p from node i to its nearest point on face f
     (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
-    a = faces[f, 0]
-    b = faces[f, 1]
+    a = _u(faces[_u(f), 0])
+    b = _u(faces[_u(f), 1])
     bad = _emit(sink, bad, i, scale * nx, scale * ny)
     bad = _emit(sink, bad, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
     return _emit(sink, bad, b, -(scale * xi * nx), -(scale * xi * ny))
@@ -256,8 +260,10 @@ def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
 
 @njit(inline="always", **JIT_FLAGS)
 def _face_length_now(x, faces, f):
-    dx = x[faces[f, 1], 0] - x[faces[f, 0], 0]
-    dy = x[faces[f, 1], 1] - x[faces[f, 0], 1]
+    a = _u(faces[_u(f), 0])
+    b = _u(faces[_u(f), 1])
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
     return math.sqrt(dx * dx + dy * dy)
 
 
@@ -387,7 +393,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 q = p - start
                 cand_d2[q] = np.inf
                 f = face_ids[p]
-                if faces[f, 0] == i or faces[f, 1] == i:
+                if faces[_u(f), 0] == i or faces[_u(f), 1] == i:
                     continue
                 d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
                 if not d2 < reach_sq:           # also refuses NaN
@@ -478,8 +484,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                     length += w * cand_l[q]
                 length /= weight
                 # shear spring to the anchor on the nearest face
-                a = faces[f1, 0]
-                b = faces[f1, 1]
+                a = _u(faces[_u(f1), 0])
+                b = _u(faces[_u(f1), 1])
                 dx = x[b, 0] - x[a, 0]
                 dy = x[b, 1] - x[a, 1]
                 face_len = math.sqrt(dx * dx + dy * dy)
@@ -506,7 +512,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
                 # of the node from the face's line, N = (t_y, -t_x))
                 if tau != 0.0:
-                    gap = (x[i, 0] - x[a, 0]) * ty - (x[i, 1] - x[a, 1]) * tx
+                    gap = (x[_u(i), 0] - x[a, 0]) * ty - (x[_u(i), 1] - x[a, 1]) * tx
                     c_t = tau * length
                     c_n = c_t * gap / face_len
                     bad = _emit(sink, bad, i, c_t * tx, c_t * ty)

@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
+from fragdem.kernels.options import unsigned as _u
 
 MASK_SHIFT = 6
 """Candidates per mask word (uint64): 2^6 = 64; candidate q is bit q & 63 of word q >> 6
@@ -191,16 +192,16 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
     """Node i lies inside (or on) one of the elements entry_corner[first:stop] whose mask
     meets ``near`` (W,) uint64, the bits of the candidates near the node: the element test
     of every fan at the ends of the near faces, without branches (the fans are tiny)."""
-    px = x[i, 0]
-    py = x[i, 1]
+    px = x[_u(i), 0]
+    py = x[_u(i), 1]
     inside = False
     for e in range(first, stop):
         hit = False
         for w in range(entry_mask.shape[1]):
-            hit |= (entry_mask[e, w] & near[w]) != 0
-        t0 = entry_corner[e, 0]
-        t1 = entry_corner[e, 1]
-        t2 = entry_corner[e, 2]
+            hit |= (entry_mask[_u(e), w] & near[w]) != 0
+        t0 = _u(entry_corner[_u(e), 0])
+        t1 = _u(entry_corner[_u(e), 1])
+        t2 = _u(entry_corner[_u(e), 2])
         ax = x[t0, 0]
         ay = x[t0, 1]
         bx = x[t1, 0]

@@ -20,6 +20,7 @@ import os
 from pathlib import Path
 
 import numba
+import numpy as np
 
 KERNEL_PACKAGES = ("kernels", "contact", "fracture")
 """Subpackages of fragdem whose modules define numba kernels (their sources key the cache)."""
@@ -47,3 +48,16 @@ JIT_FLAGS = {"cache": True, "fastmath": False, "error_model": "numpy"}
 PARALLEL_JIT_FLAGS = {**JIT_FLAGS, "parallel": True}
 """Flags for kernels with ``prange`` loops. Every such loop writes only its own slots
 (gather, never scatter-add), so results are bitwise identical for any thread count."""
+
+
+@numba.njit(inline="always", **JIT_FLAGS)
+def unsigned(index):
+    """``index`` (>= 0) as an unsigned integer, for indexing an array with an id read from
+    another array (a node of a face, a corner of an element): numba wraps a signed index
+    that may be negative round the array's end, which costs a sign test, a mask and an add
+    before every such load, and LLVM cannot drop them for ids it cannot see are >= 0; an
+    unsigned index skips them (numba PR #929). The ids are non-negative by construction
+    (docs/contracts.md), so the loads are the same; the contact narrow phase, whose
+    dependent loads are its cost, took 9-10% less time on one thread and 13-19% less on two
+    (the saved end state of the Fig. 3 case, alternating with the signed version)."""
+    return np.uint64(index)
