@@ -10,14 +10,16 @@ books the change as insertion energy; part of the insertion), and in contact.
 
 How the contact share is measured: at the end of each tenth, copies of the solver step on
 in alternation from the state reached, one with contact between bodies and one without (the
-indenter's contact kept), in pairs of batches of about BATCH_SECONDS (at most MAX_BATCH_STEPS steps),
-each side about TIMED_SECONDS in all. The median times per step (``step [ms]`` and ``bare``)
-and the median of the pairs' differences give the contact's fraction of the compiled loop,
-``in loop`` = median(with - without) / median(with). That fraction of the
-tenth's loop time, plus its list builds and insertion energies (contact work done between
-steps), over the tenth's wall time is the ``contact`` column. Timing the contact kernel on its own in a repeated call
-(``call``, median of 5, as a fraction of ``step [ms]``) finds its data in the caches, which in the loop the
-element pass has evicted: it reads lower than the difference. Both are printed.
+indenter's contact kept), in pairs of batches of about BATCH_SECONDS (at most
+MAX_BATCH_STEPS steps), each side about TIMED_SECONDS in all. The median times per step
+(``step [ms]`` and ``bare``) and the median of the pairs' differences give the contact's
+fraction of the compiled loop, ``in loop`` = median(with - without) / median(with). That
+fraction of the tenth's loop time, plus its list builds and insertion energies (contact
+work done between steps), over the tenth's wall time is the ``contact`` column. Timing the
+contact kernel alone in a repeated call (``call``, median of 5, as a fraction of ``step
+[ms]``), as this bench used to, can read well below the difference (by up to half in some
+runs; in a quiet moment the two agree); the difference is what the run pays. Both are
+printed.
 
     python3 bench/bench_indentation.py [--mesh-size 0.1] [--end-time 0.006]
 
