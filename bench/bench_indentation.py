@@ -41,11 +41,15 @@ from fragdem.model import build_model
 from fragdem.solver import Solver
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "indentation.toml"
-BATCH_SECONDS = 0.2     # a timed batch: long enough to average over the machine's jitter,
-MAX_BATCH_STEPS = 50    # short enough to stay near the measured state
-TIMED_SECONDS = 1.0     # each side timed for about this long in all, in
-MIN_REPEATS, MAX_REPEATS = 7, 41    # this many pairs of batches
-TIMED = ("_call_advance", "_insert_failures", "_contact_energy_now")     # solver methods the bench wraps with timers
+# a timed batch lasts about BATCH_SECONDS (long enough to average over the machine's jitter)
+# and at most MAX_BATCH_STEPS steps (short enough to stay near the measured state); each
+# side is timed for about TIMED_SECONDS in all, in MIN_REPEATS to MAX_REPEATS pairs
+BATCH_SECONDS = 0.2
+MAX_BATCH_STEPS = 50
+TIMED_SECONDS = 1.0
+MIN_REPEATS, MAX_REPEATS = 7, 41
+TIMED = ("_call_advance", "_insert_failures", "_contact_energy_now")
+"""Solver methods the bench wraps with timers (the copies it steps run unwrapped)."""
 
 
 def contact_call_time(solver: Solver, repeats: int = 5) -> float:
@@ -166,6 +170,7 @@ def main() -> None:
               f"{spent['loop'] / elapsed:>6.0%} {spent['insert'] / elapsed:>6.0%} {spent['lists'] / elapsed:>6.0%} "
               f"{spent['energy'] / elapsed:>6.0%} "
               f"{with_contact * 1e3:>9.2f} {without * 1e3:>6.2f} {fraction:>7.0%} {call:>6.0%} {contact / elapsed:>7.0%}")
+
 
 if __name__ == "__main__":
     main()
