@@ -83,26 +83,31 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
 
 
 def step_time(solver: Solver, steps: int, contact_on: bool | None = None) -> float:
-    """Wall time [s] per step of the compiled loop over ``steps`` steps; the lists are
-    rebuilt and failures inserted outside the timing, as the run would between calls.
-    ``contact_on`` overrides the solver's switch of contact between bodies after every
-    insertion (which sets it)."""
-    from fragdem.kernels.step import CONTACT_REBUILD, ELEMENTS_FAILED
+    """Wall time [s] per step of the compiled loop over ``steps`` steps of ``solver._advance``
+    (list rebuilds and insertions run as in the run, outside the timing). ``contact_on``
+    overrides the solver's switch of contact between bodies after every insertion (which
+    sets it)."""
+    spent = [0.0]
+    advance, insert = solver._call_advance, solver._insert_failures
 
-    spent, done_all = 0.0, 0
-    while done_all < steps:
+    def timed_advance(n):
         start = time.perf_counter()
-        done, reason = solver._call_advance(steps - done_all)
-        spent += time.perf_counter() - start
-        solver.state.step += done
-        done_all += done
-        if reason == ELEMENTS_FAILED:
-            solver._insert_failures()
-            if contact_on is not None:
-                solver.face_contact_on = contact_on
-        elif reason == CONTACT_REBUILD:
-            solver._rebuild_candidates()
-    return spent / max(done_all, 1)
+        try:
+            return advance(n)
+        finally:
+            spent[0] += time.perf_counter() - start
+
+    def insert_keeping_switch():
+        insert()
+        if contact_on is not None:
+            solver.face_contact_on = contact_on
+
+    solver._call_advance, solver._insert_failures = timed_advance, insert_keeping_switch
+    try:
+        solver._advance(steps)
+    finally:
+        del solver._call_advance, solver._insert_failures
+    return spent[0] / max(steps, 1)
 
 
 def contact_fraction(solver: Solver) -> tuple[float, float, float]:

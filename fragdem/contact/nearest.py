@@ -98,12 +98,17 @@ from fragdem.contact.plan import candidate_bit, inside_entries
 
 
 @njit(inline="always", **JIT_FLAGS)
+def _face_ends(faces, f):
+    """The end nodes (a, b) of face f as unsigned indices (``fragdem.kernels.options.unsigned``)."""
+    return _u(faces[_u(f), 0]), _u(faces[_u(f), 1])
+
+
+@njit(inline="always", **JIT_FLAGS)
 def nearest_point(x, faces, f, i):
     """(d2, xi, xs, qx, qy) of node i against face f = (a, b): the squared distance to the
     nearest point c of the segment, its parameter xi (clipped to [0, 1]), the unclipped
     projection xs and q = c - x_i. d2 is inf for a degenerate face."""
-    a = _u(faces[_u(f), 0])
-    b = _u(faces[_u(f), 1])
+    a, b = _face_ends(faces, f)
     n = _u(i)
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
@@ -226,8 +231,7 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
 @njit(inline="always", **JIT_FLAGS)
 def face_normal(x, faces, f):
     """Outward unit normal N = (t_y, -t_x) of face f = (a, b) at positions x (body on the left)."""
-    a = _u(faces[_u(f), 0])
-    b = _u(faces[_u(f), 1])
+    a, b = _face_ends(faces, f)
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     length = math.sqrt(dx * dx + dy * dy)
@@ -238,8 +242,7 @@ def face_normal(x, faces, f):
 def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
     """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
     the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
-    a = _u(faces[_u(f), 0])
-    b = _u(faces[_u(f), 1])
+    a, b = _face_ends(faces, f)
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
@@ -251,8 +254,7 @@ def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
 def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
     """Emit -scale * dp/dx for the distance p from node i to its nearest point on face f
     (parameter xi, normal n): dp/dx_i = -n, dp/dx_a = (1 - xi) n, dp/dx_b = xi n."""
-    a = _u(faces[_u(f), 0])
-    b = _u(faces[_u(f), 1])
+    a, b = _face_ends(faces, f)
     bad = _emit(sink, bad, i, scale * nx, scale * ny)
     bad = _emit(sink, bad, a, -(scale * (1.0 - xi) * nx), -(scale * (1.0 - xi) * ny))
     return _emit(sink, bad, b, -(scale * xi * nx), -(scale * xi * ny))
@@ -260,8 +262,7 @@ def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
 
 @njit(inline="always", **JIT_FLAGS)
 def _face_length_now(x, faces, f):
-    a = _u(faces[_u(f), 0])
-    b = _u(faces[_u(f), 1])
+    a, b = _face_ends(faces, f)
     dx = x[b, 0] - x[a, 0]
     dy = x[b, 1] - x[a, 1]
     return math.sqrt(dx * dx + dy * dy)
@@ -484,8 +485,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                     length += w * cand_l[q]
                 length /= weight
                 # shear spring to the anchor on the nearest face
-                a = _u(faces[_u(f1), 0])
-                b = _u(faces[_u(f1), 1])
+                a, b = _face_ends(faces, f1)
                 dx = x[b, 0] - x[a, 0]
                 dy = x[b, 1] - x[a, 1]
                 face_len = math.sqrt(dx * dx + dy * dy)
