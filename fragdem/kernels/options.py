@@ -26,18 +26,26 @@ KERNEL_PACKAGES = ("kernels", "contact", "fracture")
 """Subpackages of fragdem whose modules define numba kernels (their sources key the cache)."""
 
 
+def source_digest(root: Path, sources) -> str:
+    """The first 16 hex digits of a SHA-256 over ``sources`` (paths under ``root``), their
+    paths relative to root and their contents, in sorted order: a fingerprint of a build
+    (the kernel cache below; checkpoints, ``fragdem.output.checkpoint``)."""
+    root = Path(root)
+    digest = hashlib.sha256()
+    for source in sorted(Path(path) for path in sources):
+        digest.update(source.relative_to(root).as_posix().encode())
+        digest.update(source.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def kernel_cache_dir(root: Path | None = None) -> Path:
     """The cache directory for this build of the kernels (see the module docstring); ``root``
     is the fragdem package directory (this one's by default)."""
     root = Path(__file__).resolve().parents[1] if root is None else Path(root)
-    digest = hashlib.sha256()
-    for package in KERNEL_PACKAGES:
-        for source in sorted((root / package).glob("*.py")):
-            digest.update(source.name.encode())
-            digest.update(source.read_bytes())
+    sources = [source for package in KERNEL_PACKAGES for source in (root / package).glob("*.py")]
     base = os.environ.get("NUMBA_CACHE_DIR") or str(
         Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "fragdem" / "numba")
-    return Path(base) / f"kernels-{digest.hexdigest()[:16]}"
+    return Path(base) / f"kernels-{source_digest(root, sources)}"
 
 
 numba.config.CACHE_DIR = str(kernel_cache_dir())

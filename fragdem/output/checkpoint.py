@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import datetime
 import functools
-import hashlib
 import json
 import os
 import pickle
@@ -26,6 +25,7 @@ import socket
 from pathlib import Path
 
 from fragdem import __version__
+from fragdem.kernels.options import source_digest
 
 CHECKPOINT_FILE = "checkpoint.pkl"
 STATUS_FILE = "status.json"
@@ -37,14 +37,10 @@ class CheckpointError(Exception):
 
 @functools.lru_cache(maxsize=1)
 def source_fingerprint() -> str:
-    """The first 16 hex digits of a SHA-256 over the package's Python sources (names and
-    contents): the build of fragdem whose solver objects a checkpoint holds."""
+    """``source_digest`` of the package's Python sources: the build of fragdem whose solver
+    objects a checkpoint holds."""
     root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for source in sorted(root.rglob("*.py")):
-        digest.update(source.relative_to(root).as_posix().encode())
-        digest.update(source.read_bytes())
-    return digest.hexdigest()[:16]
+    return source_digest(root, root.rglob("*.py"))
 
 
 def write_atomic(path: Path, data: bytes) -> None:
