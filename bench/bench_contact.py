@@ -27,7 +27,7 @@ from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, f
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
 from fragdem.contact.pairs import empty_shear_history
-from fragdem.contact.plan import build_entry_plan
+from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan
 from fragdem.mesh import layer_mesh
 from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN, node_element_incidence
 
@@ -84,7 +84,8 @@ def main() -> None:
         ptr, face_ids, overflow = build()
         assert not overflow
         body = np.arange(len(faces)) // 3
-        plan_args = (faces, body, tri, node_elem_ptr, node_elem_id, nodes, ptr, face_ids, all_threads, 1)
+        plan_args = (x, faces, body, tri, node_elem_ptr, node_elem_id, nodes, ptr, face_ids,
+                     (1.0 + ENTRY_MARGIN) * skin, all_threads, 1)
         t_plan = median_time(lambda: build_entry_plan(*plan_args), args.repeats)
         plan = build_entry_plan(*plan_args)
         slot_face, slot_spring = empty_shear_history(nodes.shape[0])
@@ -94,7 +95,7 @@ def main() -> None:
 
         def narrow():
             force[:] = 0.0
-            return face_contact(x, faces, body, nodes, node_face_ptr, node_face_ids, lengths, ptr, face_ids, *plan,
+            return face_contact(x, faces, body, nodes, node_face_ptr, node_face_ids, lengths, ptr, *plan,
                                 1e10, 1e10, 0.577, 0.0, depth_limit, slot_face, slot_spring, force, lane_force,
                                 quantum)
 

@@ -75,7 +75,7 @@ def contact_call_time(solver: Solver, repeats: int = 5) -> float:
                          box, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, indenter_shear, force)
         if solver.face_contact_on:
             face_contact(x, s.faces, s.face_body, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.face_length,
-                         c.ptr, c.face_ids, *c.plan, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
+                         c.ptr, *c.plan, m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion,
                          m.contact_depth_limit, slot_face, slot_spring, force, solver.contact_lane_force,
                          solver.contact_quantum)
         times.append(time.perf_counter() - start)

@@ -120,7 +120,8 @@ class Solver:
         self.pending_failures = False
         # faces up to twice the deepest accepted depth weigh in a contact's tributary length
         # (fragdem.contact.nearest), hence cutoff >= 2 depth_limit + skin
-        self.candidates = CandidateList(cutoff=2.0 * model.contact_depth_limit + model.contact_skin)
+        self.candidates = CandidateList(cutoff=2.0 * model.contact_depth_limit + model.contact_skin,
+                                        skin=model.contact_skin)
         # the fixed-point unit of the body-contact force sums, from the longest edge (any face)
         longest = float(np.max(element_edge_lengths(model.reference_nodes, model.triangles)))
         self.contact_quantum = force_quantum(model.normal_stiffness, model.contact_depth_limit, model.adhesion,
@@ -295,7 +296,7 @@ class Solver:
         if self.face_contact_on:
             c = self.candidates
             stored += face_contact(s.x[:n], s.faces, s.face_body, s.boundary_nodes, s.node_face_ptr,
-                                   s.node_face_ids, s.face_length, c.ptr, c.face_ids, *c.plan, m.normal_stiffness,
+                                   s.node_face_ids, s.face_length, c.ptr, *c.plan, m.normal_stiffness,
                                    m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit,
                                    s.slot_face.copy(), s.slot_spring.copy(),
                                    scratch, self.contact_lane_force, self.contact_quantum)[0]
@@ -344,7 +345,7 @@ class Solver:
             m.alpha, m.beta, m.gravity[0], m.gravity[1], s.mass[:n], s.node_elem_ptr, s.node_elem_id, s.node_elem_corner,
             s.dof_kind[:n], self.driven_nodes, self.cushion_nodes, self.cushion_data, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
             s.face_body, s.face_length, s.indenter_face_length,
-            self.face_contact_on, s.indenter_shear, c.ptr, c.face_ids, *c.plan, self.contact_lane_force, self.contact_quantum, s.slot_face, s.slot_spring, c.reference_x, m.contact_skin, m.contact_depth_limit,
+            self.face_contact_on, s.indenter_shear, c.ptr, *c.plan, self.contact_lane_force, self.contact_quantum, s.slot_face, s.slot_spring, c.watched_nodes, c.reference_x, m.contact_skin, m.contact_depth_limit,
             m.normal_stiffness, m.shear_stiffness, m.friction, m.adhesion, self.indenter, self.fracture,
             self.tensile_strength, self.compressive_strength, self.crack_after, self.mode, self.ratio,
             self.plane_angle, m.flows, self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate,

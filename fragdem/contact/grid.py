@@ -32,32 +32,13 @@ import numpy as np
 from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
-from fragdem.contact.plan import build_entry_plan, empty_entry_plan
+from fragdem.contact.geometry import segment_distance_sq
+from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, empty_entry_plan
 
 # Upper bound on cells per boundary node; growing h beyond the face length only lengthens
 # the per-cell scans, never changes the result.
 _CELLS_PER_NODE = 4
 _MIN_CELLS = 64
-
-
-@njit(**JIT_FLAGS)
-def _segment_distance_sq(px, py, ax, ay, bx, by):
-    """Squared distance [m^2] from point p to segment a-b (a point if a == b)."""
-    dx = bx - ax
-    dy = by - ay
-    rx = px - ax
-    ry = py - ay
-    length_sq = dx * dx + dy * dy
-    s = 0.0
-    if length_sq > 0.0:
-        s = (rx * dx + ry * dy) / length_sq
-        if s < 0.0:
-            s = 0.0
-        elif s > 1.0:
-            s = 1.0
-    ex = rx - s * dx
-    ey = ry - s * dy
-    return ex * ex + ey * ey
 
 
 # inline="always": a real call per (node, face) test would incref/decref the arrays, which
@@ -78,8 +59,8 @@ def _accepts(px, py, cell_seg, p, cutoff_sq):
     """Distance test of point p against cell entry p: box rejection, then the exact distance."""
     if px < cell_seg[p, 0] or px > cell_seg[p, 1] or py < cell_seg[p, 2] or py > cell_seg[p, 3]:
         return False
-    return _segment_distance_sq(px, py, cell_seg[p, 4], cell_seg[p, 5],
-                                cell_seg[p, 6], cell_seg[p, 7]) <= cutoff_sq
+    return segment_distance_sq(px, py, cell_seg[p, 4], cell_seg[p, 5],
+                               cell_seg[p, 6], cell_seg[p, 7]) <= cutoff_sq
 
 
 @njit(**JIT_FLAGS)
@@ -243,16 +224,17 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
 
 
 @njit(**JIT_FLAGS)
-def moved_more_than(x, boundary_nodes, reference_x, distance):
-    """True if some boundary node moved more than ``distance`` [m] since the reference.
+def moved_more_than(x, nodes, reference_x, distance):
+    """True if one of ``nodes`` moved more than ``distance`` [m] since the reference.
 
-    x: (n, 2) float64 current positions; boundary_nodes: (B,) int64;
-    reference_x: (B, 2) float64 positions of the boundary nodes at the last build.
-    Serial with an early exit; callable from compiled time loops (break out to rebuild).
+    x: (n, 2) float64 current positions; nodes: (W,) int64 the watched nodes
+    (``CandidateList.watched_nodes``); reference_x: (W, 2) float64 their positions at the
+    last build. Serial with an early exit; callable from compiled time loops (break out to
+    rebuild).
     """
     limit_sq = distance * distance
-    for k in range(boundary_nodes.shape[0]):
-        i = boundary_nodes[k]
+    for k in range(nodes.shape[0]):
+        i = nodes[k]
         dx = x[i, 0] - reference_x[k, 0]
         dy = x[i, 1] - reference_x[k, 1]
         # "not <=" so that a NaN position also asks for a rebuild (which then reports it)
@@ -264,21 +246,27 @@ def moved_more_than(x, boundary_nodes, reference_x, distance):
 class CandidateList:
     """Verlet candidate list of boundary node -> faces, with automatic capacity growth.
 
-    ``cutoff`` [m] should be depth_limit + skin (see module docstring). Attributes after
-    ``build``: ``ptr`` (B + 1,) int64, ``face_ids`` (capacity,) int64, ``boundary_nodes``
-    (B,) int64, ``reference_x`` (B, 2) float64 positions at the build, ``capacity`` int,
-    ``n_builds`` and ``n_overflows`` counters, and ``plan``: the entered-body plan of the
-    narrow phase (``fragdem.contact.plan.build_entry_plan``, a tuple of arrays to pass on to
-    ``face_contact``), built with the lists whenever the body and incidence arrays are given,
-    else None (the empty plan before the first build).
+    ``cutoff`` [m] should be depth_limit + skin (see module docstring); ``skin`` [m], if given,
+    lets the entered-body plan leave out the elements farther than the skin from a row's node
+    (``fragdem.contact.plan.ENTRY_MARGIN``), and then the rebuild rule watches every node
+    (the elements' corners too), not only the boundary nodes. Attributes after ``build``:
+    ``ptr`` (B + 1,) int64, ``face_ids`` (capacity,) int64, ``boundary_nodes`` (B,) int64,
+    ``watched_nodes`` (W,) int64 the nodes whose moves ask for a rebuild, ``reference_x`` (W,
+    2) float64 their positions at the build, ``capacity`` int, ``n_builds`` and
+    ``n_overflows`` counters, and ``plan``: the entered-body plan of the narrow phase
+    (``fragdem.contact.plan.build_entry_plan``, a tuple of arrays to pass on to
+    ``face_contact`` after ``ptr``), built with the lists whenever the body and incidence
+    arrays are given, else None (the empty plan before the first build).
     """
 
-    def __init__(self, cutoff: float, capacity: int = 0):
+    def __init__(self, cutoff: float, capacity: int = 0, skin: float | None = None):
         self.cutoff = float(cutoff)
         self.capacity = int(capacity)
+        self.entry_reach = np.inf if skin is None else (1.0 + ENTRY_MARGIN) * float(skin)
         self.ptr = np.zeros(1, np.int64)
         self.face_ids = np.empty(0, np.int64)
         self.boundary_nodes = np.empty(0, np.int64)
+        self.watched_nodes = np.empty(0, np.int64)
         self.reference_x = np.empty((0, 2))
         self.n_builds = 0
         self.n_overflows = 0
@@ -313,13 +301,17 @@ class CandidateList:
             assert not overflow
         self.ptr, self.face_ids = ptr, face_ids
         self.plan = None
+        watched = boundary_nodes
         if face_body is not None:
-            self.plan = build_entry_plan(faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
+            self.plan = build_entry_plan(x, faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
                                          np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
                                          np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes, ptr,
-                                         face_ids, numba.get_num_threads(), 1)
+                                         face_ids, self.entry_reach, numba.get_num_threads(), 1)
+            if np.isfinite(self.entry_reach):
+                watched = np.arange(x.shape[0], dtype=np.int64)
         self.boundary_nodes = boundary_nodes.copy()
-        self.reference_x = np.array(x[boundary_nodes], dtype=np.float64)
+        self.watched_nodes = watched.copy()
+        self.reference_x = np.array(x[watched], dtype=np.float64)
         self.n_builds += 1
         self._valid = True
 
@@ -328,10 +320,10 @@ class CandidateList:
         self._valid = False
 
     def needs_rebuild(self, x, skin: float) -> bool:
-        """True if never built, invalidated, or a boundary node moved more than skin / 2."""
+        """True if never built, invalidated, or a watched node moved more than skin / 2."""
         if not self._valid:
             return True
-        return bool(moved_more_than(x, self.boundary_nodes, self.reference_x, 0.5 * skin))
+        return bool(moved_more_than(x, self.watched_nodes, self.reference_x, 0.5 * skin))
 
 
 def brute_force_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff):

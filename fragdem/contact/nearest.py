@@ -94,7 +94,7 @@ from fragdem.kernels.options import unsigned as _u
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
 from fragdem.contact.pairs import capped_spring, smoothstep
-from fragdem.contact.plan import candidate_bit, inside_entries
+from fragdem.contact.plan import candidate_bit, holds, inside_entries
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -332,7 +332,8 @@ def force_quantum(normal_stiffness: float, depth_limit: float, adhesion: float, 
 
 @njit(**JIT_FLAGS)
 def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
-                  ptr, face_ids, cand_group, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
+                  ptr, face_ids, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf,
+                  friction,
                   limit_sq, most, most_own,
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
                   contact_dissipated):
@@ -363,15 +364,17 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
     cand_gy = np.empty(max(most, 1))
     cand_nx = np.empty(max(most, 1))
     cand_ny = np.empty(max(most, 1))
-    # bodies near the node (by their row-local candidate group), their nearest candidate, and
-    # the bits of their candidates near the node (fragdem.contact.plan)
-    group_slot = np.empty(max(most, 1), np.int64)  # group -> body slot (-1: none near yet)
+    # bodies near the node (by their row-local candidate group, its candidates first .. end - 1),
+    # their nearest candidate, and the bits of their candidates near the node (fragdem.contact.plan)
     body_group = np.empty(max(most, 1), np.int64)
+    body_first = np.empty(max(most, 1), np.int64)
+    body_end = np.empty(max(most, 1), np.int64)
     near_bits = np.empty((max(most, 1), entry_mask.shape[1]), np.uint64)
     blend = np.empty(max(most, 1), np.int64)
     body_best = np.empty(max(most, 1), np.int64)
     body_d2 = np.empty(max(most, 1))
-    c_group = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body)
+    c_first = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body):
+    c_end = np.empty(n_slots, np.int64)             # the body's candidates, its nearest one, ...
     c_cand = np.empty(n_slots, np.int64)
     c_d2 = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
@@ -387,35 +390,44 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
             bad = 0
             i = boundary_nodes[k]
             start = ptr[k]
+            stop = ptr[k + 1]
             n_bodies = 0
-            for g in range(ptr[k + 1] - start):
-                group_slot[g] = -1
-            for p in range(start, ptr[k + 1]):
-                q = p - start
-                cand_d2[q] = np.inf
-                f = face_ids[p]
-                if faces[_u(f), 0] == i or faces[_u(f), 1] == i:
-                    continue
-                d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
-                if not d2 < reach_sq:           # also refuses NaN
-                    continue
-                cand_d2[q] = d2
-                g = cand_group[p]
-                slot = group_slot[g]
-                if slot < 0:
-                    slot = n_bodies
+            # the bodies near the node, group by group (fragdem.contact.plan: each body's
+            # candidates are contiguous): nearest candidate (ties to the lower face id) and bits
+            first = start
+            g = 0
+            while first < stop:
+                end = group_end[start + g]
+                best = -1
+                best_d2 = np.inf
+                best_face = 0
+                for w in range(near_bits.shape[1]):
+                    near_bits[n_bodies, w] = 0
+                for p in range(first, end):
+                    q = p - start
+                    cand_d2[q] = np.inf
+                    f = face_ids[p]
+                    if faces[_u(f), 0] == i or faces[_u(f), 1] == i:
+                        continue
+                    d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
+                    if not d2 < reach_sq:           # also refuses NaN
+                        continue
+                    cand_d2[q] = d2
+                    if d2 < best_d2 or (d2 == best_d2 and f < best_face):
+                        best = q
+                        best_d2 = d2
+                        best_face = f
+                    word, bit = candidate_bit(q)
+                    near_bits[n_bodies, word] |= bit
+                if best >= 0:
+                    body_group[n_bodies] = g
+                    body_first[n_bodies] = first
+                    body_end[n_bodies] = end
+                    body_best[n_bodies] = best
+                    body_d2[n_bodies] = best_d2
                     n_bodies += 1
-                    group_slot[g] = slot
-                    body_group[slot] = g
-                    body_best[slot] = q
-                    body_d2[slot] = d2
-                    for w in range(near_bits.shape[1]):
-                        near_bits[slot, w] = 0
-                elif d2 < body_d2[slot] or (d2 == body_d2[slot] and f < face_ids[start + body_best[slot]]):
-                    body_best[slot] = q
-                    body_d2[slot] = d2
-                word, bit = candidate_bit(q)
-                near_bits[slot, word] |= bit
+                first = end
+                g += 1
             # the bodies the node has entered, the shallowest n_slots of them
             n_contacts = 0
             for j in range(n_bodies):
@@ -425,10 +437,14 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 # inside B: in one of B's elements at the ends of its faces near the node (not only
                 # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
                 # side by side, and the nearest copy's elements need not hold the node)
+                # first the element of the nearest face, which mostly holds an entered node
+                # (an element of the list whose mask meets the near bits: the OR is the same)
                 group = start + body_group[j]
-                if not inside_entries(x, entry_corner, entry_mask, group_start[group], group_stop[group],
-                                      near_bits[j], i):
-                    continue
+                e = owner_entry[start + body_best[j]]
+                if not (e >= 0 and holds(x, entry_corner, e, x[_u(i), 0], x[_u(i), 1])):
+                    if not inside_entries(x, entry_corner, entry_mask, group_start[group], group_stop[group],
+                                          near_bits[j], i):
+                        continue
                 if n_contacts < n_slots:
                     c = n_contacts
                     n_contacts += 1
@@ -439,7 +455,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                             c = m
                     if not d2 < c_d2[c]:
                         continue
-                c_group[c] = body_group[j]
+                c_first[c] = body_first[j]
+                c_end[c] = body_end[j]
                 c_cand[c] = body_best[j]
                 c_d2[c] = d2
             n_own = 0
@@ -459,14 +476,13 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 p1 = math.sqrt(d2)
                 nx = cand_qx[q1] / p1
                 ny = cand_qy[q1] / p1
-                group = c_group[c]
                 # tributary length, averaged over the near faces of the body
                 weight = 0.0
                 length = 0.0
                 n_blend = 0                     # the faces of the blend (w > 0), for the gradient below
-                for p in range(start, ptr[k + 1]):
+                for p in range(c_first[c], c_end[c]):
                     q = p - start
-                    if not cand_d2[q] < 4.0 * d2 or cand_group[p] != group:
+                    if not cand_d2[q] < 4.0 * d2:
                         continue
                     f = face_ids[p]
                     w = 1.0
@@ -561,7 +577,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
 
 @njit(**PARALLEL_JIT_FLAGS)
 def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                 cand_group, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
+                 group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask, normal_stiffness,
+                 shear_stiffness,
                  friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
@@ -569,10 +586,11 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     faces: (F, 2) int64 node ids a -> b (body on the left); face_body (F,) int64 the body each
     face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids int64 CSR of
     each boundary node's faces; face_length (F,) float64 reference lengths [m];
-    ptr (B + 1,), face_ids int64 candidates (``build_candidates``, cutoff >= 2 depth_limit + skin)
-    cand_group, group_start, group_stop, entry_corner, entry_mask: the entered-body plan of those
-        candidates (``fragdem.contact.plan.build_entry_plan``, built with them: it holds the
-        elements' corners, so it is rebuilt whenever the triangles change)
+    ptr (B + 1,) int64 the candidate lists' offsets (``build_candidates``, cutoff >= 2
+        depth_limit + skin), then their entered-body plan (``fragdem.contact.plan.build_entry_plan``,
+        built with them: it holds the elements' corners, so it is rebuilt whenever the
+        triangles change): face_ids (the candidates grouped by body), group_end, owner_entry,
+        group_start, group_stop, entry_corner, entry_mask
     normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
         interface values; each pass uses half of k_n, k_s and c_f
     depth_limit [m]
@@ -619,7 +637,8 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     n_lanes = np.int64(lane_force.shape[0])
     for lane in prange(n_lanes):
         _contact_rows(np.int64(lane), n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
-                      face_length, ptr, face_ids, cand_group, group_start, group_stop, entry_corner, entry_mask, kn, ks,
+                      face_length, ptr, face_ids, group_end, owner_entry, group_start, group_stop, entry_corner,
+                      entry_mask, kn, ks,
                       cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,
                       row_contacts, row_bad, contact_stored, contact_dissipated)
     for node in prange(contact_force.shape[0]):

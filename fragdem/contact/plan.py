@@ -7,14 +7,24 @@ that can be near are the node's candidates, which only change when the candidate
 rebuilt. So at every build, per boundary row k:
 
 - the candidates are grouped by the body their face bounds, groups numbered in the order of
-  their first candidate (``cand_group``, row-local: group g of row k is ptr[k] + g in the
-  plan's group arrays);
+  their first candidate, and copied in that grouping (``group_faces``: group by group, each
+  group's faces in candidate order; ``group_end``: row k's group g ends before
+  group_end[ptr[k] + g]). The narrow phase then takes each body's nearest face and near bits
+  in one pass over a contiguous run, without looking up the body of every candidate;
 - per group, the distinct elements at the ends of the group's candidate faces, less those
-  that have node i as a corner (i is not inside its own elements), are listed once with
+  that have node i as a corner (i is not inside its own elements) and those farther from i
+  than the Verlet skin at the build (``ENTRY_MARGIN``: ``fragdem.contact.grid.CandidateList``
+  rebuilds the lists before any node has moved more than half the skin, so until then no
+  such element can hold i), are listed once with
   their corners (``entry_corner``) and a bit mask of the candidates whose face ends they are
-  at (``entry_mask``, bit q for the row's candidate q, words of 64 bits).
+  at (``entry_mask``, bit q for the row's q-th grouped candidate, words of 64 bits);
+- per grouped candidate, the entry of the element that owns its face (``owner_entry``, -1
+  if that element is not listed): a node that has entered B mostly lies in the
+  element of its nearest face, so the narrow phase tests that one first and the whole list
+  only if it does not hold the node. Either way the decision is the OR over the same
+  elements: the same to the bit.
 
-The narrow phase then ORs the bits of the candidates near the node this step and tests each
+The narrow phase ORs the bits of the candidates near the node this step and tests each
 listed element whose mask meets them, in one flat branch-free loop: the same elements, and
 so the same decision, as testing the fans at each near face's ends one by one (where most
 fans hold one to three elements, and the loop overheads and mispredicted exits cost more
@@ -29,8 +39,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from fragdem.contact.geometry import triangle_distance_sq
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from fragdem.kernels.options import unsigned as _u
+
+ENTRY_MARGIN = 1e-6
+"""Relative margin on the entry reach: the solver builds the plan with entry_reach = (1 +
+ENTRY_MARGIN) skin, so round-off in the distances cannot drop an element that could hold
+its node before the next build (a point and a triangle that each move by at most skin / 2
+come at most skin closer: every point of the triangle moves by a mix of its corners' moves)."""
 
 MASK_SHIFT = 6
 """Candidates per mask word (uint64): 2^6 = 64; candidate q is bit q & 63 of word q >> 6
@@ -50,15 +67,18 @@ ROWS_PER_TASK = 128
 
 
 @njit(**JIT_FLAGS)
-def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, cand_group,
-                 row_body, vertex, vertex_mask, owner, slot, out, entry_corner, entry_mask, group_stop):
+def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach_sq,
+                 row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end, owner_entry,
+                 entry_corner, entry_mask, group_stop):
     """Groups and entries of one row (node i, candidates start .. stop - 1), written from
     index ``out`` of entry_corner / entry_mask (the row's room: at least the summed fan sizes
-    of its candidates' face ends). Returns the number of groups; group g's entries end at
-    group_stop[g] (row_body[g] its body). ``vertex`` and ``vertex_mask`` are
-    scratch for twice the row's candidates; owner and slot (m,) int64 per element the last
-    group that listed it (as ``start + g``, unique to the row and group; -1 before any) and
-    its entry there.
+    of its candidates' face ends), and its grouped candidates to group_faces[start:stop],
+    group_end[start:], owner_entry[start:stop]. Returns the number of groups; group g's
+    entries end at group_stop[g] (row_body[g] its body). row_group (stop - start,) scratch;
+    ``vertex`` and ``vertex_mask`` are scratch for twice the row's candidates; owner and slot
+    (m,) int64 per element the last group that met it (as ``start + g``, unique to the row
+    and group; -1 before any) and its entry there (-1: left out, farther from x_i than
+    sqrt(reach_sq)).
 
     Per group, the distinct face ends are collected first with the bits of the candidates that
     end there (neighbouring faces share an end), then each end's fan is listed once: an
@@ -74,18 +94,29 @@ def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, nod
         if g < 0:
             g = n_groups
             row_body[g] = body
+            group_end[start + g] = 0
             n_groups += 1
-        cand_group[p] = g
+        row_group[p - start] = g
+        group_end[start + g] += 1
+    # counting sort by group, stable: group g's faces keep their candidate order
+    first = start
+    for g in range(n_groups):
+        size = group_end[start + g]
+        group_end[start + g] = first        # where group g's next face goes, for now
+        first += size
+    for p in range(start, stop):
+        g = row_group[p - start]
+        group_faces[group_end[start + g]] = face_ids[p]
+        group_end[start + g] += 1           # ends as the group's end
     words = entry_mask.shape[1]
     n = out
+    group_first = start
     for g in range(n_groups):
         n_vertices = 0
-        for p in range(start, stop):
-            if cand_group[p] != g:
-                continue
+        for p in range(group_first, group_end[start + g]):
             q = p - start
             for end in range(2):
-                v = faces[face_ids[p], end]
+                v = faces[group_faces[p], end]
                 m = 0
                 while m < n_vertices and vertex[m] != v:
                     m += 1
@@ -108,8 +139,12 @@ def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, nod
                 if owner[e] == start + g:
                     t = slot[e]
                 else:
-                    t = n
                     owner[e] = start + g
+                    if triangle_distance_sq(x[i, 0], x[i, 1], x[t0, 0], x[t0, 1], x[t1, 0], x[t1, 1], x[t2, 0],
+                                            x[t2, 1]) > reach_sq:
+                        slot[e] = -1            # cannot hold the node before the next build
+                        continue
+                    t = n
                     slot[e] = t
                     entry_corner[t, 0] = t0
                     entry_corner[t, 1] = t1
@@ -117,34 +152,56 @@ def _row_entries(i, start, stop, faces, face_body, triangles, node_elem_ptr, nod
                     for w in range(words):
                         entry_mask[t, w] = 0
                     n += 1
+                if t < 0:
+                    continue
                 for w in range(words):
                     entry_mask[t, w] |= vertex_mask[m, w]
         group_stop[g] = n
+        # the element owning each face: the one element of its first end's fan that also
+        # has its second end (a boundary face is an edge of one element only)
+        for p in range(group_first, group_end[start + g]):
+            a = faces[group_faces[p], 0]
+            b = faces[group_faces[p], 1]
+            owner_entry[p] = -1
+            for r in range(node_elem_ptr[a], node_elem_ptr[a + 1]):
+                e = node_elem_id[r]
+                if triangles[e, 0] == b or triangles[e, 1] == b or triangles[e, 2] == b:
+                    if owner[e] == start + g:
+                        owner_entry[p] = slot[e]
+                    break
+        group_first = group_end[start + g]
     return n_groups
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, boundary_nodes, ptr, face_ids,
-                     n_lanes, min_words):
+def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id, boundary_nodes, ptr, face_ids,
+                     entry_reach, n_lanes, min_words):
     """The entered-body plan of the candidate lists (ptr, face_ids) (module docstring).
 
-    faces (F, 2), face_body (F,), triangles (m, 3), node_elem_ptr (n + 1,), node_elem_id,
-    boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as ``fragdem.contact.nearest.face_contact``
-    takes them; n_lanes >= 1 the parallel lanes (the result does not depend on it);
-    min_words >= 1 the least number of mask words (tests use 2 to cover wide rows).
+    x (n, 2) float64 positions at the build [m]; faces (F, 2), face_body (F,), triangles (m, 3),
+    node_elem_ptr (n + 1,), node_elem_id, boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as
+    ``fragdem.contact.nearest.face_contact`` takes them; entry_reach [m] (>= 0, inf for all):
+    elements farther than that from the row's node at x are left out (``ENTRY_REACH``);
+    n_lanes >= 1 the parallel lanes (the result does not depend on it); min_words >= 1 the least
+    number of mask words (tests use 2 to cover wide rows).
 
-    Returns (cand_group, group_start, group_stop (ptr[B],) int64, entry_corner (E, 3) int64,
-    entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64)) for the longest row's
-    ``most`` candidates. Row k's group g is number ptr[k] + g (a row has at most as many
-    groups as candidates), and its entries are group_start[ptr[k] + g] .. group_stop[ptr[k] +
-    g] - 1, in the order first met (the group's face ends in candidate order, a face's first
-    end before its second, each end's fan in incidence order). Each row has room for the
-    summed fan sizes of its candidates' face ends, so the entry arrays have gaps between rows
-    (not compacted: the narrow phase reads each group's run, and a compacting pass cost
-    nearly as much as the listing).
+    Returns (group_faces, group_end, owner_entry, group_start, group_stop (ptr[B],) int64,
+    entry_corner (E, 3) int64, entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64))
+    for the longest row's ``most`` candidates; the narrow phase takes them after ptr, in
+    place of the candidate faces. Row k's candidates grouped by body are
+    group_faces[ptr[k]:ptr[k + 1]], its group g (a row has at most as many groups as
+    candidates) ends before group_end[ptr[k] + g] (the last group at ptr[k + 1]; the entries of
+    group_end after it are unspecified), and owner_entry[p] is the entry of the element owning
+    face group_faces[p], or -1. Group g's entries are group_start[ptr[k] + g] ..
+    group_stop[ptr[k] + g] - 1, in the order first met (the group's face ends in grouped
+    order, a face's first end before its second, each end's fan in incidence order). Each row
+    has room for the summed fan sizes of its candidates' face ends, so the entry arrays have
+    gaps between rows (not compacted: the narrow phase reads each group's run, and a
+    compacting pass cost nearly as much as the listing).
     """
     n_rows = boundary_nodes.shape[0]
     n_cand = ptr[n_rows]
+    reach_sq = entry_reach * entry_reach
     most = 0
     for k in range(n_rows):
         most = max(most, ptr[k + 1] - ptr[k])
@@ -163,7 +220,9 @@ def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, b
         room[k + 1] = total
     for k in range(n_rows):
         room[k + 1] += room[k]
-    cand_group = np.empty(n_cand, np.int64)
+    group_faces = np.empty(n_cand, np.int64)
+    group_end = np.empty(n_cand, np.int64)
+    owner_entry = np.empty(n_cand, np.int64)
     group_start = np.empty(n_cand, np.int64)
     group_stop = np.empty(n_cand, np.int64)
     entry_corner = np.empty((room[n_rows], 3), np.int64)
@@ -171,6 +230,7 @@ def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, b
     n_tasks = (n_rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
     for lane in prange(n_lanes):
         row_body = np.empty(max(most, 1), np.int64)
+        row_group = np.empty(max(most, 1), np.int64)
         vertex = np.empty(2 * max(most, 1), np.int64)
         vertex_mask = np.empty((2 * max(most, 1), words), np.uint64)
         owner = np.full(triangles.shape[0], -1, np.int64)
@@ -179,12 +239,32 @@ def build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, b
             for k in range(task * ROWS_PER_TASK, min(n_rows, (task + 1) * ROWS_PER_TASK)):
                 start = ptr[k]
                 stop = ptr[k + 1]
-                n_groups = _row_entries(boundary_nodes[k], start, stop, faces, face_body, triangles, node_elem_ptr,
-                                        node_elem_id, face_ids, cand_group, row_body, vertex, vertex_mask, owner,
-                                        slot, room[k], entry_corner, entry_mask, group_stop[start:stop])
+                n_groups = _row_entries(x, boundary_nodes[k], start, stop, faces, face_body, triangles,
+                                        node_elem_ptr, node_elem_id, face_ids, reach_sq, row_body, row_group, vertex,
+                                        vertex_mask, owner, slot, room[k], group_faces, group_end, owner_entry,
+                                        entry_corner, entry_mask, group_stop[start:stop])
                 for g in range(n_groups):
                     group_start[start + g] = room[k] if g == 0 else group_stop[start + g - 1]
-    return cand_group, group_start, group_stop, entry_corner, entry_mask
+    return group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask
+
+
+@njit(inline="always", **JIT_FLAGS)
+def holds(x, entry_corner, e, px, py):
+    """Entry e's element (counter-clockwise) holds the point (px, py): it lies on the left of
+    (or on) each edge, the three edge cross products are >= 0."""
+    t0 = _u(entry_corner[_u(e), 0])
+    t1 = _u(entry_corner[_u(e), 1])
+    t2 = _u(entry_corner[_u(e), 2])
+    ax = x[t0, 0]
+    ay = x[t0, 1]
+    bx = x[t1, 0]
+    by = x[t1, 1]
+    cx = x[t2, 0]
+    cy = x[t2, 1]
+    left0 = (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
+    left1 = (cx - bx) * (py - by) - (cy - by) * (px - bx) >= 0.0
+    left2 = (ax - cx) * (py - cy) - (ay - cy) * (px - cx) >= 0.0
+    return left0 & left1 & left2
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -199,25 +279,11 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
         hit = False
         for w in range(entry_mask.shape[1]):
             hit |= (entry_mask[_u(e), w] & near[w]) != 0
-        t0 = _u(entry_corner[_u(e), 0])
-        t1 = _u(entry_corner[_u(e), 1])
-        t2 = _u(entry_corner[_u(e), 2])
-        ax = x[t0, 0]
-        ay = x[t0, 1]
-        bx = x[t1, 0]
-        by = x[t1, 1]
-        cx = x[t2, 0]
-        cy = x[t2, 1]
-        # a counter-clockwise element holds the node if it lies on the left of (or on) each
-        # edge: the three edge cross products are >= 0
-        left0 = (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
-        left1 = (cx - bx) * (py - by) - (cy - by) * (px - bx) >= 0.0
-        left2 = (ax - cx) * (py - cy) - (ay - cy) * (px - cx) >= 0.0
-        inside |= hit & left0 & left1 & left2
+        inside |= hit & holds(x, entry_corner, e, px, py)
     return inside
 
 
 def empty_entry_plan():
     """The plan of empty candidate lists."""
-    return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, 3), np.int64),
-            np.empty((0, 1), np.uint64))
+    return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64),
+            np.empty(0, np.int64), np.empty((0, 3), np.int64), np.empty((0, 1), np.uint64))

@@ -10,8 +10,9 @@ Per step n (state x_n, v_{n-1/2}):
   4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
   5. fragmentation criteria on the stress at x_n.
 The loop returns early after a step in which an element fails (the caller inserts cracks
-between steps, so the new topology applies from the next step) or in which a boundary node
-moved more than half the Verlet skin since the contact candidates were built.
+between steps, so the new topology applies from the next step) or in which a watched node
+(``build_nodes``: every node, fragdem.contact.grid.CandidateList) moved more than half the
+Verlet skin since the contact candidates were built.
 """
 
 import numpy as np
@@ -50,9 +51,9 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
-            indenter_shear, candidate_ptr, candidate_face, cand_group, group_start, group_stop, entry_corner,
-            entry_mask, contact_lane_force, contact_quantum,
-            slot_face, slot_spring, build_x, skin, depth_limit,
+            indenter_shear, candidate_ptr, candidate_face, group_end, owner_entry, group_start, group_stop,
+            entry_corner, entry_mask, contact_lane_force, contact_quantum,
+            slot_face, slot_spring, build_nodes, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
             viscoplastic, vp_params, soft_strain, soft_cohesion, soft_friction, soft_tensile, strain, vp_strain,
@@ -62,8 +63,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
     """Advance up to ``n_steps`` steps in place; return (steps done, reason).
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
-    fragdem.state.State; ``cand_group`` .. ``entry_mask`` the entered-body plan of the candidate
-    lists (fragdem.contact.plan); ``contact_lane_force`` the per-lane fixed-point force sums and
+    fragdem.state.State; ``candidate_face`` .. ``entry_mask`` the entered-body plan of the
+    candidate lists (fragdem.contact.plan, the candidates grouped by body first); ``contact_lane_force`` the per-lane fixed-point force sums and
     ``contact_quantum`` their unit [N/m] (fragdem.contact.nearest.face_contact); ``indenter``
     (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
     parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``cushion_nodes``
@@ -111,7 +112,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         if face_contact_on:
             stored_faces, dissipated = face_contact(
                 x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
-                candidate_face, cand_group, group_start, group_stop, entry_corner, entry_mask, normal_stiffness,
+                candidate_face, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask,
+                normal_stiffness,
                 shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring, contact_force,
                 contact_lane_force, contact_quantum)
             stored += stored_faces
@@ -146,6 +148,6 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
                                         first_step + step, mode, ratio, plane_angle)
             if failing > 0:
                 return step + 1, ELEMENTS_FAILED
-        if face_contact_on and moved_more_than(x, boundary_nodes, build_x, 0.5 * skin):
+        if face_contact_on and moved_more_than(x, build_nodes, build_x, 0.5 * skin):
             return step + 1, CONTACT_REBUILD
     return n_steps, RAN_ALL_STEPS

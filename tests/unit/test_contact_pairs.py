@@ -19,7 +19,7 @@ from fragdem.contact.grid import CandidateList, brute_force_candidates, build_ca
 from fragdem.contact.nearest import contact_lanes, facing_length, force_quantum
 from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.pairs import empty_shear_history
-from fragdem.contact.plan import build_entry_plan, inside_entries
+from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, inside_entries
 from fragdem.mesh import layer_mesh
 from fragdem.model import node_element_incidence
 
@@ -96,18 +96,19 @@ def face_contact(*args, lanes=None, min_words=1):
     return face_contact_plan(*args, plan=plan_of(*args, min_words=min_words), lanes=lanes)
 
 
-def plan_of(*args, min_words=1, lanes=None):
-    """The entered-body plan of the wrapper's ``face_contact`` arguments."""
-    _, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes, _, _, _, ptr, ids = args[:12]
-    return build_entry_plan(faces, face_body, triangles, node_elem_ptr, node_elem_id, nodes, ptr, ids,
-                            lanes or numba.get_num_threads(), min_words)
+def plan_of(*args, min_words=1, lanes=None, entry_reach=np.inf, at=None):
+    """The entered-body plan of the wrapper's ``face_contact`` arguments (built at their
+    positions, or at ``at``; every element listed unless ``entry_reach`` is given)."""
+    x, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes, _, _, _, ptr, ids = args[:12]
+    return build_entry_plan(x if at is None else at, faces, face_body, triangles, node_elem_ptr, node_elem_id, nodes,
+                            ptr, ids, entry_reach, lanes or numba.get_num_threads(), min_words)
 
 
 def face_contact_plan(*args, plan, lanes=None, quantum=None):
     """``face_contact`` on the arguments of the wrapper above with a given plan (and quantum)."""
     lane_force = contact_lanes(args[-1].shape[0], lanes or numba.get_num_threads())
     quantum = quantum_of(*args) if quantum is None else quantum
-    return face_contact_lanes(*args[:2], *args[5:12], *plan, *args[12:], lane_force, quantum)
+    return face_contact_lanes(*args[:2], *args[5:11], *plan, *args[12:], lane_force, quantum)
 
 
 def quantum_of(*args):
@@ -681,7 +682,7 @@ def pieces_patch(seed=0, pieces=4):
 
 @numba.njit
 def _plan_inside(x, plan, start, group, near, i):
-    cand_group, group_start, group_stop, entry_corner, entry_mask = plan
+    group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask = plan
     return inside_entries(x, entry_corner, entry_mask, group_start[start + group], group_stop[start + group], near, i)
 
 
@@ -705,47 +706,73 @@ def fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i, near_
 
 @pytest.mark.parametrize("words", [1, 2])
 def test_entry_plan_decides_as_the_fan_by_fan_test(words):
-    """Reference: fragdem/contact/plan.py docstring: per row and body, the plan lists the
-    distinct elements at the ends of the body's candidate faces (less the node's own) with a
-    mask of the candidates they belong to, so ORing the bits of the candidates near the node
-    and testing the listed elements decides exactly as testing the fans at each near face's
-    ends one by one. Checked against that brute force for every row and body of a patch of
-    overlapping many-element pieces, with random sets of near candidates (one and two mask
-    words), and the plan is the same for 1, 2 and 5 lanes."""
+    """Reference: fragdem/contact/plan.py docstring: per row, the plan groups the candidates
+    by body (groups in order of first candidate, candidate order within a group) and, per
+    group, lists the distinct elements at the ends of the body's candidate faces (less the
+    node's own) with a mask of the candidates they belong to, so ORing the bits of the
+    candidates near the node and testing the listed elements decides exactly as testing the
+    fans at each near face's ends one by one; each candidate's owner entry is the listed
+    element that has both ends of its face, or -1 where that element has the node as a corner.
+    Checked against brute force for every row and body of a patch of overlapping
+    many-element pieces, with random sets of near candidates (one and two mask words), and the
+    plan is the same for 1, 2 and 5 lanes."""
     args = pieces_patch()
     x, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes = args[:7]
     ptr, ids = args[10], args[11]
     plan = plan_of(*args, min_words=words)
-    assert plan[4].shape[1] == words
-    for lanes in (1, 5):
-        other = plan_of(*args, min_words=words, lanes=lanes)
-        np.testing.assert_array_equal(other[0], plan[0])
-        for k in range(len(nodes)):
-            for g in range(len(set(face_body[ids[ptr[k]:ptr[k + 1]]]))):
-                q = ptr[k] + g
-                np.testing.assert_array_equal(other[3][other[1][q]:other[2][q]], plan[3][plan[1][q]:plan[2][q]])
-                np.testing.assert_array_equal(other[4][other[1][q]:other[2][q]], plan[4][plan[1][q]:plan[2][q]])
+    group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask = plan
+    assert entry_mask.shape[1] == words
     rng = np.random.default_rng(1)
-    tested = inside = shared = 0
+    tested = inside = shared = owned = 0
+    groups = []                                 # (k, g, first, end) of every group
     for k, i in enumerate(nodes):
         cands = ids[ptr[k]:ptr[k + 1]]
         bodies = list(dict.fromkeys(face_body[cands]))          # groups in order of first candidate
-        np.testing.assert_array_equal(plan[0][ptr[k]:ptr[k + 1]], [bodies.index(b) for b in face_body[cands]])
+        grouped = np.concatenate([cands[face_body[cands] == body] for body in bodies]) if len(cands) else cands
+        np.testing.assert_array_equal(group_faces[ptr[k]:ptr[k + 1]], grouped)
+        first = ptr[k]
         for g, body in enumerate(bodies):
-            members = np.flatnonzero(face_body[cands] == body)
-            listed = plan[3][plan[1][ptr[k] + g]:plan[2][ptr[k] + g]]
+            end = group_end[ptr[k] + g]
+            assert end - first == np.count_nonzero(face_body[cands] == body)
+            groups.append((k, g, first, end))
+            members = np.arange(first, end) - ptr[k]            # row-local grouped positions
+            run = slice(group_start[ptr[k] + g], group_stop[ptr[k] + g])
+            listed = entry_corner[run]
             assert len({tuple(t) for t in listed}) == len(listed)         # each element once
-            shared += sum(1 for m in plan[4][plan[1][ptr[k] + g]:plan[2][ptr[k] + g], 0] if bin(int(m)).count("1") > 1)
+            shared += sum(1 for m in entry_mask[run, 0] if bin(int(m)).count("1") > 1)
+            for p in range(first, end):
+                a, b = faces[group_faces[p]]
+                owners = [e for e in node_elem_id[node_elem_ptr[a]:node_elem_ptr[a + 1]] if b in triangles[e]]
+                assert len(owners) == 1
+                if i in triangles[owners[0]]:
+                    assert owner_entry[p] == -1
+                else:
+                    assert run.start <= owner_entry[p] < run.stop
+                    np.testing.assert_array_equal(entry_corner[owner_entry[p]], triangles[owners[0]])
+                    owned += 1
             for subset in (members, members[rng.random(members.size) < 0.5], members[:1]):
                 near = np.zeros(words, np.uint64)
                 for q in subset:
                     near[q // 64] |= np.uint64(1) << np.uint64(q % 64)
-                expected = fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i, cands[subset])
+                expected = fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i,
+                                             group_faces[ptr[k] + subset])
                 assert _plan_inside(x, plan, ptr[k], g, near, i) == expected, (k, g, subset)
                 tested += 1
                 inside += expected
+            first = end
+        assert first == ptr[k + 1]
     assert tested > 2000 and 0.1 * tested < inside < 0.9 * tested
     assert shared > 1000            # elements at the ends of several candidates are listed once
+    assert owned > 0.5 * len(group_faces)
+    for lanes in (1, 5):
+        other = plan_of(*args, min_words=words, lanes=lanes)
+        np.testing.assert_array_equal(other[0], group_faces)
+        np.testing.assert_array_equal(other[2], owner_entry)     # rows' rooms do not depend on lanes
+        for k, g, first, end in groups:
+            q = ptr[k] + g
+            assert other[1][q] == group_end[q]
+            np.testing.assert_array_equal(other[5][other[3][q]:other[4][q]], entry_corner[group_start[q]:group_stop[q]])
+            np.testing.assert_array_equal(other[6][other[3][q]:other[4][q]], entry_mask[group_start[q]:group_stop[q]])
 
 
 def test_narrow_phase_same_to_the_bit_with_two_mask_words():
@@ -764,6 +791,69 @@ def test_narrow_phase_same_to_the_bit_with_two_mask_words():
     np.testing.assert_array_equal(out[1][1][0], out[0][1][0])
     np.testing.assert_array_equal(out[1][1][1], out[0][1][1])
     assert out[1][2] == out[0][2]
+
+
+def listed_entries(plan, ptr):
+    """The number of elements a plan lists, over every row's groups."""
+    group_end, group_start, group_stop = plan[1], plan[3], plan[4]
+    total = 0
+    for k in range(len(ptr) - 1):
+        g, first = 0, ptr[k]
+        while first < ptr[k + 1]:
+            total += group_stop[ptr[k] + g] - group_start[ptr[k] + g]
+            first = group_end[ptr[k] + g]
+            g += 1
+    return int(total)
+
+
+def test_plan_without_far_elements_decides_the_same_until_half_a_skin_moved():
+    """Reference: fragdem/contact/plan.py (ENTRY_MARGIN): a point and a triangle that each move
+    by at most skin / 2 come at most skin closer, so leaving out of the plan the elements
+    farther than the skin from the row's node at the build cannot change an entered-body
+    decision until some node has moved more than skin / 2 (when the solver rebuilds). With
+    every node of overlapping pieces moved by up to 0.49 skin after the build, the narrow
+    phase on that plan gives the same forces, energies and shear histories to the bit as on
+    a plan of every element built at the new positions; the plan lists a third fewer elements."""
+    skin = 0.01                 # the patch's candidates reach 0.03 >= 2 * 0.006 + skin
+    args = list(pieces_patch(seed=3))
+    x0 = args[0]
+    step = np.random.default_rng(7).normal(size=x0.shape)
+    step *= 0.49 * skin / np.linalg.norm(step, axis=1).max()
+    args[0] = x0 + step
+    pruned = plan_of(*args, entry_reach=(1.0 + ENTRY_MARGIN) * skin, at=x0)
+    full = plan_of(*args)
+    listed = [listed_entries(plan, args[10]) for plan in (pruned, full)]
+    out = []
+    for plan in (pruned, full):
+        slots = empty_shear_history(len(args[6]))
+        force = np.zeros_like(x0)
+        energy = face_contact_plan(*args, *slots, force, plan=plan)
+        out.append((force, slots, energy))
+    assert out[1][2][0] > 1.0 and np.count_nonzero(out[1][1][0][:, 0] >= 0) > 100
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1][0], out[1][1][0])
+    np.testing.assert_array_equal(out[0][1][1], out[1][1][1])
+    assert out[0][2] == out[1][2]
+    assert listed[0] < 0.67 * listed[1], listed
+
+
+def test_rebuild_rule_watches_every_node_when_the_plan_leaves_out_far_elements():
+    """Reference: fragdem/contact/grid.py (CandidateList with a skin): the plan's elements have
+    interior corners, so an interior node moving more than skin / 2 asks for a rebuild too."""
+    x, tri = block(0.0, 0.0, 1.0, 0.4, 10, 4)
+    faces, face_element = boundary_faces(tri)
+    nodes = np.unique(faces)
+    interior = np.setdiff1d(np.arange(x.shape[0]), nodes)
+    assert interior.size > 0
+    skin = 0.02
+    node_elem_ptr, node_elem_id = elements(tri, x.shape[0])[1:]
+    for watched_all, clist in ((False, CandidateList(0.05 + skin)), (True, CandidateList(0.05 + skin, skin=skin))):
+        clist.build(x, faces, face_element, tri, nodes, np.zeros(len(faces), np.int64), node_elem_ptr, node_elem_id)
+        y = x.copy()
+        y[interior[0]] += [0.0, 0.51 * skin]
+        assert clist.needs_rebuild(y, skin) == watched_all
+        y[interior[0]] = x[interior[0]] + [0.0, 0.49 * skin]
+        assert not clist.needs_rebuild(y, skin)
 
 
 # --- face helpers ------------------------------------------------------------------------------
