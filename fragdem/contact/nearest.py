@@ -94,7 +94,7 @@ from fragdem.kernels.options import unsigned as _u
 # The anchor helpers (carry-over across faces) and the capped spring are shared with the
 # face-by-face formulation they came from.
 from fragdem.contact.pairs import capped_spring, smoothstep
-from fragdem.contact.plan import candidate_bit, holds, inside_entries
+from fragdem.contact.plan import candidate_bit, inside_entries
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -332,8 +332,7 @@ def force_quantum(normal_stiffness: float, depth_limit: float, adhesion: float, 
 
 @njit(**JIT_FLAGS)
 def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
-                  ptr, face_ids, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf,
-                  friction,
+                  ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
                   limit_sq, most, most_own,
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
                   contact_dissipated):
@@ -348,6 +347,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
     n_rows = boundary_nodes.shape[0]
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
     n_slots = slot_face.shape[1]
+    n_words = entry_mask.shape[1]
     sink = (lane_force, per_quantum)
     # per candidate face: squared distance to its nearest point (inf: not near), that point's
     # parameter xi and offset q = c - x_i; and, for the faces of a contact's blend, the weight,
@@ -401,8 +401,10 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 best = -1
                 best_d2 = np.inf
                 best_face = 0
-                for w in range(near_bits.shape[1]):
-                    near_bits[n_bodies, w] = 0
+                bits = np.uint64(0)     # word 0 of the near bits, in a register (the others are rare)
+                if n_words > 1:
+                    for w in range(1, n_words):
+                        near_bits[n_bodies, w] = 0
                 for p in range(first, end):
                     q = p - start
                     cand_d2[q] = np.inf
@@ -413,12 +415,17 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                     if not d2 < reach_sq:           # also refuses NaN
                         continue
                     cand_d2[q] = d2
-                    if d2 < best_d2 or (d2 == best_d2 and f < best_face):
-                        best = q
-                        best_d2 = d2
-                        best_face = f
+                    # without branches: which face is nearer is a coin toss for the predictor
+                    nearer = (d2 < best_d2) | ((d2 == best_d2) & (f < best_face))
+                    best = q if nearer else best
+                    best_d2 = d2 if nearer else best_d2
+                    best_face = f if nearer else best_face
                     word, bit = candidate_bit(q)
-                    near_bits[n_bodies, word] |= bit
+                    if word == 0:
+                        bits |= bit
+                    else:
+                        near_bits[n_bodies, word] |= bit
+                near_bits[n_bodies, 0] = bits
                 if best >= 0:
                     body_group[n_bodies] = g
                     body_first[n_bodies] = first
@@ -437,14 +444,10 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 # inside B: in one of B's elements at the ends of its faces near the node (not only
                 # the nearest face's: where B's own crack faces meet, split copies of a vertex lie
                 # side by side, and the nearest copy's elements need not hold the node)
-                # first the element of the nearest face, which mostly holds an entered node
-                # (an element of the list whose mask meets the near bits: the OR is the same)
                 group = start + body_group[j]
-                e = owner_entry[start + body_best[j]]
-                if not (e >= 0 and holds(x, entry_corner, e, x[_u(i), 0], x[_u(i), 1])):
-                    if not inside_entries(x, entry_corner, entry_mask, group_start[group], group_stop[group],
-                                          near_bits[j], i):
-                        continue
+                if not inside_entries(x, entry_corner, entry_mask, group_start[group], group_stop[group],
+                                      near_bits[j], i):
+                    continue
                 if n_contacts < n_slots:
                     c = n_contacts
                     n_contacts += 1
@@ -577,8 +580,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
 
 @njit(**PARALLEL_JIT_FLAGS)
 def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                 group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask, normal_stiffness,
-                 shear_stiffness,
+                 group_end, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
                  friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
@@ -589,8 +591,8 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     ptr (B + 1,) int64 the candidate lists' offsets (``build_candidates``, cutoff >= 2
         depth_limit + skin), then their entered-body plan (``fragdem.contact.plan.build_entry_plan``,
         built with them: it holds the elements' corners, so it is rebuilt whenever the
-        triangles change): face_ids (the candidates grouped by body), group_end, owner_entry,
-        group_start, group_stop, entry_corner, entry_mask
+        triangles change): face_ids (the candidates grouped by body), group_end, group_start,
+        group_stop, entry_corner, entry_mask
     normal_stiffness k_n, shear_stiffness k_s [Pa/m], friction mu_f [-], adhesion c_f [Pa]: the
         interface values; each pass uses half of k_n, k_s and c_f
     depth_limit [m]
@@ -637,8 +639,8 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     n_lanes = np.int64(lane_force.shape[0])
     for lane in prange(n_lanes):
         _contact_rows(np.int64(lane), n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
-                      face_length, ptr, face_ids, group_end, owner_entry, group_start, group_stop, entry_corner,
-                      entry_mask, kn, ks,
+                      face_length, ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask,
+                      kn, ks,
                       cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,
                       row_contacts, row_bad, contact_stored, contact_dissipated)
     for node in prange(contact_force.shape[0]):

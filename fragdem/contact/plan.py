@@ -18,11 +18,6 @@ rebuilt. So at every build, per boundary row k:
   such element can hold i), are listed once with
   their corners (``entry_corner``) and a bit mask of the candidates whose face ends they are
   at (``entry_mask``, bit q for the row's q-th grouped candidate, words of 64 bits);
-- per grouped candidate, the entry of the element that owns its face (``owner_entry``, -1
-  if that element is not listed): a node that has entered B mostly lies in the
-  element of its nearest face, so the narrow phase tests that one first and the whole list
-  only if it does not hold the node. Either way the decision is the OR over the same
-  elements: the same to the bit.
 
 The narrow phase ORs the bits of the candidates near the node this step and tests each
 listed element whose mask meets them, in one flat branch-free loop: the same elements, and
@@ -68,12 +63,12 @@ ROWS_PER_TASK = 128
 
 @njit(**JIT_FLAGS)
 def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach_sq,
-                 row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end, owner_entry,
-                 entry_corner, entry_mask, group_stop):
+                 row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end, entry_corner,
+                 entry_mask, group_stop):
     """Groups and entries of one row (node i, candidates start .. stop - 1), written from
     index ``out`` of entry_corner / entry_mask (the row's room: at least the summed fan sizes
-    of its candidates' face ends), and its grouped candidates to group_faces[start:stop],
-    group_end[start:], owner_entry[start:stop]. Returns the number of groups; group g's
+    of its candidates' face ends), and its grouped candidates to group_faces[start:stop] and
+    group_end[start:]. Returns the number of groups; group g's
     entries end at group_stop[g] (row_body[g] its body). row_group (stop - start,) scratch;
     ``vertex`` and ``vertex_mask`` are scratch for twice the row's candidates; owner and slot
     (m,) int64 per element the last group that met it (as ``start + g``, unique to the row
@@ -157,18 +152,6 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
                 for w in range(words):
                     entry_mask[t, w] |= vertex_mask[m, w]
         group_stop[g] = n
-        # the element owning each face: the one element of its first end's fan that also
-        # has its second end (a boundary face is an edge of one element only)
-        for p in range(group_first, group_end[start + g]):
-            a = faces[group_faces[p], 0]
-            b = faces[group_faces[p], 1]
-            owner_entry[p] = -1
-            for r in range(node_elem_ptr[a], node_elem_ptr[a + 1]):
-                e = node_elem_id[r]
-                if triangles[e, 0] == b or triangles[e, 1] == b or triangles[e, 2] == b:
-                    if owner[e] == start + g:
-                        owner_entry[p] = slot[e]
-                    break
         group_first = group_end[start + g]
     return n_groups
 
@@ -185,14 +168,13 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     n_lanes >= 1 the parallel lanes (the result does not depend on it); min_words >= 1 the least
     number of mask words (tests use 2 to cover wide rows).
 
-    Returns (group_faces, group_end, owner_entry, group_start, group_stop (ptr[B],) int64,
+    Returns (group_faces, group_end, group_start, group_stop (ptr[B],) int64,
     entry_corner (E, 3) int64, entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64))
     for the longest row's ``most`` candidates; the narrow phase takes them after ptr, in
     place of the candidate faces. Row k's candidates grouped by body are
     group_faces[ptr[k]:ptr[k + 1]], its group g (a row has at most as many groups as
     candidates) ends before group_end[ptr[k] + g] (the last group at ptr[k + 1]; the entries of
-    group_end after it are unspecified), and owner_entry[p] is the entry of the element owning
-    face group_faces[p], or -1. Group g's entries are group_start[ptr[k] + g] ..
+    group_end after it are unspecified). Group g's entries are group_start[ptr[k] + g] ..
     group_stop[ptr[k] + g] - 1, in the order first met (the group's face ends in grouped
     order, a face's first end before its second, each end's fan in incidence order). Each row
     has room for the summed fan sizes of its candidates' face ends, so the entry arrays have
@@ -222,7 +204,6 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
         room[k + 1] += room[k]
     group_faces = np.empty(n_cand, np.int64)
     group_end = np.empty(n_cand, np.int64)
-    owner_entry = np.empty(n_cand, np.int64)
     group_start = np.empty(n_cand, np.int64)
     group_stop = np.empty(n_cand, np.int64)
     entry_corner = np.empty((room[n_rows], 3), np.int64)
@@ -241,11 +222,11 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
                 stop = ptr[k + 1]
                 n_groups = _row_entries(x, boundary_nodes[k], start, stop, faces, face_body, triangles,
                                         node_elem_ptr, node_elem_id, face_ids, reach_sq, row_body, row_group, vertex,
-                                        vertex_mask, owner, slot, room[k], group_faces, group_end, owner_entry,
-                                        entry_corner, entry_mask, group_stop[start:stop])
+                                        vertex_mask, owner, slot, room[k], group_faces, group_end, entry_corner,
+                                        entry_mask, group_stop[start:stop])
                 for g in range(n_groups):
                     group_start[start + g] = room[k] if g == 0 else group_stop[start + g - 1]
-    return group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask
+    return group_faces, group_end, group_start, group_stop, entry_corner, entry_mask
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -286,4 +267,4 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
 def empty_entry_plan():
     """The plan of empty candidate lists."""
     return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64),
-            np.empty(0, np.int64), np.empty((0, 3), np.int64), np.empty((0, 1), np.uint64))
+            np.empty((0, 3), np.int64), np.empty((0, 1), np.uint64))

@@ -51,8 +51,8 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
             boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
             indenter_face_length,
             face_contact_on,
-            indenter_shear, candidate_ptr, candidate_face, group_end, owner_entry, group_start, group_stop,
-            entry_corner, entry_mask, contact_lane_force, contact_quantum,
+            indenter_shear, candidate_ptr, candidate_face, group_end, group_start, group_stop, entry_corner,
+            entry_mask, contact_lane_force, contact_quantum,
             slot_face, slot_spring, build_nodes, build_x, skin, depth_limit,
             normal_stiffness, shear_stiffness, friction, adhesion, indenter,
             fracture, tensile_strength, compressive_strength, crack_after, mode, ratio, plane_angle,
@@ -112,8 +112,7 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
         if face_contact_on:
             stored_faces, dissipated = face_contact(
                 x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, candidate_ptr,
-                candidate_face, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask,
-                normal_stiffness,
+                candidate_face, group_end, group_start, group_stop, entry_corner, entry_mask, normal_stiffness,
                 shear_stiffness, friction, adhesion, depth_limit, slot_face, slot_spring, contact_force,
                 contact_lane_force, contact_quantum)
             stored += stored_faces

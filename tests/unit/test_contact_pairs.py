@@ -682,7 +682,7 @@ def pieces_patch(seed=0, pieces=4):
 
 @numba.njit
 def _plan_inside(x, plan, start, group, near, i):
-    group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask = plan
+    group_faces, group_end, group_start, group_stop, entry_corner, entry_mask = plan
     return inside_entries(x, entry_corner, entry_mask, group_start[start + group], group_stop[start + group], near, i)
 
 
@@ -711,19 +711,17 @@ def test_entry_plan_decides_as_the_fan_by_fan_test(words):
     group, lists the distinct elements at the ends of the body's candidate faces (less the
     node's own) with a mask of the candidates they belong to, so ORing the bits of the
     candidates near the node and testing the listed elements decides exactly as testing the
-    fans at each near face's ends one by one; each candidate's owner entry is the listed
-    element that has both ends of its face, or -1 where that element has the node as a corner.
-    Checked against brute force for every row and body of a patch of overlapping
+    fans at each near face's ends one by one. Checked against brute force for every row and body of a patch of overlapping
     many-element pieces, with random sets of near candidates (one and two mask words), and the
     plan is the same for 1, 2 and 5 lanes."""
     args = pieces_patch()
     x, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes = args[:7]
     ptr, ids = args[10], args[11]
     plan = plan_of(*args, min_words=words)
-    group_faces, group_end, owner_entry, group_start, group_stop, entry_corner, entry_mask = plan
+    group_faces, group_end, group_start, group_stop, entry_corner, entry_mask = plan
     assert entry_mask.shape[1] == words
     rng = np.random.default_rng(1)
-    tested = inside = shared = owned = 0
+    tested = inside = shared = 0
     groups = []                                 # (k, g, first, end) of every group
     for k, i in enumerate(nodes):
         cands = ids[ptr[k]:ptr[k + 1]]
@@ -740,16 +738,6 @@ def test_entry_plan_decides_as_the_fan_by_fan_test(words):
             listed = entry_corner[run]
             assert len({tuple(t) for t in listed}) == len(listed)         # each element once
             shared += sum(1 for m in entry_mask[run, 0] if bin(int(m)).count("1") > 1)
-            for p in range(first, end):
-                a, b = faces[group_faces[p]]
-                owners = [e for e in node_elem_id[node_elem_ptr[a]:node_elem_ptr[a + 1]] if b in triangles[e]]
-                assert len(owners) == 1
-                if i in triangles[owners[0]]:
-                    assert owner_entry[p] == -1
-                else:
-                    assert run.start <= owner_entry[p] < run.stop
-                    np.testing.assert_array_equal(entry_corner[owner_entry[p]], triangles[owners[0]])
-                    owned += 1
             for subset in (members, members[rng.random(members.size) < 0.5], members[:1]):
                 near = np.zeros(words, np.uint64)
                 for q in subset:
@@ -763,16 +751,14 @@ def test_entry_plan_decides_as_the_fan_by_fan_test(words):
         assert first == ptr[k + 1]
     assert tested > 2000 and 0.1 * tested < inside < 0.9 * tested
     assert shared > 1000            # elements at the ends of several candidates are listed once
-    assert owned > 0.5 * len(group_faces)
     for lanes in (1, 5):
         other = plan_of(*args, min_words=words, lanes=lanes)
         np.testing.assert_array_equal(other[0], group_faces)
-        np.testing.assert_array_equal(other[2], owner_entry)     # rows' rooms do not depend on lanes
         for k, g, first, end in groups:
             q = ptr[k] + g
             assert other[1][q] == group_end[q]
-            np.testing.assert_array_equal(other[5][other[3][q]:other[4][q]], entry_corner[group_start[q]:group_stop[q]])
-            np.testing.assert_array_equal(other[6][other[3][q]:other[4][q]], entry_mask[group_start[q]:group_stop[q]])
+            np.testing.assert_array_equal(other[4][other[2][q]:other[3][q]], entry_corner[group_start[q]:group_stop[q]])
+            np.testing.assert_array_equal(other[5][other[2][q]:other[3][q]], entry_mask[group_start[q]:group_stop[q]])
 
 
 def test_narrow_phase_same_to_the_bit_with_two_mask_words():
@@ -795,7 +781,7 @@ def test_narrow_phase_same_to_the_bit_with_two_mask_words():
 
 def listed_entries(plan, ptr):
     """The number of elements a plan lists, over every row's groups."""
-    group_end, group_start, group_stop = plan[1], plan[3], plan[4]
+    group_end, group_start, group_stop = plan[1], plan[2], plan[3]
     total = 0
     for k in range(len(ptr) - 1):
         g, first = 0, ptr[k]
