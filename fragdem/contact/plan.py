@@ -61,8 +61,21 @@ ROWS_PER_TASK = 128
 """Boundary rows per task of the parallel build (lane j does tasks j, j + T, ...)."""
 
 
+@njit(inline="always", **JIT_FLAGS)
+def _beyond(x, i, t0, t1, t2, reach, reach_sq):
+    """Element (t0, t1, t2) lies farther than reach from node i: outside its bounding box
+    grown by reach (two comparisons mostly), else by the exact distance."""
+    px = x[i, 0]
+    py = x[i, 1]
+    if (px < min(x[t0, 0], x[t1, 0], x[t2, 0]) - reach or px > max(x[t0, 0], x[t1, 0], x[t2, 0]) + reach
+            or py < min(x[t0, 1], x[t1, 1], x[t2, 1]) - reach or py > max(x[t0, 1], x[t1, 1], x[t2, 1]) + reach):
+        return True
+    return triangle_distance_sq(px, py, x[t0, 0], x[t0, 1], x[t1, 0], x[t1, 1], x[t2, 0], x[t2, 1]) > reach_sq
+
+
 @njit(**JIT_FLAGS)
-def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach_sq,
+def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach,
+                 reach_sq,
                  row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end, entry_corner,
                  entry_mask, group_stop):
     """Groups and entries of one row (node i, candidates start .. stop - 1), written from
@@ -124,6 +137,10 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
                 vertex_mask[m, word] |= bit
         for m in range(n_vertices):
             v = vertex[m]
+            # the elements at a vertex within reach of the node are within reach (v is a corner)
+            dx = x[v, 0] - x[i, 0]
+            dy = x[v, 1] - x[i, 1]
+            vertex_near = dx * dx + dy * dy <= reach_sq
             for r in range(node_elem_ptr[v], node_elem_ptr[v + 1]):
                 e = node_elem_id[r]
                 t0 = triangles[e, 0]
@@ -135,8 +152,7 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
                     t = slot[e]
                 else:
                     owner[e] = start + g
-                    if triangle_distance_sq(x[i, 0], x[i, 1], x[t0, 0], x[t0, 1], x[t1, 0], x[t1, 1], x[t2, 0],
-                                            x[t2, 1]) > reach_sq:
+                    if not vertex_near and _beyond(x, i, t0, t1, t2, reach, reach_sq):
                         slot[e] = -1            # cannot hold the node before the next build
                         continue
                     t = n
@@ -221,9 +237,9 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
                 start = ptr[k]
                 stop = ptr[k + 1]
                 n_groups = _row_entries(x, boundary_nodes[k], start, stop, faces, face_body, triangles,
-                                        node_elem_ptr, node_elem_id, face_ids, reach_sq, row_body, row_group, vertex,
-                                        vertex_mask, owner, slot, room[k], group_faces, group_end, entry_corner,
-                                        entry_mask, group_stop[start:stop])
+                                        node_elem_ptr, node_elem_id, face_ids, entry_reach, reach_sq, row_body,
+                                        row_group, vertex, vertex_mask, owner, slot, room[k], group_faces,
+                                        group_end, entry_corner, entry_mask, group_stop[start:stop])
                 for g in range(n_groups):
                     group_start[start + g] = room[k] if g == 0 else group_stop[start + g - 1]
     return group_faces, group_end, group_start, group_stop, entry_corner, entry_mask
