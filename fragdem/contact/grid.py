@@ -3,7 +3,9 @@
 Modelled on the fixed-capacity neighbour lists of jax-md (``partition.py``): the candidate
 list is a CSR array with a fixed capacity and an overflow flag, built with a cutoff that
 includes a Verlet skin, and rebuilt only when some boundary node has moved more than
-skin / 2 since the last build (or when the faces changed, e.g. after crack insertion).
+skin / 2 since the last build (or when the faces changed, e.g. after crack insertion). With
+the entered-body plan (``CandidateList`` given the skin) every node is watched, since the
+plan's elements have interior corners and it leaves out those beyond the skin.
 
 Why skin / 2 is enough: the distance from a point to a segment changes by at most
 max(|da|, |db|) when the segment's end points move by da, db, and by at most |dp| when the
@@ -31,9 +33,9 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from fragdem.contact.geometry import segment_distance_sq
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, empty_entry_plan
+from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 
 # Upper bound on cells per boundary node; growing h beyond the face length only lengthens
 # the per-cell scans, never changes the result.

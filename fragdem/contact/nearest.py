@@ -72,7 +72,8 @@ copies of a vertex lie side by side, and a node 1 mm inside an element at one co
 nearest to the other copy, whose elements do not hold it: it went in unresisted and met the
 full depth at once, +125 J, when the nearest copy changed). The elements to test are laid
 out once per candidate build (``fragdem.contact.plan``): per body, the distinct elements at
-the ends of its candidate faces with a mask of the candidates they belong to, tested in one
+the ends of its candidate faces (less those beyond the Verlet skin, which cannot hold the
+node before the next build) with a mask of the candidates they belong to, tested in one
 flat loop against the candidates near the node this step.
 
 Remaining discontinuities of U: a node reaching depth_limit; more bodies entered at once

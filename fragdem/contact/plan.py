@@ -75,14 +75,13 @@ def _beyond(x, i, t0, t1, t2, reach, reach_sq):
 
 @njit(**JIT_FLAGS)
 def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach,
-                 reach_sq,
-                 row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end, entry_corner,
-                 entry_mask, group_stop):
+                 reach_sq, row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end,
+                 entry_corner, entry_mask, group_stop):
     """Groups and entries of one row (node i, candidates start .. stop - 1), written from
     index ``out`` of entry_corner / entry_mask (the row's room: at least the summed fan sizes
     of its candidates' face ends), and its grouped candidates to group_faces[start:stop] and
-    group_end[start:]. Returns the number of groups; group g's
-    entries end at group_stop[g] (row_body[g] its body). row_group (stop - start,) scratch;
+    group_end[start:]. Returns the number of groups; group g's entries end at group_stop[g]
+    (row_body[g] its body); elements farther than reach from x_i are left out. row_group (stop - start,) scratch;
     ``vertex`` and ``vertex_mask`` are scratch for twice the row's candidates; owner and slot
     (m,) int64 per element the last group that met it (as ``start + g``, unique to the row
     and group; -1 before any) and its entry there (-1: left out, farther from x_i than
@@ -180,7 +179,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     x (n, 2) float64 positions at the build [m]; faces (F, 2), face_body (F,), triangles (m, 3),
     node_elem_ptr (n + 1,), node_elem_id, boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as
     ``fragdem.contact.nearest.face_contact`` takes them; entry_reach [m] (>= 0, inf for all):
-    elements farther than that from the row's node at x are left out (``ENTRY_REACH``);
+    elements farther than that from the row's node at x are left out (``ENTRY_MARGIN``);
     n_lanes >= 1 the parallel lanes (the result does not depend on it); min_words >= 1 the least
     number of mask words (tests use 2 to cover wide rows).
 
@@ -246,7 +245,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
 
 
 @njit(inline="always", **JIT_FLAGS)
-def holds(x, entry_corner, e, px, py):
+def _holds(x, entry_corner, e, px, py):
     """Entry e's element (counter-clockwise) holds the point (px, py): it lies on the left of
     (or on) each edge, the three edge cross products are >= 0."""
     t0 = _u(entry_corner[_u(e), 0])
@@ -276,7 +275,7 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
         hit = False
         for w in range(entry_mask.shape[1]):
             hit |= (entry_mask[_u(e), w] & near[w]) != 0
-        inside |= hit & holds(x, entry_corner, e, px, py)
+        inside |= hit & _holds(x, entry_corner, e, px, py)
     return inside
 
 

@@ -711,9 +711,9 @@ def test_entry_plan_decides_as_the_fan_by_fan_test(words):
     group, lists the distinct elements at the ends of the body's candidate faces (less the
     node's own) with a mask of the candidates they belong to, so ORing the bits of the
     candidates near the node and testing the listed elements decides exactly as testing the
-    fans at each near face's ends one by one. Checked against brute force for every row and body of a patch of overlapping
-    many-element pieces, with random sets of near candidates (one and two mask words), and the
-    plan is the same for 1, 2 and 5 lanes."""
+    fans at each near face's ends one by one. Checked against brute force for every row and
+    body of a patch of overlapping many-element pieces, with random sets of near candidates
+    (one and two mask words), and the plan is the same for 1, 2 and 5 lanes."""
     args = pieces_patch()
     x, faces, triangles, node_elem_ptr, node_elem_id, face_body, nodes = args[:7]
     ptr, ids = args[10], args[11]
@@ -799,7 +799,8 @@ def test_plan_without_far_elements_decides_the_same_until_half_a_skin_moved():
     decision until some node has moved more than skin / 2 (when the solver rebuilds). With
     every node of overlapping pieces moved by up to 0.49 skin after the build, the narrow
     phase on that plan gives the same forces, energies and shear histories to the bit as on
-    a plan of every element built at the new positions; the plan lists a third fewer elements."""
+    a plan of every element built at the new positions, while listing fewer than half the
+    elements (about an eighth: the patch's candidates reach three skins)."""
     skin = 0.01                 # the patch's candidates reach 0.03 >= 2 * 0.006 + skin
     args = list(pieces_patch(seed=3))
     x0 = args[0]
@@ -820,7 +821,7 @@ def test_plan_without_far_elements_decides_the_same_until_half_a_skin_moved():
     np.testing.assert_array_equal(out[0][1][0], out[1][1][0])
     np.testing.assert_array_equal(out[0][1][1], out[1][1][1])
     assert out[0][2] == out[1][2]
-    assert listed[0] < 0.67 * listed[1], listed
+    assert listed[0] < 0.5 * listed[1], listed
 
 
 def test_rebuild_rule_watches_every_node_when_the_plan_leaves_out_far_elements():
