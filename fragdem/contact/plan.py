@@ -64,7 +64,7 @@ ROWS_PER_TASK = 128
 @njit(inline="always", **JIT_FLAGS)
 def _beyond(x, i, t0, t1, t2, reach, reach_sq):
     """Element (t0, t1, t2) lies farther than reach from node i: outside its bounding box
-    grown by reach (two comparisons mostly), else by the exact distance."""
+    grown by reach (a few comparisons), else by the exact distance."""
     px = x[i, 0]
     py = x[i, 1]
     if (px < min(x[t0, 0], x[t1, 0], x[t2, 0]) - reach or px > max(x[t0, 0], x[t1, 0], x[t2, 0]) + reach
@@ -81,8 +81,9 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
     index ``out`` of entry_corner / entry_mask (the row's room: at least the summed fan sizes
     of its candidates' face ends), and its grouped candidates to group_faces[start:stop] and
     group_end[start:]. Returns the number of groups; group g's entries end at group_stop[g]
-    (row_body[g] its body); elements farther than reach from x_i are left out. row_group (stop - start,) scratch;
-    ``vertex`` and ``vertex_mask`` are scratch for twice the row's candidates; owner and slot
+    (row_body[g] its body); elements farther than reach from x_i are left out. row_group
+    (stop - start,) is scratch, and so are ``vertex`` and ``vertex_mask``, for twice the row's
+    candidates; owner and slot
     (m,) int64 per element the last group that met it (as ``start + g``, unique to the row
     and group; -1 before any) and its entry there (-1: left out, farther from x_i than
     sqrt(reach_sq)).

@@ -64,8 +64,9 @@ def advance(n_steps, first_step, dt, x, v, triangles, grad_n, area0, lam, mu, al
 
     Node arrays are the active rows only (n nodes). Shapes and units as in
     fragdem.state.State; ``candidate_face`` .. ``entry_mask`` the entered-body plan of the
-    candidate lists (fragdem.contact.plan, the candidates grouped by body first); ``contact_lane_force`` the per-lane fixed-point force sums and
-    ``contact_quantum`` their unit [N/m] (fragdem.contact.nearest.face_contact); ``indenter``
+    candidate lists (fragdem.contact.plan, the candidates grouped by body first);
+    ``contact_lane_force`` the per-lane fixed-point force sums and ``contact_quantum`` their
+    unit [N/m] (fragdem.contact.nearest.face_contact); ``indenter``
     (N_INDENTER,) and ``fracture`` (N_FRACTURE,) float64
     parameter vectors; ``driven_nodes`` (j,) nodes tied to a bonded indenter; ``cushion_nodes``
     (c,) int64 and ``cushion`` (c, N_CUSHION) the springs of cushioned jaws (empty without
