@@ -295,6 +295,13 @@ def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
     return xs, 0.0
 
 
+@njit(inline="always", **JIT_FLAGS)
+def _group_run(group_end, start, g):
+    """(first, end) of the candidates of group g of the row whose candidates start at
+    ``start`` (``fragdem.contact.plan``: groups are contiguous, each ending at group_end)."""
+    return (start if g == 0 else group_end[start + g - 1]), group_end[start + g]
+
+
 ROWS_PER_TASK = 128
 """Boundary nodes (rows) per task of the parallel pass: consecutive rows, which lie near one
 another, so a task works on data that stays in cache. Lane j (one per thread) does tasks
@@ -365,17 +372,14 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
     cand_gy = np.empty(max(most, 1))
     cand_nx = np.empty(max(most, 1))
     cand_ny = np.empty(max(most, 1))
-    # bodies near the node (by their row-local candidate group, its candidates first .. end - 1),
-    # their nearest candidate, and the bits of their candidates near the node (fragdem.contact.plan)
+    # bodies near the node (by their row-local candidate group, ``_group_run``), their nearest
+    # candidate, and the bits of their candidates near the node (fragdem.contact.plan)
     body_group = np.empty(max(most, 1), np.int64)
-    body_first = np.empty(max(most, 1), np.int64)
-    body_end = np.empty(max(most, 1), np.int64)
     near_bits = np.empty((max(most, 1), entry_mask.shape[1]), np.uint64)
     blend = np.empty(max(most, 1), np.int64)
     body_best = np.empty(max(most, 1), np.int64)
     body_d2 = np.empty(max(most, 1))
-    c_first = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body):
-    c_end = np.empty(n_slots, np.int64)             # the body's candidates, its nearest one, ...
+    c_group = np.empty(n_slots, np.int64)           # the node's contacts (one per entered body)
     c_cand = np.empty(n_slots, np.int64)
     c_d2 = np.empty(n_slots)
     c_anchor = np.empty(n_slots)
@@ -429,8 +433,6 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 near_bits[n_bodies, 0] = bits
                 if best >= 0:
                     body_group[n_bodies] = g
-                    body_first[n_bodies] = first
-                    body_end[n_bodies] = end
                     body_best[n_bodies] = best
                     body_d2[n_bodies] = best_d2
                     n_bodies += 1
@@ -459,8 +461,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                             c = m
                     if not d2 < c_d2[c]:
                         continue
-                c_first[c] = body_first[j]
-                c_end[c] = body_end[j]
+                c_group[c] = body_group[j]
                 c_cand[c] = body_best[j]
                 c_d2[c] = d2
             n_own = 0
@@ -484,7 +485,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 weight = 0.0
                 length = 0.0
                 n_blend = 0                     # the faces of the blend (w > 0), for the gradient below
-                for p in range(c_first[c], c_end[c]):
+                first, end = _group_run(group_end, start, c_group[c])
+                for p in range(first, end):
                     q = p - start
                     if not cand_d2[q] < 4.0 * d2:
                         continue

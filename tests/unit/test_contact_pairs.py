@@ -761,6 +761,15 @@ def test_entry_plan_decides_as_the_fan_by_fan_test(words):
             np.testing.assert_array_equal(other[5][other[2][q]:other[3][q]], entry_mask[group_start[q]:group_stop[q]])
 
 
+def assert_same_contact(result, reference):
+    """Two narrow-phase results (force, (slot_face, slot_spring), (stored, dissipated)) are
+    the same to the bit."""
+    np.testing.assert_array_equal(result[0], reference[0])
+    np.testing.assert_array_equal(result[1][0], reference[1][0])
+    np.testing.assert_array_equal(result[1][1], reference[1][1])
+    assert result[2] == reference[2]
+
+
 def test_narrow_phase_same_to_the_bit_with_two_mask_words():
     """Reference: fragdem/contact/plan.py (the masks take as many 64-bit words as the longest
     row needs): two words where one suffices give the same forces, energies and shear
@@ -773,10 +782,7 @@ def test_narrow_phase_same_to_the_bit_with_two_mask_words():
         energy = face_contact(*args, *slots, force, min_words=words)
         out.append((force, slots, energy))
     assert out[0][2][0] > 1.0 and np.count_nonzero(out[0][1][0][:, 0] >= 0) > 100
-    np.testing.assert_array_equal(out[1][0], out[0][0])
-    np.testing.assert_array_equal(out[1][1][0], out[0][1][0])
-    np.testing.assert_array_equal(out[1][1][1], out[0][1][1])
-    assert out[1][2] == out[0][2]
+    assert_same_contact(out[1], out[0])
 
 
 def listed_entries(plan, ptr):
@@ -817,10 +823,7 @@ def test_plan_without_far_elements_decides_the_same_until_half_a_skin_moved():
         energy = face_contact_plan(*args, *slots, force, plan=plan)
         out.append((force, slots, energy))
     assert out[1][2][0] > 1.0 and np.count_nonzero(out[1][1][0][:, 0] >= 0) > 100
-    np.testing.assert_array_equal(out[0][0], out[1][0])
-    np.testing.assert_array_equal(out[0][1][0], out[1][1][0])
-    np.testing.assert_array_equal(out[0][1][1], out[1][1][1])
-    assert out[0][2] == out[1][2]
+    assert_same_contact(out[0], out[1])
     assert listed[0] < 0.5 * listed[1], listed
 
 
