@@ -104,22 +104,56 @@ def _face_ends(faces, f):
     return _u(faces[_u(f), 0]), _u(faces[_u(f), 1])
 
 
+GEO_AX, GEO_AY, GEO_DX, GEO_DY, GEO_DD, GEO_LENGTH, GEO_NX, GEO_NY = range(8)
+N_GEO = 8
+"""Columns of the per-step face table (``face_geometry``): the start a, the span d = b - a,
+|d|^2, the length |d| and the outward normal N = (d_y, -d_x) / |d| (the unit tangent is
+(-N_y, N_x), to the bit)."""
+
+
+@njit(**PARALLEL_JIT_FLAGS)
+def face_geometry(x, faces, geo):
+    """Fill geo (F, N_GEO) with every face's row of the face table at positions x (GEO_*);
+    N is NaN for a face of zero length. Why a table: each face is a candidate of several
+    boundary nodes and in the blends of several contacts; one 64-byte row per face, read in
+    place of the face's two ends and their positions, shortens the chain of dependent loads
+    of the distance loop, and the square roots and divisions are done once per face and
+    step."""
+    for f in prange(faces.shape[0]):
+        a, b = _face_ends(faces, f)
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dd = dx * dx + dy * dy
+        length = math.sqrt(dd)
+        geo[f, GEO_AX] = x[a, 0]
+        geo[f, GEO_AY] = x[a, 1]
+        geo[f, GEO_DX] = dx
+        geo[f, GEO_DY] = dy
+        geo[f, GEO_DD] = dd
+        geo[f, GEO_LENGTH] = length
+        geo[f, GEO_NX] = dy / length
+        geo[f, GEO_NY] = -dx / length
+
+
 @njit(inline="always", **JIT_FLAGS)
-def nearest_point(x, faces, f, i):
-    """(d2, xi, xs, qx, qy) of node i against face f = (a, b): the squared distance to the
-    nearest point c of the segment, its parameter xi (clipped to [0, 1]), the unclipped
-    projection xs and q = c - x_i. d2 is inf for a degenerate face."""
-    a, b = _face_ends(faces, f)
-    n = _u(i)
-    dx = x[b, 0] - x[a, 0]
-    dy = x[b, 1] - x[a, 1]
-    dd = dx * dx + dy * dy
+def nearest_point(geo, x, f, i):
+    """(d2, xi, xs, qx, qy) of node i against face f = (a, b), from f's row of the face table
+    (``face_geometry``): the squared distance to the nearest point c of the segment, its
+    parameter xi (clipped to [0, 1]), the unclipped projection xs and q = c - x_i. d2 is inf
+    for a degenerate face."""
+    r = _u(f)
+    dd = geo[r, GEO_DD]
     if not dd > 0.0:
         return np.inf, 0.0, 0.0, 0.0, 0.0
-    xs = ((x[n, 0] - x[a, 0]) * dx + (x[n, 1] - x[a, 1]) * dy) / dd
+    ax = geo[r, GEO_AX]
+    ay = geo[r, GEO_AY]
+    dx = geo[r, GEO_DX]
+    dy = geo[r, GEO_DY]
+    n = _u(i)
+    xs = ((x[n, 0] - ax) * dx + (x[n, 1] - ay) * dy) / dd
     xi = min(1.0, max(0.0, xs))
-    qx = x[a, 0] + xi * dx - x[n, 0]
-    qy = x[a, 1] + xi * dy - x[n, 1]
+    qx = ax + xi * dx - x[n, 0]
+    qy = ay + xi * dy - x[n, 1]
     return qx * qx + qy * qy, xi, xs, qx, qy
 
 
@@ -146,7 +180,7 @@ N_OWN = 6
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends):
+def _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends):
     """Fill own[m] (current length, reference length L_g, outward normal n_g, unit tangent u) and
     own_ends[m] (the ends) of boundary row k's faces g, m = 0, 1, ...; return their number.
     A row's contacts face each of the body's near faces with the same own faces, so their
@@ -156,16 +190,16 @@ def _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_
         g = node_face_ids[q]
         g0 = faces[_u(g), 0]
         g1 = faces[_u(g), 1]
-        dx = x[_u(g1), 0] - x[_u(g0), 0]
-        dy = x[_u(g1), 1] - x[_u(g0), 1]
-        length = math.sqrt(dx * dx + dy * dy)
+        length = geo[_u(g), GEO_LENGTH]
         own[m, OWN_LENGTH] = length
         own[m, OWN_REFERENCE] = face_length[_u(g)]
         if length > 0.0:
-            own[m, OWN_NX] = dy / length
-            own[m, OWN_NY] = -dx / length
-            own[m, OWN_UX] = dx / length
-            own[m, OWN_UY] = dy / length
+            nx = geo[_u(g), GEO_NX]
+            ny = geo[_u(g), GEO_NY]
+            own[m, OWN_NX] = nx
+            own[m, OWN_NY] = ny
+            own[m, OWN_UX] = -ny
+            own[m, OWN_UY] = nx
         own_ends[m, 0] = g0
         own_ends[m, 1] = g1
         m += 1
@@ -225,28 +259,20 @@ def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny
     n_faces = node_face_ptr[k + 1] - node_face_ptr[k]
     own = np.empty((max(n_faces, 1), N_OWN))
     own_ends = np.empty((max(n_faces, 1), 2), np.int64)
-    n_own = _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
+    geo = np.empty((faces.shape[0], N_GEO))
+    face_geometry(x, faces, geo)
+    n_own = _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
     return own_facing_length(own, n_own, nx, ny)
 
 
 @njit(inline="always", **JIT_FLAGS)
-def face_normal(x, faces, f):
-    """Outward unit normal N = (t_y, -t_x) of face f = (a, b) at positions x (body on the left)."""
-    a, b = _face_ends(faces, f)
-    dx = x[b, 0] - x[a, 0]
-    dy = x[b, 1] - x[a, 1]
-    length = math.sqrt(dx * dx + dy * dy)
-    return dy / length, -dx / length
-
-
-@njit(inline="always", **JIT_FLAGS)
-def _add_normal_gradient(x, faces, f, nx, ny, gx, gy, sink, bad):
+def _add_normal_gradient(geo, faces, f, nx, ny, gx, gy, sink, bad):
     """Emit -G . dN/dx for the outward normal N of face f = (a, b) (G = dU/dN): N turns with
-    the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2."""
+    the face, dN = -t (N . d(x_b - x_a)) / L, so dU = -(G . d)(N . d(x_b - x_a)) / L^2
+    (d = x_b - x_a and L^2 from f's row of the face table, ``face_geometry``)."""
     a, b = _face_ends(faces, f)
-    dx = x[b, 0] - x[a, 0]
-    dy = x[b, 1] - x[a, 1]
-    gd = (gx * dx + gy * dy) / (dx * dx + dy * dy)
+    r = _u(f)
+    gd = (gx * geo[r, GEO_DX] + gy * geo[r, GEO_DY]) / geo[r, GEO_DD]
     bad = _emit(sink, bad, b, gd * nx, gd * ny)
     return _emit(sink, bad, a, -(gd * nx), -(gd * ny))
 
@@ -262,15 +288,7 @@ def _add_depth_gradient(faces, f, i, xi, nx, ny, scale, sink, bad):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def _face_length_now(x, faces, f):
-    a, b = _face_ends(faces, f)
-    dx = x[b, 0] - x[a, 0]
-    dy = x[b, 1] - x[a, 1]
-    return math.sqrt(dx * dx + dy * dy)
-
-
-@njit(inline="always", **JIT_FLAGS)
-def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
+def carried_anchor(x, geo, faces, face_body, f, i, xs, slot_face, slot_spring, k):
     """(anchor, last stretch) of the shear spring of node i (boundary row k) on face f: the
     stick point as the parameter xi_0 along f (xs: the node's unclipped projection on f), and
     the spring's stretch after the last step [m] (0 for a new contact).
@@ -290,8 +308,8 @@ def carried_anchor(x, faces, face_body, f, i, xs, slot_face, slot_spring, k):
         if g == f:
             return slot_spring[k, s, 0], slot_spring[k, s, 1]
         if 0 <= g < faces.shape[0] and face_body[g] == body:
-            stretch = (nearest_point(x, faces, g, i)[2] - slot_spring[k, s, 0]) * _face_length_now(x, faces, g)
-            return xs - stretch / _face_length_now(x, faces, f), slot_spring[k, s, 1]
+            stretch = (nearest_point(geo, x, g, i)[2] - slot_spring[k, s, 0]) * geo[_u(g), GEO_LENGTH]
+            return xs - stretch / geo[_u(f), GEO_LENGTH], slot_spring[k, s, 1]
     return xs, 0.0
 
 
@@ -339,7 +357,7 @@ def force_quantum(normal_stiffness: float, depth_limit: float, adhesion: float, 
 
 
 @njit(**JIT_FLAGS)
-def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
+def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
                   ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
                   limit_sq, most, most_own,
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
@@ -413,10 +431,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 for p in range(first, end):
                     q = p - start
                     cand_d2[q] = np.inf
-                    f = face_ids[p]
-                    if faces[_u(f), 0] == i or faces[_u(f), 1] == i:
-                        continue
-                    d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(x, faces, f, i)
+                    f = face_ids[p]         # never one of the node's own (``build_candidates``)
+                    d2, cand_xi[q], cand_xs[q], cand_qx[q], cand_qy[q] = nearest_point(geo, x, f, i)
                     if not d2 < reach_sq:           # also refuses NaN
                         continue
                     cand_d2[q] = d2
@@ -466,11 +482,11 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 c_d2[c] = d2
             n_own = 0
             if n_contacts > 0:
-                n_own = _own_faces(x, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
+                n_own = _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
             # anchors of all contacts are read before any slot is rewritten
             for c in range(n_contacts):
                 f = face_ids[start + c_cand[c]]
-                c_anchor[c], c_last[c] = carried_anchor(x, faces, face_body, f, i, cand_xs[c_cand[c]], slot_face,
+                c_anchor[c], c_last[c] = carried_anchor(x, geo, faces, face_body, f, i, cand_xs[c_cand[c]], slot_face,
                                                         slot_spring, k)
             for c in range(n_contacts):
                 q1 = c_cand[c]
@@ -499,7 +515,8 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                     cand_dw[q] = dw
                     if w == 0.0:
                         continue
-                    cand_nx[q], cand_ny[q] = face_normal(x, faces, f)
+                    cand_nx[q] = geo[_u(f), GEO_NX]
+                    cand_ny[q] = geo[_u(f), GEO_NY]
                     cand_l[q], cand_gx[q], cand_gy[q] = own_facing_length(own, n_own, cand_nx[q], cand_ny[q])
                     blend[n_blend] = q
                     n_blend += 1
@@ -508,11 +525,9 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 length /= weight
                 # shear spring to the anchor on the nearest face
                 a, b = _face_ends(faces, f1)
-                dx = x[b, 0] - x[a, 0]
-                dy = x[b, 1] - x[a, 1]
-                face_len = math.sqrt(dx * dx + dy * dy)
-                tx = dx / face_len
-                ty = dy / face_len
+                face_len = geo[_u(f1), GEO_LENGTH]
+                tx = -geo[_u(f1), GEO_NY]          # the unit tangent (-N_y, N_x)
+                ty = geo[_u(f1), GEO_NX]
                 anchor = c_anchor[c]
                 tau = 0.0
                 stretch = 0.0
@@ -534,7 +549,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                 # ds/dx_b = g N / L - xi_0 t, ds/dx_a = -(1 - xi_0) t - g N / L (g N the offset
                 # of the node from the face's line, N = (t_y, -t_x))
                 if tau != 0.0:
-                    gap = (x[_u(i), 0] - x[a, 0]) * ty - (x[_u(i), 1] - x[a, 1]) * tx
+                    gap = (x[_u(i), 0] - geo[_u(f1), GEO_AX]) * ty - (x[_u(i), 1] - geo[_u(f1), GEO_AY]) * tx
                     c_t = tau * length
                     c_n = c_t * gap / face_len
                     bad = _emit(sink, bad, i, c_t * tx, c_t * ty)
@@ -556,7 +571,7 @@ def _contact_rows(lane, n_lanes, x, faces, face_body, boundary_nodes, node_face_
                     fny = cand_ny[q]
                     scale = energy_scale * w / weight
                     bad = _add_facing_gradient(own, own_ends, n_own, fnx, fny, scale, sink, bad)
-                    bad = _add_normal_gradient(x, faces, f, fnx, fny, scale * gx, scale * gy, sink, bad)
+                    bad = _add_normal_gradient(geo, faces, f, fnx, fny, scale * gx, scale * gy, sink, bad)
                     if dw != 0.0:
                         pf = math.sqrt(cand_d2[q])
                         xif = cand_xi[q]
@@ -607,6 +622,10 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
 
     Returns (stored_energy [J/m], dissipated [J/m]) after this step.
 
+    The faces' spans, lengths and normals at x are tabled once per call (``face_geometry``);
+    the candidate lists never hold a node's own faces (``build_candidates``), so the distance
+    loop does not test for them.
+
     The boundary nodes' contacts are worked out in parallel, T lanes (one per thread) of
     interleaved ROWS_PER_TASK-row tasks. Reactions scatter to nodes that several contacts
     share, so each lane adds its force contributions into its own sums, in whole quanta; the
@@ -640,8 +659,10 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     contact_dissipated = np.zeros((n_rows, n_slots))
     per_quantum = 1.0 / quantum
     n_lanes = np.int64(lane_force.shape[0])
+    geo = np.empty((faces.shape[0], N_GEO))
+    face_geometry(x, faces, geo)
     for lane in prange(n_lanes):
-        _contact_rows(np.int64(lane), n_lanes, x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
+        _contact_rows(np.int64(lane), n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
                       face_length, ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask,
                       kn, ks,
                       cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,

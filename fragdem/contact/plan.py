@@ -57,6 +57,9 @@ def candidate_bit(q):
     return q >> MASK_SHIFT, np.uint64(1) << np.uint64(q & MASK_LOW)
 
 
+CORNER_ID_LIMIT = 2 ** 31 - 1
+"""Largest node id an int32 entry corner holds (``build_entry_plan``)."""
+
 ROWS_PER_TASK = 128
 """Boundary rows per task of the parallel build (lane j does tasks j, j + T, ...)."""
 
@@ -185,7 +188,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     number of mask words (tests use 2 to cover wide rows).
 
     Returns (group_faces, group_end, group_start, group_stop (ptr[B],) int64,
-    entry_corner (E, 3) int64, entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64))
+    entry_corner (E, 3) int32, entry_mask (E, W) uint64), W = max(min_words, ceil(most / 64))
     for the longest row's ``most`` candidates; the narrow phase takes them after ptr, in
     place of the candidate faces. Row k's candidates grouped by body are
     group_faces[ptr[k]:ptr[k + 1]], its group g (a row has at most as many groups as
@@ -195,8 +198,13 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     order, a face's first end before its second, each end's fan in incidence order). Each row
     has room for the summed fan sizes of its candidates' face ends, so the entry arrays have
     gaps between rows (not compacted: the narrow phase reads each group's run, and a
-    compacting pass cost nearly as much as the listing).
+    compacting pass cost nearly as much as the listing). The corners are node ids as int32
+    (hence at most 2^31 - 1 nodes): the entered-body test streams them from an array larger
+    than the cache, and at half the bytes the narrow phase took 7-12% less time on the saved
+    end state of the Fig. 3 case.
     """
+    if x.shape[0] > CORNER_ID_LIMIT:
+        raise ValueError("build_entry_plan: more nodes than int32 element corners can hold")
     n_rows = boundary_nodes.shape[0]
     n_cand = ptr[n_rows]
     reach_sq = entry_reach * entry_reach
@@ -222,7 +230,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     group_end = np.empty(n_cand, np.int64)
     group_start = np.empty(n_cand, np.int64)
     group_stop = np.empty(n_cand, np.int64)
-    entry_corner = np.empty((room[n_rows], 3), np.int64)
+    entry_corner = np.empty((room[n_rows], 3), np.int32)
     entry_mask = np.empty((room[n_rows], words), np.uint64)
     n_tasks = (n_rows + ROWS_PER_TASK - 1) // ROWS_PER_TASK
     for lane in prange(n_lanes):
@@ -283,4 +291,4 @@ def inside_entries(x, entry_corner, entry_mask, first, stop, near, i):
 def empty_entry_plan():
     """The plan of empty candidate lists."""
     return (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64),
-            np.empty((0, 3), np.int64), np.empty((0, 1), np.uint64))
+            np.empty((0, 3), np.int32), np.empty((0, 1), np.uint64))
