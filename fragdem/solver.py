@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from fragdem.contact.faces import node_face_incidence, remap_shear_history
+from fragdem.contact.faces import csr_rows, node_face_incidence, plan_rows, remap_shear_history, rows_near
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
@@ -257,7 +257,7 @@ class Solver:
         old_n = s.n_nodes
         was_intact = topo.edge_state == INTACT
         now = float(s.scalars[TIME])
-        before = self._contact_energy_now()
+        old_contact, old_fragment = self._contact_inputs(), self.fragment
         inserted = insert_cracks_into(
             topo, order.astype(np.int64), self.mode[order], self.plane_angle[order],
             now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
@@ -272,17 +272,91 @@ class Solver:
             self.locked_until[touched] = np.maximum(self.locked_until[touched], now + model.crack_delay[touched])
             s.n_nodes = self.topology.n_nodes
             self._relabel()
-            self._rebuild_lists(split_parents=self._split_parents(old_n))
-            s.scalars[INSERTION_ENERGY] += before - self._contact_energy_now()
+            parents = self._split_parents(old_n)
+            self._rebuild_lists(split_parents=parents)
+            changed = self._changed_nodes(sides, old_n, parents, old_fragment)
+            new_contact = self._contact_inputs()
+            before = self._contact_energy_now(old_contact, self._rows_near(old_contact, changed))
+            after = self._contact_energy_now(new_contact, self._rows_near(new_contact, changed))
+            s.scalars[INSERTION_ENERGY] += before - after
 
-    def _contact_energy_now(self) -> float:
-        """Energy stored in all contact springs at the current positions and contact lists,
-        evaluated on copies of the shear histories (nothing in the state changes). Crack
-        insertion compares it before and after: node-to-face contact is not continuous across
-        a topology change (a new crack face beside a node pressed into the surface can be
-        nearer than the face it pressed on), and the difference is booked as insertion energy."""
+    def _contact_inputs(self) -> tuple:
+        """The contact lists of the current topology, as ``_contact_energy_now`` takes them.
+        Crack insertion replaces these arrays rather than writing into them (and moves no
+        node), so the tuple still describes the contact before an insertion after it."""
+        s, c = self.state, self.candidates
+        return (self.face_contact_on, s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces, s.face_body,
+                s.face_length, s.indenter_face_length, s.indenter_shear, c.ptr, c.plan, s.slot_face, s.slot_spring)
+
+    def _changed_nodes(self, sides, old_n: int, parents, old_fragment) -> np.ndarray:
+        """Nodes whose surroundings an insertion changed: the corners of the elements on both
+        sides of the new crack edges (their faces are new, their fans regrouped), the new
+        nodes and their parents, and, of each body that the insertion split, the corners of
+        every part but the largest (its faces now bound several bodies, which the narrow
+        phase tells apart)."""
+        s, tri = self.state, self.topology.triangles
+        pieces = [tri[sides].ravel(), np.arange(old_n, s.n_nodes), parents[parents >= 0]]
+        # an old body split if its elements now carry more than one fragment label; a row
+        # tells the parts apart only if it has candidates on two of them, hence near every
+        # part but the largest, whose corners are all that need to count
+        if self.n_fragments > old_fragment.max(initial=-1) + 1:         # cracks never join bodies
+            # the parts of each old body (labels are 0 .. count - 1), their sizes in elements
+            pair, size = np.unique(old_fragment * self.n_fragments + self.fragment, return_counts=True)
+            body = pair // self.n_fragments
+            parts = np.bincount(body)[body]
+            split = parts > 1
+            body, part, size = body[split], pair[split] % self.n_fragments, size[split]
+            # per split body, all parts but its largest (the first of the largest)
+            order = np.lexsort((-size, body))
+            later = np.zeros(order.size, dtype=bool)
+            later[1:] = body[order[1:]] == body[order[:-1]]
+            pieces.append(tri[np.isin(self.fragment, part[order[later]])].ravel())
+        return np.unique(np.concatenate(pieces)).astype(np.int64)
+
+    def _rows_near(self, contact: tuple, changed: np.ndarray) -> np.ndarray:
+        """The boundary rows of ``contact`` whose body-contact energy an insertion that changed
+        the nodes ``changed`` can have changed: rows within cutoff + skin + L of a changed
+        node, L the longest current edge of the elements at the changed nodes.
+
+        Why that reach: a row's energy is a function of its own faces, its candidate faces
+        (within the cutoff of its node; a changed face has a changed end and is an edge of an
+        element at it), the fans at their ends and the elements of its plan (within the skin
+        of its node: a changed element has a changed corner), and the grouping of its
+        candidates by body (a split body's corners are all changed nodes). A row beyond the
+        reach has the same data before and after, so its energy cancels from the difference
+        (to round-off: face and body ids are renumbered)."""
+        boundary_nodes = contact[1]
+        if changed.size == 0 or boundary_nodes.size == 0:
+            return np.zeros(0, np.int64)
+        s = self.state
+        x = s.x[: s.n_nodes]
+        first, counts = s.node_elem_ptr[changed], s.node_elem_ptr[changed + 1] - s.node_elem_ptr[changed]
+        fans = s.node_elem_id[np.repeat(first - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())]
+        corners = x[self.topology.triangles[fans]]
+        longest = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
+        reach = self.candidates.cutoff + self.model.contact_skin + longest
+        return rows_near(x[boundary_nodes], x[changed], reach)
+
+    def _contact_energy_now(self, contact: tuple | None = None, rows: np.ndarray | None = None) -> float:
+        """Energy stored in the contact springs (indenter and body contact) of the boundary rows
+        ``rows`` (all by default) at the current positions, with the contact lists ``contact``
+        (``_contact_inputs``; the current ones by default), evaluated on copies of the shear
+        histories (nothing in the state changes). Crack insertion compares it
+        before and after: node-to-face contact is not continuous across a topology change (a
+        new crack face beside a node pressed into the surface can be nearer than the face it
+        pressed on), and the difference is booked as insertion energy. Only the rows near the
+        change are evaluated (``_rows_near``); the others cancel from the difference."""
         s, m = self.state, self.model
+        (face_contact_on, boundary_nodes, node_face_ptr, node_face_ids, faces, face_body, face_length,
+         indenter_face_length, indenter_shear, ptr, plan, slot_face, slot_spring) = (
+            self._contact_inputs() if contact is None else contact)
         n = s.n_nodes
+        if rows is not None:        # the rows alone: their nodes' faces, candidates and histories
+            face_ptr, where = csr_rows(rows, node_face_ptr)
+            boundary_nodes, node_face_ptr, node_face_ids = boundary_nodes[rows], face_ptr, node_face_ids[where]
+            indenter_shear, slot_face, slot_spring = indenter_shear[rows], slot_face[rows], slot_spring[rows]
+            if face_contact_on:
+                ptr, plan = plan_rows(rows, ptr, plan)
         scratch = np.zeros((n, 2))
         stored = 0.0
         ind = self.indenter
@@ -290,16 +364,14 @@ class Solver:
             bottom = self.indenter[IND_BOTTOM] - s.scalars[TRAVEL]
             box = np.array([self.indenter[IND_XMIN], self.indenter[IND_XMAX], bottom,
                             bottom + self.indenter[IND_HEIGHT]])
-            stored += indenter_contact(s.x[:n], s.boundary_nodes, s.node_face_ptr, s.node_face_ids, s.faces,
-                                       s.indenter_face_length, box, m.normal_stiffness, m.shear_stiffness,
-                                       m.friction, m.adhesion, s.indenter_shear.copy(), scratch)[2]
-        if self.face_contact_on:
-            c = self.candidates
-            stored += face_contact(s.x[:n], s.faces, s.face_body, s.boundary_nodes, s.node_face_ptr,
-                                   s.node_face_ids, s.face_length, c.ptr, *c.plan, m.normal_stiffness,
-                                   m.shear_stiffness, m.friction, m.adhesion, m.contact_depth_limit,
-                                   s.slot_face.copy(), s.slot_spring.copy(),
-                                   scratch, self.contact_lane_force, self.contact_quantum)[0]
+            stored += indenter_contact(s.x[:n], boundary_nodes, node_face_ptr, node_face_ids, faces,
+                                       indenter_face_length, box, m.normal_stiffness, m.shear_stiffness,
+                                       m.friction, m.adhesion, indenter_shear.copy(), scratch)[2]
+        if face_contact_on:
+            stored += face_contact(s.x[:n], faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
+                                   face_length, ptr, *plan, m.normal_stiffness, m.shear_stiffness, m.friction,
+                                   m.adhesion, m.contact_depth_limit, slot_face.copy(), slot_spring.copy(), scratch,
+                                   self.contact_lane_force, self.contact_quantum)[0]
         return float(stored)
 
     def _split_parents(self, old_n: int) -> np.ndarray:

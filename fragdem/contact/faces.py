@@ -110,3 +110,52 @@ def node_face_incidence(faces, boundary_nodes):
     ptr = np.zeros(boundary_nodes.shape[0] + 1, dtype=np.int64)
     ptr[1:] = np.cumsum(np.bincount(rows, minlength=boundary_nodes.shape[0]))
     return ptr, (order // 2).astype(np.int64)
+
+
+def rows_near(positions, centers, radius: float) -> np.ndarray:
+    """Indices (ascending, int64) of the rows of ``positions`` (B, 2) within ``radius`` of any of
+    ``centers`` (C, 2), and possibly some up to 2 sqrt(2) radius away: a row is taken when a
+    center lies in its own or one of the 8 neighbouring cells of a grid of that spacing (a
+    superset is all the callers need; ``fragdem.solver`` evaluates the contact energy of
+    these rows before and after a crack insertion)."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    if positions.shape[0] == 0 or centers.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    if not (np.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"rows_near: radius must be finite and > 0, got {radius}")
+    low = centers.min(axis=0) - radius
+    high = centers.max(axis=0) + radius
+    boxed = np.flatnonzero(np.all((positions >= low) & (positions <= high), axis=1))
+    # cells from ``low``: the centers' are >= 1 and the boxed rows' >= 0, so keys are unique
+    center_cells = np.floor((centers - low) / radius).astype(np.int64)
+    row_cells = np.floor((positions[boxed] - low) / radius).astype(np.int64)
+    span = int(max(center_cells[:, 1].max(), row_cells[:, 1].max(initial=0))) + 2
+    around = np.unique(np.concatenate([(center_cells[:, 0] + dx) * span + (center_cells[:, 1] + dy)
+                                       for dx in (-1, 0, 1) for dy in (-1, 0, 1)]))
+    return boxed[np.isin(row_cells[:, 0] * span + row_cells[:, 1], around)].astype(np.int64)
+
+
+def csr_rows(rows, row_ptr):
+    """The CSR offsets (len(rows) + 1,) int64 of the rows ``rows`` (int64) of a CSR array with
+    offsets ``row_ptr``, and the position in the full array of each of their entries."""
+    rows = np.asarray(rows, dtype=np.int64)
+    row_ptr = np.asarray(row_ptr, dtype=np.int64)
+    counts = row_ptr[rows + 1] - row_ptr[rows]
+    sub_ptr = np.zeros(rows.shape[0] + 1, np.int64)
+    sub_ptr[1:] = np.cumsum(counts)
+    return sub_ptr, np.arange(sub_ptr[-1], dtype=np.int64) + np.repeat(row_ptr[rows] - sub_ptr[:-1], counts)
+
+
+def plan_rows(rows, ptr, plan):
+    """The candidate offsets and entered-body plan (``fragdem.contact.plan.build_entry_plan``)
+    of the boundary rows ``rows`` alone, for ``fragdem.contact.nearest.face_contact``: each
+    row's grouped candidates and group ends (positions in them, moved with the row; the
+    unused tail of a row's group ends is unspecified and stays unused), its groups' entry
+    ranges and the entry arrays as they are. A row's contacts depend on its own data alone,
+    so the rows' energies are those of the full call."""
+    sub_ptr, where = csr_rows(rows, ptr)
+    shift = where - np.arange(where.shape[0], dtype=np.int64)     # old position - new
+    group_faces, group_end, group_start, group_stop, entry_corner, entry_mask = plan
+    return sub_ptr, (group_faces[where], group_end[where] - shift, group_start[where], group_stop[where],
+                     entry_corner, entry_mask)

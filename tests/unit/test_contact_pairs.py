@@ -1169,3 +1169,57 @@ def test_contact_energy_is_continuous_round_a_vertex_of_the_target(apex_y):
         stored, force = contact(x)
         numeric = minus_energy_gradient(lambda y: contact(y)[0], x, h=1e-10)
         np.testing.assert_allclose(force, numeric, atol=1e-5 * np.abs(force).max())
+
+
+def test_rows_near_takes_every_row_within_the_radius_and_none_beyond_the_cell_reach():
+    """Reference: ``fragdem.contact.faces.rows_near`` docstring, against brute force: every
+    row within the radius of a center is taken, none farther than 2 sqrt(2) radius."""
+    from fragdem.contact.faces import rows_near
+
+    rng = np.random.default_rng(7)
+    positions = rng.uniform(-3.0, 5.0, size=(4000, 2))
+    for n_centers, radius in ((1, 0.3), (5, 0.2), (40, 0.05), (3, 2.0)):
+        centers = rng.uniform(-1.0, 3.0, size=(n_centers, 2))
+        distance = np.linalg.norm(positions[:, None, :] - centers[None, :, :], axis=2).min(axis=1)
+        taken = rows_near(positions, centers, radius)
+        assert np.all(np.diff(taken) > 0)
+        assert set(np.flatnonzero(distance <= radius)) <= set(taken)
+        assert np.all(distance[taken] <= 2.0 * np.sqrt(2.0) * radius + 1e-12)
+    assert rows_near(positions, np.zeros((0, 2)), 0.1).size == 0
+
+
+def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():
+    """Reference: ``fragdem.contact.faces.plan_rows`` / ``csr_rows`` docstrings: the narrow
+    phase on a subset of the boundary rows gives those rows the energy and the new shear
+    histories of the full call (its rows are independent). Overlapping pieces, after a first
+    step that sets the histories, rows dealt at random into three subsets."""
+    from fragdem.contact.faces import csr_rows, plan_rows
+
+    args = pieces_patch()
+    x, faces, _, _, _, face_body, nodes, nf_ptr, nf_ids, lengths, ptr, _ = args[:12]
+    interface = args[12:]
+    plan = plan_of(*args)
+    lanes = contact_lanes(x.shape[0], 1)
+    quantum = quantum_of(*args)
+
+    def call(rows, slot_face, slot_spring):
+        face_ptr, where = csr_rows(rows, nf_ptr)
+        rows_ptr, rows_plan = plan_rows(rows, ptr, plan)
+        return face_contact_lanes(x, faces, face_body, nodes[rows], face_ptr, nf_ids[where], lengths, rows_ptr,
+                                  *rows_plan, *interface, slot_face, slot_spring, np.zeros_like(x), lanes, quantum)[0]
+
+    every = np.arange(nodes.size, dtype=np.int64)
+    slot_face, slot_spring = empty_shear_history(nodes.size)
+    call(every, slot_face, slot_spring)
+    full_face, full_spring = slot_face.copy(), slot_spring.copy()
+    total = call(every, full_face, full_spring)
+    deal = np.random.default_rng(3).integers(0, 3, nodes.size)
+    parts = 0.0
+    for subset in range(3):
+        rows = np.flatnonzero(deal == subset).astype(np.int64)
+        part_face, part_spring = slot_face[rows].copy(), slot_spring[rows].copy()
+        parts += call(rows, part_face, part_spring)
+        np.testing.assert_array_equal(part_face, full_face[rows])
+        np.testing.assert_array_equal(part_spring, full_spring[rows])
+    assert (full_face[:, 0] >= 0).sum() > 0.3 * nodes.size
+    assert parts == pytest.approx(total, rel=1e-13, abs=0.0)

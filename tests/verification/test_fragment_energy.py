@@ -11,6 +11,7 @@ kernel required the node to be inside the target).
 """
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -98,3 +99,45 @@ def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path,
     if friction > 0.0:
         assert snap.friction_energy > 0.05 * snap.external_work
     assert snap.relative_energy_error < 0.02
+
+
+def test_insertion_energy_of_the_rows_near_each_change_is_that_of_all_rows():
+    """Reference: ``Solver._rows_near`` docstring: an insertion leaves the contact data of the
+    boundary rows beyond its reach (cutoff + skin + the longest edge at the changed nodes)
+    as they were, so the contact energy difference booked as insertion energy, taken over
+    the rows near the change, equals the difference over all rows up to round-off (the
+    unchanged rows' sums are added in another order when face and body ids are renumbered).
+    The shipped Fig. 3 case on a 0.2 m mesh for 30 ms: some 175 insertions, single-element
+    fragments splitting off the layer and each other, each energy evaluated both ways. The
+    tolerance, 1e-10 of the largest stored energy, is round-off with room to spare (the
+    differences reach 1e1 J/m; a row left out that loses a contact of 1 mm depth changes it
+    by ~1e2 J/m x 1e-4)."""
+    from fragdem.deck import load_deck
+    from fragdem.model import build_model
+
+    case = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
+    deck = load_deck(case, ["mesh.size=0.2", "solver.end_time=0.03 s"])
+    solver = Solver(build_model(deck, deck_path=case))
+    local_energy = solver._contact_energy_now
+    evaluations = []
+
+    def local_and_full(contact=None, rows=None):
+        local = local_energy(contact, rows)
+        everything = (contact or solver._contact_inputs())[1].size
+        evaluations.append((local, local_energy(contact), rows.size, everything))
+        return local
+
+    solver._contact_energy_now = local_and_full
+    solver._advance(int(round(0.03 / solver.model.dt)))
+    record = np.array(evaluations)
+    before, after = record[0::2], record[1::2]
+    local_change = before[:, 0] - after[:, 0]
+    full_change = before[:, 1] - after[:, 1]
+    error = np.abs(local_change - full_change)
+    share = np.median(before[:, 2] / before[:, 3])
+    print(f"{after.shape[0]} insertions, {solver.n_fragments} fragments; rows evaluated: median share "
+          f"{share:.2f}; largest change {np.abs(full_change).max():.3g} J/m, largest error {error.max():.3g} J/m")
+    assert after.shape[0] >= 100 and solver.n_fragments >= 50
+    assert np.abs(full_change).max() > 1.0
+    assert error.max() <= 1e-10 * np.abs(record[:, :2]).max()
+    assert share < 0.25
