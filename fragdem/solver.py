@@ -335,7 +335,7 @@ class Solver:
         corners = x[self.topology.triangles[fans]]
         longest = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
         reach = self.candidates.cutoff + self.model.contact_skin + longest
-        return rows_near(x[boundary_nodes], x[changed], reach)
+        return rows_near(x, boundary_nodes, x[changed], reach)
 
     def _contact_energy_now(self, contact: tuple | None = None, rows: np.ndarray | None = None) -> float:
         """Energy stored in the contact springs (indenter and body contact) of the boundary rows
