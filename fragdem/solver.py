@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from fragdem.contact.faces import csr_rows, node_face_incidence, plan_rows, remap_shear_history, rows_near
+from fragdem.contact.faces import (csr_rows, face_map, node_face_incidence, plan_rows, remap_shear_history, row_map,
+                                   rows_near)
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
@@ -175,12 +176,15 @@ class Solver:
             crackable = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
             self.crack_after[:] = np.where(crackable, self.locked_until, np.inf)
 
-    def _rebuild_lists(self, split_parents: np.ndarray | None = None) -> None:
+    def _rebuild_lists(self, split_parents: np.ndarray | None = None, changed: np.ndarray | None = None) -> None:
         """Node incidence, contact faces, boundary nodes and contact histories after a change.
 
         ``split_parents`` (new,) int64: the parent of each node just created by splitting
         (ids n_old..n-1); a copy inherits its parent's contact history, since it sits where
-        the parent was and touches what the parent touched."""
+        the parent was and touches what the parent touched. ``changed``: the nodes whose
+        surroundings changed (``_changed_nodes``); with them the candidate lists of the rows
+        near them are rebuilt and the others kept (``CandidateList.refresh``), when they can
+        be, instead of building every list afresh."""
         s, topo = self.state, self.topology
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
@@ -224,6 +228,7 @@ class Solver:
         else:
             s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
                                                           boundary, keys)
+        old_boundary, old_keys = s.boundary_nodes, s.face_id
         s.boundary_nodes, s.face_id = boundary, keys
         # one fixed-point force sum per thread (fragdem.contact.nearest.face_contact), kept
         # until the nodes change
@@ -237,6 +242,12 @@ class Solver:
         # faces take part in contact as soon as there is a crack (its faces start coincident
         # and must not interpenetrate) or more than one body
         self.face_contact_on = bool(self.n_fragments > 1 or self.crack_count > 0)
+        if changed is not None and self.face_contact_on and old_keys is not None:
+            rows = self._rows_near(self._contact_inputs(), changed)
+            if self.candidates.refresh(s.x[:n], s.faces, s.face_element, topo.triangles, s.boundary_nodes,
+                                       s.face_body, s.node_elem_ptr, s.node_elem_id, rows,
+                                       row_map(old_boundary, s.boundary_nodes), face_map(old_keys, keys)):
+                return
         self._rebuild_candidates()
 
     def _rebuild_candidates(self) -> None:
@@ -273,8 +284,8 @@ class Solver:
             s.n_nodes = self.topology.n_nodes
             self._relabel()
             parents = self._split_parents(old_n)
-            self._rebuild_lists(split_parents=parents)
             changed = self._changed_nodes(sides, old_n, parents, old_fragment)
+            self._rebuild_lists(split_parents=parents, changed=changed)
             new_contact = self._contact_inputs()
             before = self._contact_energy_now(old_contact, self._rows_near(old_contact, changed))
             after = self._contact_energy_now(new_contact, self._rows_near(new_contact, changed))

@@ -72,20 +72,8 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_sprin
     if old_nodes.size == 0 or new_nodes.size == 0:
         return out_face, out_anchor
 
-    # new boundary row -> old boundary row (or -1)
-    order = np.argsort(old_nodes, kind="stable")
-    pos = np.clip(np.searchsorted(old_nodes[order], new_nodes), 0, old_nodes.size - 1)
-    old_row = np.where(old_nodes[order][pos] == new_nodes, order[pos], -1)
-
-    # old face id -> new face id (or -1), through the stable keys
-    key_order = np.argsort(new_keys, kind="stable")
-    sorted_keys = new_keys[key_order]
-    old_to_new = np.full(old_keys.shape[0], -1, np.int64)
-    if new_keys.size:
-        kpos = np.clip(np.searchsorted(sorted_keys, old_keys), 0, new_keys.size - 1)
-        hit = sorted_keys[kpos] == old_keys
-        old_to_new[hit] = key_order[kpos[hit]]
-
+    old_row = row_map(old_nodes, new_nodes)
+    old_to_new = face_map(old_keys, new_keys)
     rows = np.nonzero(old_row >= 0)[0]
     src = old_row[rows]
     faces = slot_face[src]
@@ -94,6 +82,32 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_sprin
     out_face[rows] = mapped
     out_anchor[rows] = np.where((mapped >= 0).reshape(mapped.shape + (1,) * (slot_spring.ndim - 2)), slot_spring[src], 0.0)
     return out_face, out_anchor
+
+
+def row_map(old_nodes, new_nodes) -> np.ndarray:
+    """(B1,) int64: for each new boundary node, its row among the old ones (or -1)."""
+    old_nodes = np.asarray(old_nodes, dtype=np.int64)
+    new_nodes = np.asarray(new_nodes, dtype=np.int64)
+    if old_nodes.size == 0:
+        return np.full(new_nodes.shape[0], -1, np.int64)
+    order = np.argsort(old_nodes, kind="stable")
+    pos = np.clip(np.searchsorted(old_nodes[order], new_nodes), 0, old_nodes.size - 1)
+    return np.where(old_nodes[order][pos] == new_nodes, order[pos], -1).astype(np.int64)
+
+
+def face_map(old_face_keys, new_face_keys) -> np.ndarray:
+    """(F0,) int64: for each old face, its id in the new face list (or -1), through the
+    stable keys 3 * element + local edge."""
+    old_keys = np.asarray(old_face_keys, dtype=np.int64)
+    new_keys = np.asarray(new_face_keys, dtype=np.int64)
+    old_to_new = np.full(old_keys.shape[0], -1, np.int64)
+    if new_keys.size:
+        key_order = np.argsort(new_keys, kind="stable")
+        sorted_keys = new_keys[key_order]
+        kpos = np.clip(np.searchsorted(sorted_keys, old_keys), 0, new_keys.size - 1)
+        hit = sorted_keys[kpos] == old_keys
+        old_to_new[hit] = key_order[kpos[hit]]
+    return old_to_new
 
 
 def node_face_incidence(faces, boundary_nodes):

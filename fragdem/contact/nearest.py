@@ -183,8 +183,9 @@ N_OWN = 6
 def _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends):
     """Fill own[m] (current length, reference length L_g, outward normal n_g, unit tangent u) and
     own_ends[m] (the ends) of boundary row k's faces g, m = 0, 1, ...; return their number.
-    A row's contacts face each of the body's near faces with the same own faces, so their
-    square roots and divisions are worked out once per row."""
+    The lengths and normals come from the face table (``face_geometry``); a row's contacts
+    face each of the body's near faces with the same own faces, so the table is read once
+    per row."""
     m = 0
     for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
         g = node_face_ids[q]

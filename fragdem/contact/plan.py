@@ -200,8 +200,8 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     gaps between rows (not compacted: the narrow phase reads each group's run, and a
     compacting pass cost nearly as much as the listing). The corners are node ids as int32
     (hence at most 2^31 - 1 nodes): the entered-body test streams them from an array larger
-    than the cache, and at half the bytes the narrow phase took 7-12% less time on the saved
-    end state of the Fig. 3 case.
+    than the cache, and at half the bytes the narrow phase took 0.88-1.0 of its time on the
+    saved end state of the Fig. 3 case (two runs each on 1 and 2 threads).
     """
     if x.shape[0] > CORNER_ID_LIMIT:
         raise ValueError("build_entry_plan: more nodes than int32 element corners can hold")

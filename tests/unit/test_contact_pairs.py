@@ -319,9 +319,11 @@ def _time_builds(times, sizes):
         build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))  # compile/warm
         best = np.inf
         for _ in range(5):
-            t0 = time.perf_counter()
+            # CPU time of this process: another job on the machine stretches wall time (this
+            # test failed once while a second test suite ran), not the work done here
+            t0 = time.process_time()
             build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         times.append(best)
         sizes.append(len(faces))
 

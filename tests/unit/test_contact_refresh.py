@@ -1,0 +1,66 @@
+"""Local refresh of the contact candidate lists after crack insertions (fragdem.contact.refresh)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fragdem.contact.refresh import faces_near
+from fragdem.deck import load_deck
+from fragdem.model import build_model
+from fragdem.solver import Solver
+from fragdem.state import CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY
+
+CASE = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
+
+
+def brittle_run(refresh: bool, seconds: float = 0.03):
+    """The shipped Fig. 3 case on a 0.2 m mesh for ``seconds``, its candidate lists refreshed
+    near each insertion (as the solver does) or built afresh after every one."""
+    deck = load_deck(CASE, ["mesh.size=0.2"])
+    solver = Solver(build_model(deck, deck_path=CASE))
+    if not refresh:
+        solver.candidates.refresh = lambda *args: False
+    solver._advance(int(round(seconds / solver.model.dt)))
+    return solver
+
+
+def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh():
+    """Reference: ``fragdem.contact.refresh`` docstring: the rows kept after an insertion hold
+    every face and element that can reach their node before the next full build, and the
+    rebuilt rows hold them with a longer cutoff, so the narrow phase decides every contact as
+    with lists built afresh and the forces are the same to the bit. 30 ms of the Fig. 3 case on
+    a 0.2 m mesh (some 170 insertions): positions and velocities equal to the bit; the
+    contact, friction and insertion energies equal to round-off (rows and bodies may be
+    visited in another order, the sums then rounded otherwise)."""
+    refreshed = brittle_run(refresh=True)
+    afresh = brittle_run(refresh=False)
+    assert refreshed.candidates.n_refreshes >= 100
+    # the full builds left: the Verlet rule's, and those the entry growth limit forces while
+    # the coarse mesh fragments (``grid.ENTRY_GROWTH``; about one in six here)
+    assert refreshed.candidates.n_refreshes > 3 * refreshed.candidates.n_builds
+    assert afresh.candidates.n_refreshes == 0
+    a, b = refreshed.state, afresh.state
+    assert a.n_nodes == b.n_nodes and refreshed.n_fragments == afresh.n_fragments >= 50
+    np.testing.assert_array_equal(a.x[: a.n_nodes], b.x[: b.n_nodes])
+    np.testing.assert_array_equal(a.v[: a.n_nodes], b.v[: b.n_nodes])
+    for index in (CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY):
+        assert a.scalars[index] == pytest.approx(b.scalars[index], rel=1e-9, abs=1e-9)
+
+
+def test_faces_near_takes_every_face_within_reach_of_the_box():
+    """Reference: ``faces_near`` docstring, against brute force: every face whose segment comes
+    within the reach of one of the points is taken."""
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0.0, 10.0, size=(3000, 2))
+    faces = rng.integers(0, 3000, size=(2000, 2))
+    faces = faces[faces[:, 0] != faces[:, 1]]
+    points = rng.uniform(4.0, 5.0, size=(7, 2))
+    reach = 0.3
+    taken = set(faces_near(x, faces, points, reach))
+    a, b = x[faces[:, 0]], x[faces[:, 1]]
+    for p in points:
+        d = b - a
+        t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+        close = np.linalg.norm(a + t[:, None] * d - p, axis=1) <= reach
+        assert set(np.flatnonzero(close)) <= taken
