@@ -4,8 +4,9 @@ Runs cases/indentation.toml (or --deck) to --end-time and prints, for each tenth
 element-steps per second, the number of fragments and boundary nodes, and the shares of the
 tenth's wall time spent in the compiled step loop, in crack insertion with its rebuilds
 (node incidence, contact faces, candidate lists; Python and numba), in building the contact
-candidate lists with their entered-body plan (after insertions and on the Verlet rule; part
-of the other two), in evaluating the contact energy before and after each insertion (which
+candidate lists with their entered-body plan (on the Verlet rule, and after insertions:
+refreshing the rows near each one, with finding those rows; part of the other two), in
+evaluating the contact energy before and after each insertion (which
 books the change as insertion energy; part of the insertion), and in contact.
 
 How the contact share is measured: at the end of each tenth, copies of the solver step on
@@ -48,7 +49,7 @@ BATCH_SECONDS = 0.2
 MAX_BATCH_STEPS = 50
 TIMED_SECONDS = 1.0
 MIN_REPEATS, MAX_REPEATS = 7, 41
-TIMED = ("_call_advance", "_insert_failures", "_contact_energy_now")
+TIMED = ("_call_advance", "_insert_failures", "_contact_energy_now", "_changed_nodes", "_rows_near")
 """Solver methods the bench wraps with timers (the copies it steps run unwrapped)."""
 
 
@@ -120,6 +121,7 @@ def contact_fraction(solver: Solver) -> tuple[float, float, float]:
         for name in TIMED:                  # the copies run unwrapped
             copied.__dict__.pop(name, None)
         copied.candidates.__dict__.pop("build", None)
+        copied.candidates.__dict__.pop("refresh", None)
         copied.face_contact_on = contact_on
         return copied
 
@@ -147,14 +149,17 @@ def main() -> None:
     # time the compiled loop, the insertions and their contact work, wrapping the solver's calls
     spent = {"loop": 0.0, "insert": 0.0, "lists": 0.0, "energy": 0.0}
     for name, method in (("loop", solver._call_advance), ("insert", solver._insert_failures),
-                         ("lists", solver.candidates.build), ("energy", solver._contact_energy_now)):
+                         ("lists", solver.candidates.build), ("lists", solver.candidates.refresh),
+                         ("lists", solver._changed_nodes), ("lists", solver._rows_near),
+                         ("energy", solver._contact_energy_now)):
         def wrapped(*a, _method=method, _name=name):
             start = time.perf_counter()
             try:
                 return _method(*a)
             finally:
                 spent[_name] += time.perf_counter() - start
-        setattr(solver.candidates if name == "lists" else solver, method.__name__, wrapped)
+        owner = solver.candidates if method.__name__ in ("build", "refresh") else solver
+        setattr(owner, method.__name__, wrapped)
     contact_call_time(solver)           # compile the kernels outside the timings
     tenth = max(1, model.n_steps // 10)
     print(f"{args.deck.name}: {model.n_elements} elements, {model.n_steps} steps to {args.end_time} s")
