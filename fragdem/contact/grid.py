@@ -259,8 +259,9 @@ class CandidateList:
     (the elements' corners too), not only the boundary nodes. Attributes after ``build``:
     ``ptr`` (B + 1,) int64, ``face_ids`` (capacity,) int64, ``boundary_nodes`` (B,) int64,
     ``watched_nodes`` (W,) int64 the nodes whose moves ask for a rebuild, ``reference_x`` (W,
-    2) float64 their positions at the build, ``capacity`` int, ``n_builds`` and
-    ``n_overflows`` counters, and ``plan``: the entered-body plan of the narrow phase
+    2) float64 their positions at the build, ``capacity`` int, ``n_builds``, ``n_refreshes``
+    (``refresh``: the rows near a change rebuilt, the others kept) and ``n_overflows``
+    counters, and ``plan``: the entered-body plan of the narrow phase
     (``fragdem.contact.plan.build_entry_plan``, a tuple of arrays to pass on to
     ``face_contact`` after ``ptr``), built with the lists whenever the body and incidence
     arrays are given, else None (the empty plan before the first build).
