@@ -176,7 +176,8 @@ class Solver:
             crackable = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
             self.crack_after[:] = np.where(crackable, self.locked_until, np.inf)
 
-    def _rebuild_lists(self, split_parents: np.ndarray | None = None, changed: np.ndarray | None = None) -> None:
+    def _rebuild_lists(self, split_parents: np.ndarray | None = None,
+                       changed: np.ndarray | None = None) -> np.ndarray | None:
         """Node incidence, contact faces, boundary nodes and contact histories after a change.
 
         ``split_parents`` (new,) int64: the parent of each node just created by splitting
@@ -184,7 +185,8 @@ class Solver:
         the parent was and touches what the parent touched. ``changed``: the nodes whose
         surroundings changed (``_changed_nodes``); with them the candidate lists of the rows
         near them are rebuilt and the others kept (``CandidateList.refresh``), when they can
-        be, instead of building every list afresh."""
+        be, instead of building every list afresh, and those rows (``_rows_near``) are
+        returned (None without ``changed``)."""
         s, topo = self.state, self.topology
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
@@ -242,13 +244,13 @@ class Solver:
         # faces take part in contact as soon as there is a crack (its faces start coincident
         # and must not interpenetrate) or more than one body
         self.face_contact_on = bool(self.n_fragments > 1 or self.crack_count > 0)
-        if changed is not None and self.face_contact_on and old_keys is not None:
-            rows = self._rows_near(self._contact_inputs(), changed)
-            if self.candidates.refresh(s.x[:n], s.faces, s.face_element, topo.triangles, s.boundary_nodes,
-                                       s.face_body, s.node_elem_ptr, s.node_elem_id, rows,
-                                       row_map(old_boundary, s.boundary_nodes), face_map(old_keys, keys)):
-                return
+        rows = None if changed is None else self._rows_near(s.boundary_nodes, changed)
+        if rows is not None and self.face_contact_on and self.candidates.refresh(
+                s.x[:n], s.faces, s.face_element, topo.triangles, s.boundary_nodes, s.face_body, s.node_elem_ptr,
+                s.node_elem_id, rows, row_map(old_boundary, s.boundary_nodes), face_map(old_keys, keys)):
+            return rows
         self._rebuild_candidates()
+        return rows
 
     def _rebuild_candidates(self) -> None:
         s = self.state
@@ -285,10 +287,9 @@ class Solver:
             self._relabel()
             parents = self._split_parents(old_n)
             changed = self._changed_nodes(sides, old_n, parents, old_fragment)
-            self._rebuild_lists(split_parents=parents, changed=changed)
-            new_contact = self._contact_inputs()
-            before = self._contact_energy_now(old_contact, self._rows_near(old_contact, changed))
-            after = self._contact_energy_now(new_contact, self._rows_near(new_contact, changed))
+            rows = self._rebuild_lists(split_parents=parents, changed=changed)
+            before = self._contact_energy_now(old_contact, self._rows_near(old_contact[1], changed))
+            after = self._contact_energy_now(self._contact_inputs(), rows)
             s.scalars[INSERTION_ENERGY] += before - after
 
     def _contact_inputs(self) -> tuple:
@@ -324,9 +325,9 @@ class Solver:
             pieces.append(tri[np.isin(self.fragment, part[order[later]])].ravel())
         return np.unique(np.concatenate(pieces)).astype(np.int64)
 
-    def _rows_near(self, contact: tuple, changed: np.ndarray) -> np.ndarray:
-        """The boundary rows of ``contact`` whose body-contact energy an insertion that changed
-        the nodes ``changed`` can have changed: rows within cutoff + skin + L of a changed
+    def _rows_near(self, boundary_nodes: np.ndarray, changed: np.ndarray) -> np.ndarray:
+        """The rows of ``boundary_nodes`` whose contact lists and energy an insertion that
+        changed the nodes ``changed`` can have changed: rows within cutoff + skin + L of a changed
         node, L the longest current edge of the elements at the changed nodes.
 
         Why that reach: a row's energy is a function of its own faces, its candidate faces
@@ -336,13 +337,11 @@ class Solver:
         candidates by body (a split body's corners are all changed nodes). A row beyond the
         reach has the same data before and after, so its energy cancels from the difference
         (to round-off: face and body ids are renumbered)."""
-        boundary_nodes = contact[1]
         if changed.size == 0 or boundary_nodes.size == 0:
             return np.zeros(0, np.int64)
         s = self.state
         x = s.x[: s.n_nodes]
-        first, counts = s.node_elem_ptr[changed], s.node_elem_ptr[changed + 1] - s.node_elem_ptr[changed]
-        fans = s.node_elem_id[np.repeat(first - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())]
+        fans = s.node_elem_id[csr_rows(changed, s.node_elem_ptr)[1]]
         corners = x[self.topology.triangles[fans]]
         longest = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
         reach = self.candidates.cutoff + self.model.contact_skin + longest

@@ -305,14 +305,8 @@ class CandidateList:
             self.capacity = 8 * max(1, boundary_nodes.shape[0])
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         triangles = np.ascontiguousarray(triangles, dtype=np.int64)
-        args = (x, faces, np.ascontiguousarray(face_element, dtype=np.int64), triangles, boundary_nodes, self.cutoff)
-        ptr, face_ids, overflow = build_candidates(*args, self.capacity)
-        if overflow:
-            self.n_overflows += 1
-            while self.capacity < ptr[-1]:
-                self.capacity *= 2
-            ptr, face_ids, overflow = build_candidates(*args, self.capacity)
-            assert not overflow
+        ptr, face_ids, self.capacity = self._broad_phase(x, faces, face_element, triangles, boundary_nodes,
+                                                         self.cutoff, self.capacity)
         self.ptr, self.face_ids = ptr, face_ids
         self.plan = None
         watched = boundary_nodes
@@ -332,15 +326,22 @@ class CandidateList:
             self._corner_buffer, self._mask_buffer = self.plan[4], self.plan[5]
             self._n_entries = self._built_entries = self.plan[4].shape[0]
 
-    def _candidates_of(self, x, faces, face_element, triangles, nodes, cutoff):
-        """(ptr, face_ids) of ``build_candidates`` with room enough (rebuilt once on overflow)."""
-        capacity = 16 * max(1, nodes.shape[0])
-        ptr, face_ids, overflow = build_candidates(x, faces, face_element, triangles, nodes, cutoff, capacity)
+    def _broad_phase(self, x, faces, face_element, triangles, nodes, cutoff, capacity):
+        """(ptr, face_ids, capacity) of ``build_candidates`` from ``capacity`` on, doubled until
+        the lists fit (one more call on overflow)."""
+        args = (x, faces, np.ascontiguousarray(face_element, dtype=np.int64), triangles, nodes, cutoff)
+        ptr, face_ids, overflow = build_candidates(*args, capacity)
         if overflow:
             self.n_overflows += 1
-            ptr, face_ids, overflow = build_candidates(x, faces, face_element, triangles, nodes, cutoff, int(ptr[-1]))
+            while capacity < ptr[-1]:
+                capacity *= 2
+            ptr, face_ids, overflow = build_candidates(*args, capacity)
             assert not overflow
-        return ptr, face_ids
+        return ptr, face_ids, capacity
+
+    def _rows_broad_phase(self, x, faces, face_element, triangles, nodes, cutoff):
+        """(ptr, face_ids) of the broad phase for the rows a refresh rebuilds."""
+        return self._broad_phase(x, faces, face_element, triangles, nodes, cutoff, 16 * max(1, nodes.shape[0]))[:2]
 
     def refresh(self, x, faces, face_element, triangles, boundary_nodes, face_body, node_elem_ptr, node_elem_id,
                 rows, old_row, face_map) -> bool:
@@ -368,7 +369,7 @@ class CandidateList:
                               np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes,
                               np.asarray(rows, dtype=np.int64), np.asarray(old_row, dtype=np.int64),
                               np.asarray(face_map, dtype=np.int64), self.ptr, self.face_ids, self.plan,
-                              self._n_entries, self.cutoff, self.skin, self._candidates_of)
+                              self._n_entries, self.cutoff, self.skin, self._rows_broad_phase)
         if result is None:
             return False
         ptr, face_ids, groups, corners, masks = result
