@@ -412,6 +412,7 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
         first = task * ROWS_PER_TASK
         for k in range(first, min(n_rows, first + ROWS_PER_TASK)):
             bad = 0
+            # STAGE rows: the cuts of bench/bench_contact_stages.py (it times the kernel stopped here)
             i = boundary_nodes[k]
             start = ptr[k]
             stop = ptr[k + 1]
@@ -455,6 +456,7 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                     n_bodies += 1
                 first = end
                 g += 1
+            # STAGE distances
             # the bodies the node has entered, the shallowest n_slots of them
             n_contacts = 0
             for j in range(n_bodies):
@@ -481,6 +483,7 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                 c_group[c] = body_group[j]
                 c_cand[c] = body_best[j]
                 c_d2[c] = d2
+            # STAGE entered
             n_own = 0
             if n_contacts > 0:
                 n_own = _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
