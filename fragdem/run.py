@@ -18,6 +18,7 @@ aside, which record wall times and the resumption).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -222,10 +223,50 @@ def _final(snap) -> dict:
             "cracks_shear": snap.crack_counts[1]}
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""Environment variables that set the thread count of a BLAS library when it is loaded."""
+
+
+@contextlib.contextmanager
+def _single_threaded_blas():
+    """A context in which BLAS (numpy's and scipy's OpenBLAS, or MKL) uses one thread: a run's
+    parallelism is numba's.
+
+    Why: after each call, OpenBLAS keeps its worker threads spinning for a while (of the order
+    of 0.1 s) in wait for the next one, on the cores the step kernel's threads need. Any
+    numpy call that reaches BLAS between steps (a vector dot product in a snapshot, say, taken
+    at every history row) then stalls the steps that follow: on the Fig. 3 case, with a
+    snapshot every two steps, the compiled step took 9.3 ms instead of 2.0 and crack
+    insertion 2.6 times as long, with 40% of the CPU time spent in OpenBLAS's idle loop.
+
+    The libraries loaded already are limited through threadpoolctl; one loaded during the run
+    (numba loads scipy's when it first loads a kernel that does linear algebra) reads the
+    environment variables, set to 1 for the run (and it keeps one thread after it). Both are
+    restored at the end."""
+    from threadpoolctl import threadpool_limits
+
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    os.environ.update({name: "1" for name in BLAS_THREAD_VARIABLES})
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite: bool = False,
             quiet: bool = False) -> dict:
     """Run ``model`` and write ``run_dir``; return the summary dict. Raise RunError on failure
     (RunInterrupted after a signal, with a checkpoint to resume from)."""
+    with _single_threaded_blas():
+        return _execute(deck, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
+
+
+def _execute(deck, model, run_dir: Path, *, threads: int | None, overwrite: bool, quiet: bool) -> dict:
     import tomli_w
 
     from fragdem.deck import resolved_deck_dict
@@ -248,7 +289,11 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
 def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) -> dict:
     """Continue the run in ``run_dir`` from its checkpoint; the result is bit for bit that of
     the run had it not stopped. Raise RunError if there is nothing to resume."""
-    run_dir = Path(run_dir)
+    with _single_threaded_blas():
+        return _resume(Path(run_dir), threads=threads, quiet=quiet)
+
+
+def _resume(run_dir: Path, *, threads: int | None, quiet: bool) -> dict:
     summary_path = run_dir / "summary.json"
     if summary_path.is_file():
         status = json.loads(summary_path.read_text(encoding="utf-8")).get("status")

@@ -460,7 +460,9 @@ class Solver:
         pending = 0.5 * m.dt * m.alpha * float(np.sum(mass * np.einsum("ij,ij->i", v_before, v_after)))
         damping = float(np.sum(s.elem_damping) + np.sum(s.node_damping[:n])) - pending
         friction = float(sc[FRICTION_ENERGY])
-        viscoplastic = float(np.dot(s.vp_history[:, VH_DISSIPATION], m.area))
+        # a sum, not np.dot: a BLAS call wakes BLAS's worker threads, which then spin on the
+        # cores the step kernel needs (fragdem.run._single_threaded_blas)
+        viscoplastic = float(np.sum(s.vp_history[:, VH_DISSIPATION] * m.area))
         contact = float(sc[CONTACT_ENERGY])
         gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))
         indenter_work = float(sc[EXTERNAL_WORK] - 0.5 * m.dt * sc[POWER_PLUS])

@@ -163,3 +163,38 @@ def test_plot_refuses_what_is_not_a_run(tmp_path):
     assert result.exit_code == 1 and "run directory not found" in _plain(result.output)
     result = runner.invoke(app, ["plot", str(tmp_path)])
     assert result.exit_code == 1 and "no history.csv" in _plain(result.output)
+
+
+def test_blas_runs_on_one_thread_during_a_run(small_deck, tmp_path, monkeypatch):
+    """BLAS worker threads that spin between calls stall the step kernel's threads
+    (fragdem.run._single_threaded_blas): during a run every BLAS library is held to one
+    thread, those loaded before it as well as one loaded during it, and the libraries loaded
+    before get their thread counts back afterwards."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    import numpy  # noqa: F401  (loads numpy's BLAS, so that threadpoolctl sees it)
+
+    from fragdem.solver import Solver
+
+    def blas_threads():
+        return {pool["filepath"]: pool["num_threads"] for pool in threadpoolctl.threadpool_info()
+                if pool["user_api"] == "blas"}
+
+    if not blas_threads():
+        pytest.skip("numpy loaded no BLAS library that threadpoolctl can see")
+    seen = []
+    advance = Solver._advance
+
+    def recording_advance(self, n_steps):
+        seen.append(blas_threads())
+        return advance(self, n_steps)
+
+    monkeypatch.setattr(Solver, "_advance", recording_advance)
+    # two BLAS threads before the run (on any machine), so that the limit shows
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        assert set(before.values()) == {2}
+        result = runner.invoke(app, ["run", str(small_deck), "--out", str(tmp_path / "run"), "--quiet"])
+        assert result.exit_code == 0, result.output
+        assert seen and all(set(threads.values()) == {1} and set(before) <= set(threads) for threads in seen)
+        after = blas_threads()
+        assert {path: after[path] for path in before} == before
