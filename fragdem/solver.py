@@ -199,7 +199,9 @@ class Solver:
         face_element, face_local_edge = contact_faces(topo)
         faces = face_nodes(topo, face_element, face_local_edge)
         reference_length = np.linalg.norm(s.reference_x[faces[:, 1]] - s.reference_x[faces[:, 0]], axis=1)
-        boundary = np.unique(faces).astype(np.int64)
+        # the nodes on a face, ascending (np.unique sorts or hashes 2F ids: 1.4 ms per insertion
+        # at the end of the Fig. 3 case, against 0.05 ms for the count)
+        boundary = np.flatnonzero(np.bincount(faces.ravel(), minlength=n)).astype(np.int64)
         s.node_face_ptr, s.node_face_ids = node_face_incidence(faces, boundary)
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge
