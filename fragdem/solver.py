@@ -227,12 +227,13 @@ class Solver:
             keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == old_nodes)
             indenter_shear[where[keep]] = old_shear[keep]
         s.indenter_shear = indenter_shear
+        old_to_new = face_map(s.face_id, keys)          # old face id -> new (or -1)
         if old_slot_face.shape[0] == 0:
             s.slot_face, s.slot_spring = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
         else:
             s.slot_face, s.slot_spring = remap_shear_history(old_nodes, s.face_id, old_slot_face, old_slot_spring,
-                                                          boundary, keys)
-        old_boundary, old_keys = s.boundary_nodes, s.face_id
+                                                          boundary, keys, old_to_new)
+        old_boundary = s.boundary_nodes
         s.boundary_nodes, s.face_id = boundary, keys
         # one fixed-point force sum per thread (fragdem.contact.nearest.face_contact), kept
         # until the nodes change
@@ -249,7 +250,7 @@ class Solver:
         rows = None if changed is None else self._rows_near(s.boundary_nodes, changed)
         if rows is not None and self.face_contact_on and self.candidates.refresh(
                 s.x[:n], s.faces, s.face_element, topo.triangles, s.boundary_nodes, s.face_body, s.node_elem_ptr,
-                s.node_elem_id, rows, row_map(old_boundary, s.boundary_nodes), face_map(old_keys, keys)):
+                s.node_elem_id, rows, row_map(old_boundary, s.boundary_nodes), old_to_new):
             return rows
         self._rebuild_candidates()
         return rows

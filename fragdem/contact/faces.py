@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fragdem.kernels.incidence import counting_order
+
 
 def faces_from_local_edges(triangles, face_element, face_local_edge) -> np.ndarray:
     """Current node ids of faces given as (element, local edge): (F, 2) int64.
@@ -49,7 +51,7 @@ def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
 
 
 def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_spring,
-                        new_boundary_nodes, new_face_keys):
+                        new_boundary_nodes, new_face_keys, old_to_new=None):
     """Carry shear history across a change of the face set (e.g. after crack insertion).
 
     Face ids are positions in the face list, which is rebuilt (in edge order) when cracks are
@@ -59,6 +61,7 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_sprin
     old_boundary_nodes (B0,), new_boundary_nodes (B1,) int64; old_face_keys (F0,),
     new_face_keys (F1,) int64 unique keys; slot_face (B0, S) int64, slot_spring (B0, S, ...)
     float64 (per slot the shear spring's anchor along its face and stretch, fragdem.contact.nearest).
+    ``old_to_new``: ``face_map(old_face_keys, new_face_keys)`` if the caller has it already.
     Returns (slot_face (B1, S) int64, slot_spring (B1, S, ...) float64): the old entries of nodes still
     on the boundary whose face still exists, -1 / 0 elsewhere (new nodes start without history).
     """
@@ -73,14 +76,17 @@ def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_sprin
         return out_face, out_anchor
 
     old_row = row_map(old_nodes, new_nodes)
-    old_to_new = face_map(old_keys, new_keys)
+    if old_to_new is None:
+        old_to_new = face_map(old_keys, new_keys)
     rows = np.nonzero(old_row >= 0)[0]
     src = old_row[rows]
     faces = slot_face[src]
     valid = faces >= 0
     mapped = np.where(valid, old_to_new[np.where(valid, faces, 0)], -1)
     out_face[rows] = mapped
-    out_anchor[rows] = np.where((mapped >= 0).reshape(mapped.shape + (1,) * (slot_spring.ndim - 2)), slot_spring[src], 0.0)
+    spring = slot_spring[src]
+    spring[mapped < 0] = 0.0            # (rows, slots) mask: the slots whose face is gone
+    out_anchor[rows] = spring
     return out_face, out_anchor
 
 
@@ -118,8 +124,10 @@ def node_face_incidence(faces, boundary_nodes):
     surface it touches (``facing_length``)."""
     faces = np.asarray(faces, dtype=np.int64)
     boundary_nodes = np.asarray(boundary_nodes, dtype=np.int64)
-    flat = faces.ravel()
-    order = np.argsort(flat, kind="stable")
+    flat = np.ascontiguousarray(faces.ravel())
+    if flat.size and flat.min() < 0:
+        raise ValueError("node_face_incidence: node ids must be >= 0")
+    order = counting_order(flat, int(flat.max()) + 1 if flat.size else 0)   # argsort(flat, stable)
     rows = np.searchsorted(boundary_nodes, flat[order])
     ptr = np.zeros(boundary_nodes.shape[0] + 1, dtype=np.int64)
     ptr[1:] = np.cumsum(np.bincount(rows, minlength=boundary_nodes.shape[0]))

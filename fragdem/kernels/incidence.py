@@ -1,7 +1,9 @@
-"""Node -> element incidence by counting sort (O(m)), for rebuilds after crack insertion.
+"""Incidence by counting sort (O(m)), for the rebuilds after crack insertion.
 
-Gives exactly the CSR of ``fragdem.model.node_element_incidence`` (elements ascending within
-each node), which stays numpy-only for the model build.
+``node_element_csr`` gives exactly the CSR of ``fragdem.model.node_element_incidence``
+(elements ascending within each node), which stays numpy-only for the model build;
+``counting_order`` is the stable sort of small non-negative keys that
+``fragdem.contact.faces.node_face_incidence`` takes.
 """
 
 import numpy as np
@@ -30,3 +32,20 @@ def node_element_csr(triangles, n_nodes):
             corner[fill[node]] = a
             fill[node] += 1
     return ptr, element, corner
+
+
+@njit(**JIT_FLAGS)
+def counting_order(keys, n_keys):
+    """The stable sorting permutation of ``keys`` (k,) int64, each in [0, n_keys): the same as
+    ``np.argsort(keys, kind="stable")``, in O(k + n_keys) (which takes 0.8 ms on the 26k face
+    ends at the end of the Fig. 3 case, once per crack insertion)."""
+    start = np.zeros(n_keys + 1, dtype=np.int64)
+    for j in range(keys.shape[0]):
+        start[keys[j] + 1] += 1
+    for key in range(n_keys):
+        start[key + 1] += start[key]
+    order = np.empty(keys.shape[0], dtype=np.int64)
+    for j in range(keys.shape[0]):
+        order[start[keys[j]]] = j
+        start[keys[j]] += 1
+    return order
