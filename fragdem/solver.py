@@ -35,7 +35,8 @@ from fragdem.contact.indenter import indenter_contact
 from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
-from fragdem.fracture.topology import build_topology, contact_faces, crackable_elements, face_nodes
+from fragdem.fracture.topology import (build_topology, contact_faces, crackable_elements, elements_with_edge,
+                                      face_nodes)
 from fragdem.kernels.elements import strain_energy
 from fragdem.kernels.enumerations import (CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT, N_CUSHION, N_VP,
                                           VH_DISSIPATION, VH_EFFECTIVE, VH_TENSILE_FACTOR)
@@ -190,7 +191,7 @@ class Solver:
         s, topo = self.state, self.topology
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
-        self.driven_nodes = np.flatnonzero((s.dof_kind[:n] == DRIVEN).any(axis=1)).astype(np.int64)
+        self.driven_nodes = np.flatnonzero((s.dof_kind[:n, 0] == DRIVEN) | (s.dof_kind[:n, 1] == DRIVEN)).astype(np.int64)
         # a split arc node's copies keep the cushion shares of their own elements' arc edges
         if self.model.cushion is None:
             self.cushion_nodes, self.cushion_data = np.zeros(0, np.int64), np.zeros((0, N_CUSHION))
@@ -486,7 +487,7 @@ class Solver:
         state_flags = np.zeros(m.n_elements, dtype=np.int8)
         for value, flag in ((CRACK_TENSILE, 1), (CRACK_SHEAR, 2)):
             edge_has = topo.edge_state == value
-            state_flags |= np.where(edge_has[topo.element_edges].any(axis=1), flag, 0).astype(np.int8)
+            state_flags |= np.where(elements_with_edge(edge_has, topo.element_edges), flag, 0).astype(np.int8)
         return Snapshot(
             step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(), velocity=velocity,
             mass=mass.copy(), triangles=topo.triangles.copy(), stress=s.stress.copy(),

@@ -127,7 +127,14 @@ def crackable_elements(element_edges: np.ndarray, edge_elements: np.ndarray,
                        edge_state: np.ndarray) -> np.ndarray:
     """(m,) bool: the element still has an uncracked interior edge (a crack can be put there)."""
     edge_ok = (edge_elements[:, 1] >= 0) & (edge_state == INTACT)
-    return edge_ok[element_edges].any(axis=1)
+    return elements_with_edge(edge_ok, element_edges)
+
+
+def elements_with_edge(edge_flag: np.ndarray, element_edges: np.ndarray) -> np.ndarray:
+    """(m,) bool: one of the element's three edges has ``edge_flag`` (E,) bool set. (Three
+    gathers and ORs, not ``edge_flag[element_edges].any(axis=1)``, which numpy reduces along
+    rows of three at a tenth of the speed: 0.6 ms per crack insertion on 38,400 elements.)"""
+    return edge_flag[element_edges[:, 0]] | edge_flag[element_edges[:, 1]] | edge_flag[element_edges[:, 2]]
 
 
 def contact_faces(topo: Topology) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +151,8 @@ def contact_faces(topo: Topology) -> tuple[np.ndarray, np.ndarray]:
     run_start = np.repeat(np.cumsum(sides) - sides, sides)
     side = np.arange(face_edge.size) - run_start
     face_element = topo.edge_elements[face_edge, side]
-    face_local_edge = np.argmax(topo.element_edges[face_element] == face_edge[:, None], axis=1)
+    own = topo.element_edges[face_element]
+    face_local_edge = np.where(own[:, 0] == face_edge, 0, np.where(own[:, 1] == face_edge, 1, 2))
     return face_element.astype(np.int64), face_local_edge.astype(np.int64)
 
 
