@@ -30,7 +30,6 @@ The defaults are the whole Fig. 3 case (a few minutes on 2 cores, most of it the
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import inspect
 import statistics
@@ -43,12 +42,10 @@ import numba
 import numpy as np
 
 from fragdem.contact import nearest
-from fragdem.deck import load_deck
-from fragdem.model import build_model
 from fragdem.solver import Solver
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_indentation import CASE, contact_fraction  # noqa: E402
+from bench_indentation import case_parser, case_solver, contact_fraction  # noqa: E402
 
 CUTS = {
     "rows": ("row_contacts[k] = 0",),
@@ -102,16 +99,11 @@ def kernel_call(solver: Solver, kernel):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--deck", type=Path, default=CASE)
-    parser.add_argument("--mesh-size", type=float, default=0.05)
-    parser.add_argument("--end-time", type=float, default=0.12)
+    parser = case_parser(__doc__.splitlines()[0], 0.05, 0.12)
     parser.add_argument("--repeats", type=int, default=25)
     args = parser.parse_args()
-    deck = load_deck(args.deck, [f"mesh.size={args.mesh_size}", f"solver.end_time={args.end_time}"])
-    model = build_model(deck)
-    solver = Solver(model)
-    solver.warm_up()
+    solver = case_solver(args)
+    model = solver.model
     start = time.perf_counter()
     solver._advance(model.n_steps)
     s = solver.state

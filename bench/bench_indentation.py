@@ -136,16 +136,27 @@ def contact_fraction(solver: Solver) -> tuple[float, float, float]:
     return float(with_contact), float(without), max(0.0, difference) / float(with_contact)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def case_parser(description: str, mesh_size: float, end_time: float) -> argparse.ArgumentParser:
+    """The benches' options for the case they run: --deck, --mesh-size [m], --end-time [s]."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--deck", type=Path, default=CASE)
-    parser.add_argument("--mesh-size", type=float, default=0.1)
-    parser.add_argument("--end-time", type=float, default=0.006)
-    args = parser.parse_args()
+    parser.add_argument("--mesh-size", type=float, default=mesh_size)
+    parser.add_argument("--end-time", type=float, default=end_time)
+    return parser
+
+
+def case_solver(args) -> Solver:
+    """A compiled solver of the deck with the mesh size and end time of ``args`` (``case_parser``)."""
     deck = load_deck(args.deck, [f"mesh.size={args.mesh_size}", f"solver.end_time={args.end_time}"])
-    model = build_model(deck)
-    solver = Solver(model)
+    solver = Solver(build_model(deck))
     solver.warm_up()
+    return solver
+
+
+def main() -> None:
+    args = case_parser(__doc__.splitlines()[0], 0.1, 0.006).parse_args()
+    solver = case_solver(args)
+    model = solver.model
     # time the compiled loop, the insertions and their contact work, wrapping the solver's calls
     spent = {"loop": 0.0, "insert": 0.0, "lists": 0.0, "energy": 0.0}
     for name, method in (("loop", solver._call_advance), ("insert", solver._insert_failures),
