@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from fragdem.contact.faces import (csr_rows, face_map, node_face_incidence, plan_rows, remap_shear_history, row_map,
-                                   rows_near)
+from fragdem.contact.faces import (csr_rows, face_map, node_face_incidence, nodes_on_faces, plan_rows,
+                                   remap_shear_history, row_map, rows_near)
 from fragdem.contact.pairs import empty_shear_history
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.indenter import indenter_contact
@@ -200,9 +200,7 @@ class Solver:
         face_element, face_local_edge = contact_faces(topo)
         faces = face_nodes(topo, face_element, face_local_edge)
         reference_length = np.linalg.norm(s.reference_x[faces[:, 1]] - s.reference_x[faces[:, 0]], axis=1)
-        # the nodes on a face, ascending (np.unique sorts or hashes 2F ids: 1.4 ms per insertion
-        # at the end of the Fig. 3 case, against 0.05 ms for the count)
-        boundary = np.flatnonzero(np.bincount(faces.ravel(), minlength=n)).astype(np.int64)
+        boundary = nodes_on_faces(faces, n)
         s.node_face_ptr, s.node_face_ids = node_face_incidence(faces, boundary)
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge

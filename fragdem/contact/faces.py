@@ -31,6 +31,14 @@ def face_lengths(x, faces) -> np.ndarray:
     return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
 
 
+def nodes_on_faces(faces, n_nodes: int) -> np.ndarray:
+    """(B,) int64 ascending: the nodes (ids < n_nodes) that are an end of one of ``faces`` (F, 2).
+    By counting, not ``np.unique``, which sorts or hashes the 2F ids (1.6 ms against 0.08 ms at
+    the end of the Fig. 3 case, where the solver does this after every crack insertion)."""
+    faces = np.asarray(faces, dtype=np.int64)
+    return np.flatnonzero(np.bincount(faces.ravel(), minlength=n_nodes)).astype(np.int64)
+
+
 def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
     """Unique nodes of the faces and their plain tributary lengths (half the summed face
     lengths; the model uses them for the indenter's time-step limit, the contact kernels use
@@ -46,8 +54,8 @@ def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
     faces = np.asarray(faces, dtype=np.int64)
     half = np.repeat(0.5 * np.asarray(reference_face_length, dtype=np.float64), 2)
     per_node = np.bincount(faces.ravel(), weights=half, minlength=n_nodes)
-    boundary_nodes = np.unique(faces)
-    return boundary_nodes.astype(np.int64), per_node[boundary_nodes]
+    nodes = nodes_on_faces(faces, n_nodes)
+    return nodes, per_node[nodes]
 
 
 def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_spring,
