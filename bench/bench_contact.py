@@ -26,10 +26,11 @@ from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, f
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
-from fragdem.contact.pairs import empty_shear_history
+from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan
 from fragdem.mesh import layer_mesh
-from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN, node_element_incidence
+from fragdem.mesh import node_element_incidence
+from fragdem.model import CONTACT_DEPTH_LIMIT, CONTACT_SKIN
 
 SIZES = (0.1, 0.05, 0.025, 0.0125)    # mesh sizes [m] on 4 m x 1 m
 

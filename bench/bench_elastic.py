@@ -28,13 +28,13 @@ SIZES = {"20k": 0.069, "80k": 0.0346, "300k": 0.0179}   # crossed mesh sizes [m]
 def measure(solver: Solver, n_elements: int, seconds: float, repeats: int) -> float:
     """Median element-steps per second over ``repeats`` timed batches of about ``seconds``."""
     t0 = time.perf_counter()
-    solver._advance(5)
+    solver.advance(5)
     per_step = (time.perf_counter() - t0) / 5
     batch = max(5, int(seconds / per_step))
     rates = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        solver._advance(batch)
+        solver.advance(batch)
         rates.append(n_elements * batch / (time.perf_counter() - t0))
     return statistics.median(rates)
 

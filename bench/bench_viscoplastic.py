@@ -47,7 +47,7 @@ def main() -> None:
         model = build_model(deck, deck_path=CASE)
         solver = Solver(model)
         solver.warm_up()
-        solver._advance(int(round(args.preload / model.dt)))
+        solver.advance(int(round(args.preload / model.dt)))
         flowing = float(np.mean(np.abs(solver.state.vp_rate).sum(axis=1) > 0)) if model.flows else 0.0
         rate = measure(solver, model.n_elements, args.seconds, args.repeats)
         elastic_rate = elastic_rate or rate

@@ -40,7 +40,7 @@ from fragdem.timestep import (max_element_frequency, p_wave_speed, rayleigh_wave
 
 CONTACT_DEPTH_LIMIT = 0.25
 """Deepest node-to-face penetration taken as contact, as a fraction of the shortest edge
-(fragdem.contact.pairs: genuine penetrations are sigma_n / k_n, ~1 mm; deeper is a false
+(fragdem.contact.nearest: genuine penetrations are sigma_n / k_n, ~1 mm; deeper is a false
 pairing, e.g. with the other leg of a corner of the same body, safe down to 15 deg)."""
 
 CONTACT_SKIN = 0.1
@@ -195,15 +195,6 @@ def shape_gradients(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarra
         grad[:, a, 0] = (y[:, b] - y[:, c]) / two_area
         grad[:, a, 1] = (x[:, c] - x[:, b]) / two_area
     return 0.5 * two_area, grad
-
-
-def node_element_incidence(triangles: np.ndarray, n_nodes: int):
-    """CSR incidence node -> (element, corner), elements ascending within each node."""
-    flat = triangles.ravel()
-    order = np.argsort(flat, kind="stable")
-    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum(np.bincount(flat, minlength=n_nodes))
-    return ptr, (order // 3).astype(np.int64), (order % 3).astype(np.int64)
 
 
 def jaw_half_angle(diameter: float, width: float) -> float:

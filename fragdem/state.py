@@ -2,8 +2,8 @@
 
 Node arrays have a fixed capacity (``Model.node_capacity``: 3m for fragmenting schemes, so
 node splitting never reallocates) and only the first ``n_nodes`` rows are active.
-Shapes: cap node capacity, m elements, B boundary nodes, F contact faces. SI units, per
-metre of thickness.
+Shapes: cap node capacity, m elements. SI units, per metre of thickness. The contact lists
+live with fragdem.contact.lists.ContactLists, the crack state with the fracture Topology.
 """
 
 from __future__ import annotations
@@ -12,24 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fragdem.kernels.enumerations import DRIVEN, N_VH, N_WORK, VH_TENSILE_FACTOR
-
-# Slots of State.scalars (named so kernels and writers agree; PyMPDATA-style enumeration)
-TIME = 0                # simulated time t_n [s]
-TRAVEL = 1              # indenter travel at t_n [m]
-EXTERNAL_WORK = 2       # work done on the layer by the indenter up to t_{n+1/2} [J/m]
-FRICTION_ENERGY = 3     # frictional dissipation [J/m]
-INDENTER_FX = 4         # force of the indenter on the layer at the last step [N/m]
-INDENTER_FY = 5
-CONTACT_ENERGY = 6      # energy stored in contact springs at the last step [J/m]
-POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W - dt/2 POWER_PLUS
-INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
-INSERTION_ENERGY = 9    # contact energy removed by crack insertions at fixed positions [J/m]
-N_SCALARS = 10
-
-SHEAR_SLOTS = 4
-"""Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
-contact: a node where several fragments meet touches several of them at once."""
+from fragdem.kernels.enumerations import DRIVEN, INDENTER_SPEED, N_SCALARS, N_VH, N_WORK, VH_TENSILE_FACTOR
 
 
 def _initial_vp_history(m: int) -> np.ndarray:
@@ -54,29 +37,17 @@ class State:
     elem_damping: np.ndarray    # (m,) stiffness-damping dissipation [J/m]
     damping_stress: np.ndarray  # (m, 5) last step's rotation (cos, sin) and damping stress S_d (xx, yy, xy)
     node_damping: np.ndarray    # (cap,) mass-damping dissipation [J/m]
-    scalars: np.ndarray         # (N_SCALARS,) running scalars, see the slot names above
+    scalars: np.ndarray         # (N_SCALARS,) running scalars (fragdem.kernels.enumerations: TIME, ...)
     # viscoplastic schemes (fragdem.kernels.elements.viscoplastic_element_forces); rotated frame
     strain: np.ndarray          # (m, 3) total strain (xx, yy, xy) at the last force evaluation
     vp_strain: np.ndarray       # (m, 4) viscoplastic strain (xx, yy, zz, xy)
     vp_rate: np.ndarray         # (m, 4) its rate at the last stress [1/s]
     vp_work: np.ndarray         # (m, N_WORK) scratch of the Omega > 0 update (0 rows without flow)
     vp_history: np.ndarray      # (m, N_VH) effective vp strain, vp dissipation [J/m^3], sigma_T factor (VH_*)
-    # topology-dependent lists, rebuilt after every batch of crack insertions
+    # node -> (element, corner) incidence, rebuilt after every batch of crack insertions
     node_elem_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
     node_elem_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     node_elem_corner: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))        # (F, 2) node ids
-    face_element: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))     # (F,)
-    face_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))          # (F,) 3 e + k, stable
-    boundary_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # (B,)
-    node_face_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))    # (B+1,) CSR
-    node_face_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))    # faces of each
-    face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))                # (F,) reference [m]
-    indenter_face_length: np.ndarray = field(default_factory=lambda: np.zeros(0))       # (F,) outer faces only
-    face_body: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))        # (F,) fragment
-    indenter_shear: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))        # (B, 3) stick point [m], side, stretch [m]
-    slot_face: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS), np.int64))
-    slot_spring: np.ndarray = field(default_factory=lambda: np.zeros((0, SHEAR_SLOTS, 2)))
     step: int = 0
 
     @classmethod

@@ -91,10 +91,10 @@ from numba import njit, prange
 
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from fragdem.kernels.options import unsigned as _u
+from fragdem.kernels.enumerations import (GEO_AX, GEO_AY, GEO_DD, GEO_DX, GEO_DY, GEO_LENGTH, GEO_NX, GEO_NY,
+                                          N_GEO, N_OWN, OWN_LENGTH, OWN_NX, OWN_NY, OWN_REFERENCE, OWN_UX, OWN_UY)
 
-# The anchor helpers (carry-over across faces) and the capped spring are shared with the
-# face-by-face formulation they came from.
-from fragdem.contact.pairs import capped_spring, smoothstep
+from fragdem.contact.springs import capped_spring, smoothstep
 from fragdem.contact.plan import candidate_bit, inside_entries
 
 
@@ -104,11 +104,9 @@ def _face_ends(faces, f):
     return _u(faces[_u(f), 0]), _u(faces[_u(f), 1])
 
 
-GEO_AX, GEO_AY, GEO_DX, GEO_DY, GEO_DD, GEO_LENGTH, GEO_NX, GEO_NY = range(8)
-N_GEO = 8
-"""Columns of the per-step face table (``face_geometry``): the start a, the span d = b - a,
-|d|^2, the length |d| and the outward normal N = (d_y, -d_x) / |d| (the unit tangent is
-(-N_y, N_x), to the bit)."""
+# The per-step face table (``face_geometry``, columns GEO_*): the start a, the span d = b - a,
+# |d|^2, the length |d| and the outward normal N = (d_y, -d_x) / |d| (the unit tangent is
+# (-N_y, N_x), to the bit).
 
 
 @njit(**PARALLEL_JIT_FLAGS)
@@ -174,9 +172,7 @@ def _emit(sink, bad, node, fx, fy):
     return bad
 
 
-OWN_LENGTH, OWN_REFERENCE, OWN_NX, OWN_NY, OWN_UX, OWN_UY = range(6)
-N_OWN = 6
-"""Columns of the per-row table of the node's own faces (``_own_faces``)."""
+# The per-row table of the node's own faces (``_own_faces``) has the columns OWN_*.
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -412,7 +408,6 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
         first = task * ROWS_PER_TASK
         for k in range(first, min(n_rows, first + ROWS_PER_TASK)):
             bad = 0
-            # STAGE rows: the cuts of bench/bench_contact_stages.py (it times the kernel stopped here)
             i = boundary_nodes[k]
             start = ptr[k]
             stop = ptr[k + 1]
@@ -456,7 +451,6 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                     n_bodies += 1
                 first = end
                 g += 1
-            # STAGE distances
             # the bodies the node has entered, the shallowest n_slots of them
             n_contacts = 0
             for j in range(n_bodies):
@@ -483,7 +477,6 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                 c_group[c] = body_group[j]
                 c_cand[c] = body_best[j]
                 c_d2[c] = d2
-            # STAGE entered
             n_own = 0
             if n_contacts > 0:
                 n_own = _own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)

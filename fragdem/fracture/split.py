@@ -84,7 +84,7 @@ def _best_edge(e, theta, x, triangles, element_edges, edge_elements, edge_state)
 @njit(**JIT_FLAGS)
 def _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density, triangles,
                   vertex_of_corner, element_edges, edge_elements, edge_state, vertex_elem_ptr,
-                  vertex_elem_id, vertex_elem_corner, node_origin, n_nodes):
+                  vertex_elem_id, vertex_elem_corner, node_origin, node_parent, n_nodes):
     """Split the node at corner ``corner`` of element ``e`` into one node per fan; return n_nodes.
 
     The fan with the lowest element id keeps the node; the others get new nodes (copies of
@@ -149,6 +149,7 @@ def _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density, t
                 dof_kind[new, 0] = dof_kind[node, 0]
                 dof_kind[new, 1] = dof_kind[node, 1]
                 node_origin[new] = node_origin[node]
+                node_parent[new] = node
                 fan_node[a] = new
             n_fans += 1
         else:
@@ -172,7 +173,7 @@ def _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density, t
 def insert_cracks(candidates, modes, plane_angles, time, x, v, reference_x, mass, dof_kind,
                   area, density, triangles, vertex_of_corner, edges, element_edges,
                   edge_elements, edge_state, edge_time, edge_misfit, vertex_elem_ptr,
-                  vertex_elem_id, vertex_elem_corner, node_origin, n_nodes, touched):
+                  vertex_elem_id, vertex_elem_corner, node_origin, node_parent, n_nodes, touched):
     """Crack one edge per candidate element and split the nodes; return (n_nodes, n_inserted).
 
     candidates: (k,) int64 element ids in processing order (see ``processing_order``);
@@ -207,7 +208,7 @@ def insert_cracks(candidates, modes, plane_angles, time, x, v, reference_x, mass
             n_nodes = _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density,
                                     triangles, vertex_of_corner, element_edges, edge_elements,
                                     edge_state, vertex_elem_ptr, vertex_elem_id,
-                                    vertex_elem_corner, node_origin, n_nodes)
+                                    vertex_elem_corner, node_origin, node_parent, n_nodes)
         n_inserted += 1
     return n_nodes, n_inserted
 

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fragdem.kernels.enumerations import INTACT
-from fragdem.mesh import unique_edges
-from fragdem.model import node_element_incidence
+from fragdem.mesh import node_element_incidence, unique_edges
 
 
 @dataclass
@@ -45,6 +44,7 @@ class Topology:
     vertex_elem_id: np.ndarray      # (3m,) int64 element ids, ascending within each vertex
     vertex_elem_corner: np.ndarray  # (3m,) int64 corner index of the vertex in that element
     node_origin: np.ndarray         # (3m,) int64 original vertex of each node; -1 beyond n_nodes
+    node_parent: np.ndarray         # (3m,) int64 the node each node was split from; -1 for the vertices
     n_nodes: int                    # active nodes
 
     @property
@@ -65,7 +65,7 @@ class Topology:
         return (self.triangles, self.vertex_of_corner, self.edges, self.element_edges,
                 self.edge_elements, self.edge_state, self.edge_time, self.edge_misfit,
                 self.vertex_elem_ptr, self.vertex_elem_id, self.vertex_elem_corner,
-                self.node_origin)
+                self.node_origin, self.node_parent)
 
 
 def _edge_elements(element_edges: np.ndarray, n_edges: int) -> np.ndarray:
@@ -109,7 +109,7 @@ def build_topology(triangles: np.ndarray, n_vertices: int) -> Topology:
         edge_state=np.full(n_edges, INTACT, dtype=np.int8),
         edge_time=np.full(n_edges, np.nan), edge_misfit=np.full(n_edges, np.nan),
         vertex_elem_ptr=ptr, vertex_elem_id=elem_id, vertex_elem_corner=corner,
-        node_origin=node_origin, n_nodes=int(n_vertices))
+        node_origin=node_origin, node_parent=np.full(capacity, -1, dtype=np.int64), n_nodes=int(n_vertices))
 
 
 def padded_nodes(array: np.ndarray, capacity: int) -> np.ndarray:

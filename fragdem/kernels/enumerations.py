@@ -65,3 +65,44 @@ CU_NY = 2
 CU_OFFSET = 3     # X_i . n_i [m]
 CU_UPPER = 4      # 1.0 on the upper jaw (the indenter), 0.0 on the lower
 N_CUSHION = 5
+
+# Slots of State.scalars, the running scalars of a run (kernels and writers agree on them)
+TIME = 0                # simulated time t_n [s]
+TRAVEL = 1              # indenter travel at t_n [m]
+EXTERNAL_WORK = 2       # work done on the layer by the indenter up to t_{n+1/2} [J/m]
+FRICTION_ENERGY = 3     # frictional dissipation [J/m]
+INDENTER_FX = 4         # force of the indenter on the layer at the last step [N/m]
+INDENTER_FY = 5
+CONTACT_ENERGY = 6      # energy stored in contact springs at the last step [J/m]
+POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W - dt/2 POWER_PLUS
+INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
+INSERTION_ENERGY = 9    # contact energy removed by crack insertions at fixed positions [J/m]
+N_SCALARS = 10
+
+SHEAR_SLOTS = 4
+"""Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
+contact: a node where several fragments meet touches several of them at once."""
+
+# How the indenter acts on the model (fragdem.kernels.bundles.Loading.indenter_kind)
+NO_INDENTER = 0
+"""No indenter: nothing loads the top surface."""
+RIGID_INDENTER = 1
+"""A rigid rectangle in penalty contact with friction (fragdem.contact.indenter)."""
+BONDED_INDENTER = 2
+"""The nodes under the indenter are driven at its velocity (DRIVEN dofs); the force is their reaction."""
+CUSHIONED_INDENTER = 3
+"""The upper jaw of a disc, through compression-only cushion springs (fragdem.kernels.cushion)."""
+
+# Why the compiled loop (fragdem.integrator.step.advance) returned
+RAN_ALL_STEPS = 0
+ELEMENTS_FAILED = 1
+"""An element met a fracture criterion: the caller inserts cracks before the next step."""
+CONTACT_REBUILD = 2
+"""A watched node moved more than half the Verlet skin: the candidate lists are rebuilt."""
+
+# Columns of the per-call face table of the body-contact narrow phase (fragdem.contact.nearest)
+GEO_AX, GEO_AY, GEO_DX, GEO_DY, GEO_DD, GEO_LENGTH, GEO_NX, GEO_NY = range(8)
+N_GEO = 8
+# Columns of a contact row's own-face table (fragdem.contact.nearest)
+OWN_LENGTH, OWN_REFERENCE, OWN_NX, OWN_NY, OWN_UX, OWN_UY = range(6)
+N_OWN = 6

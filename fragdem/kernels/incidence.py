@@ -1,6 +1,6 @@
 """Incidence by counting sort (O(m)), for the rebuilds after crack insertion.
 
-``node_element_csr`` gives exactly the CSR of ``fragdem.model.node_element_incidence``
+``node_element_csr`` gives exactly the CSR of ``fragdem.mesh.node_element_incidence``
 (elements ascending within each node), which stays numpy-only for the model build;
 ``counting_order`` is the stable sort of small non-negative keys that
 ``fragdem.contact.faces.node_face_incidence`` takes.

@@ -22,7 +22,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-KERNEL_PACKAGES = ("kernels", "contact", "fracture")
+KERNEL_PACKAGES = ("kernels", "contact", "fracture", "integrator")
 """Subpackages of fragdem whose modules define numba kernels (their sources key the cache)."""
 
 

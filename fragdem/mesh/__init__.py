@@ -10,7 +10,7 @@ Public API (docs/contracts.md, "Mesh")::
 
 plus array helpers shared with the model build and the fracture code: ``element_areas``,
 ``element_altitudes``, ``element_angles``, ``element_edge_lengths``, ``boundary_edges``,
-``unique_edges``.
+``unique_edges``, ``node_element_incidence``.
 """
 
 from .core import Mesh
@@ -22,6 +22,7 @@ from .geometry import (
     element_angles,
     element_areas,
     element_edge_lengths,
+    node_element_incidence,
     unique_edges,
 )
 from .groups import STANDARD_GROUPS
@@ -40,6 +41,7 @@ __all__ = [
     "element_angles",
     "element_areas",
     "element_edge_lengths",
+    "node_element_incidence",
     "layer_mesh",
     "mesh_quality",
     "read_mesh",

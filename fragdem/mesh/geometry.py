@@ -118,3 +118,12 @@ def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     keys = _undirected_keys(directed, int(directed.max()) + 1)
     _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     return directed[counts[inverse] == 1]
+
+
+def node_element_incidence(triangles: np.ndarray, n_nodes: int):
+    """CSR incidence node -> (element, corner), elements ascending within each node."""
+    flat = triangles.ravel()
+    order = np.argsort(flat, kind="stable")
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(np.bincount(flat, minlength=n_nodes))
+    return ptr, (order // 3).astype(np.int64), (order % 3).astype(np.int64)

@@ -182,13 +182,13 @@ def test_blas_runs_on_one_thread_during_a_run(small_deck, tmp_path, monkeypatch)
     if not blas_threads():
         pytest.skip("numpy loaded no BLAS library that threadpoolctl can see")
     seen = []
-    advance = Solver._advance
+    advance = Solver.advance
 
     def recording_advance(self, n_steps):
         seen.append(blas_threads())
         return advance(self, n_steps)
 
-    monkeypatch.setattr(Solver, "_advance", recording_advance)
+    monkeypatch.setattr(Solver, "advance", recording_advance)
     # two BLAS threads before the run (on any machine), so that the limit shows
     with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
         before = blas_threads()

@@ -1,5 +1,5 @@
 """Unit tests of contact between bodies: broad phase (fragdem.contact.grid), narrow phase
-(fragdem.contact.pairs) and face helpers (fragdem.contact.faces).
+(fragdem.contact.nearest) and face helpers (fragdem.contact.faces).
 
 References: DESIGN.md sections 1 ("Fragment interaction", paper eqs 12-14) and 3 (Contact);
 docs/contracts.md "Contact between bodies".
@@ -18,10 +18,10 @@ from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
 from fragdem.contact.nearest import contact_lanes, facing_length, force_quantum
 from fragdem.contact.nearest import face_contact as face_contact_lanes
-from fragdem.contact.pairs import empty_shear_history
+from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, inside_entries
 from fragdem.mesh import layer_mesh
-from fragdem.model import node_element_incidence
+from fragdem.mesh import node_element_incidence
 
 KN, KS = 1.0e10, 4.0e9          # Pa/m
 MU, CF = 0.5, 2.0e5             # -, Pa

@@ -9,7 +9,7 @@ from fragdem.contact.refresh import faces_near
 from fragdem.deck import load_deck
 from fragdem.model import build_model
 from fragdem.solver import Solver
-from fragdem.state import CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY
+from fragdem.kernels.enumerations import CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY
 
 CASE = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
 
@@ -20,8 +20,8 @@ def brittle_run(refresh: bool, seconds: float = 0.03):
     deck = load_deck(CASE, ["mesh.size=0.2"])
     solver = Solver(build_model(deck, deck_path=CASE))
     if not refresh:
-        solver.candidates.refresh = lambda *args: False
-    solver._advance(int(round(seconds / solver.model.dt)))
+        solver.contact.candidates.refresh = lambda *args: False
+    solver.advance(int(round(seconds / solver.model.dt)))
     return solver
 
 
@@ -35,11 +35,11 @@ def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh():
     visited in another order, the sums then rounded otherwise)."""
     refreshed = brittle_run(refresh=True)
     afresh = brittle_run(refresh=False)
-    assert refreshed.candidates.n_refreshes >= 100
+    assert refreshed.contact.candidates.n_refreshes >= 100
     # the full builds left: the Verlet rule's, and those the entry growth limit forces while
     # the coarse mesh fragments (``grid.ENTRY_GROWTH``; about one in six here)
-    assert refreshed.candidates.n_refreshes > 3 * refreshed.candidates.n_builds
-    assert afresh.candidates.n_refreshes == 0
+    assert refreshed.contact.candidates.n_refreshes > 3 * refreshed.contact.candidates.n_builds
+    assert afresh.contact.candidates.n_refreshes == 0
     a, b = refreshed.state, afresh.state
     assert a.n_nodes == b.n_nodes and refreshed.n_fragments == afresh.n_fragments >= 50
     np.testing.assert_array_equal(a.x[: a.n_nodes], b.x[: b.n_nodes])

@@ -4,7 +4,7 @@ import numpy as np
 
 from fragdem.kernels.incidence import node_element_csr
 from fragdem.mesh import layer_mesh
-from fragdem.model import node_element_incidence
+from fragdem.mesh import node_element_incidence
 
 
 def test_counting_sort_incidence_matches_the_numpy_reference():

@@ -50,7 +50,7 @@ import pytest
 
 from fragdem.kernels.enumerations import CU_NX, CU_NY, CU_STIFFNESS, CU_UPPER, DRIVEN, FIXED, INTACT
 from fragdem.solver import Solver
-from fragdem.state import INDENTER_FY, TIME, TRAVEL
+from fragdem.kernels.enumerations import INDENTER_FY, TIME, TRAVEL
 from tests.conftest import load_model
 from tests.verification.static_fe import driven_supports, solve_cushioned, solve_prescribed, stiffness_matrix
 
@@ -189,16 +189,16 @@ def test_first_crack_where_and_when_the_static_solution_reaches_sigma_t(tmp_path
     solver = Solver(model)
     # no crack up to 90% of the predicted travel (the force is linear in it), then step by step
     onset_steps = travel * predicted / static_force / model.indenter.speed / model.dt
-    solver._advance(int(0.9 * onset_steps))
+    solver.advance(int(0.9 * onset_steps))
     assert solver.crack_count == 0 and not solver.pending_failures
     force = None
     for _ in range(model.n_steps - solver.state.step):
-        solver._advance(1)
+        solver.advance(1)
         if solver.pending_failures:
             force = -solver.state.scalars[INDENTER_FY]
             break
     assert force is not None, "no crack within the run"
-    failing = np.flatnonzero(solver.mode != 0)
+    failing = np.flatnonzero(solver.fracture.mode != 0)
     where = centroids(model)[weakest]
     brazilian = TENSILE_STRENGTH * math.pi * DIAMETER / (2 * HONDROS)
     print(f"first crack at {force:.5g} N/m, static prediction {predicted:.5g} N/m ({force / predicted - 1:+.2%}), "
@@ -223,7 +223,7 @@ CUSHION_BETA = 5e-6             # stiffness damping [s], see cushioned_run
 def cushion_data(solver):
     """(nodes, data, spring forces on the disc (c, 2) [N/m]) of the cushions at the current state."""
     s = solver.state
-    nodes, data = solver.cushion_nodes, solver.cushion_data
+    nodes, data = solver.loading.cushion_nodes, solver.loading.cushion
     normal = data[:, [CU_NX, CU_NY]]
     displacement = s.x[nodes] - s.reference_x[nodes]
     jaw = np.zeros((nodes.size, 2))
@@ -289,7 +289,7 @@ def cushioned_run(tmp_path_factory):
     while solver.state.step < model.n_steps - 1:
         if solver.state.step % 2000 < 20:
             errors.append(solver.snapshot_at(solver.state.step + 1).relative_energy_error)
-        solver._advance(20)
+        solver.advance(20)
         force = -solver.state.scalars[INDENTER_FY]
         if first is None and solver.crack_count:
             cracked = np.flatnonzero(topo.edge_state != INTACT)

@@ -16,8 +16,7 @@ import pytest
 from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, DRIVEN, INTACT
 from fragdem.model import Indenter
 from fragdem.solver import Solver
-from fragdem.kernels.step import IND_SPEED
-from fragdem.state import INDENTER_FY, TIME
+from fragdem.kernels.enumerations import INDENTER_FY, TIME
 from tests.conftest import load_model
 
 PLATE = """\
@@ -67,10 +66,10 @@ def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5)
 def march_to_first_crack(solver, max_steps):
     """Step until a step reports failing elements; return the top force of that step [N/m]."""
     for _ in range(max_steps):
-        solver._advance(1)
+        solver.advance(1)
         if solver.pending_failures:
             force = -solver.state.scalars[INDENTER_FY]
-            solver._insert_failures()
+            solver.insert_pending()
             return force
     raise AssertionError("no crack within the run")
 
@@ -79,7 +78,7 @@ def cracked_edge_angles(solver):
     """Angles in [0, pi) of the cracked edges (reference configuration) and their modes."""
     topo = solver.topology
     cracked = np.flatnonzero(topo.edge_state != INTACT)
-    ends = solver.model.reference_nodes[topo.edges[cracked]]
+    ends = solver.fracture.model.reference_nodes[topo.edges[cracked]]
     d = ends[:, 1] - ends[:, 0]
     return np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), topo.edge_state[cracked], topo.edge_misfit[cracked]
 
@@ -94,22 +93,22 @@ def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
     solver = Solver(model)
     force = None
     for _ in range(model.n_steps):
-        solver._advance(1)
+        solver.advance(1)
         if solver.pending_failures:
             force = -solver.state.scalars[INDENTER_FY]
             break
     predicted = 0.5e6 * WIDTH
     print(f"first crack at {force:.5g} N/m, predicted {predicted:.5g} N/m")
     assert force == pytest.approx(-predicted, rel=0.02)
-    failing = np.flatnonzero(solver.mode != 0)
+    failing = np.flatnonzero(solver.fracture.mode != 0)
     ideal = solver.plane_angle[failing].copy()
-    assert np.all(solver.mode[failing] == CRACK_TENSILE)
+    assert np.all(solver.fracture.mode[failing] == CRACK_TENSILE)
     assert np.degrees(np.minimum(ideal, np.pi - ideal)).max() < 1.0
     topo = solver.topology
     candidates_before = [topo.element_edges[e][(topo.edge_state[topo.element_edges[e]] == INTACT)
                                                & (topo.edge_elements[topo.element_edges[e], 1] >= 0)]
                          for e in failing]
-    solver._insert_failures()
+    solver.insert_pending()
     angles, modes, misfit = cracked_edge_angles(solver)
     assert np.all(modes == CRACK_TENSILE)
     assert np.allclose(np.minimum(angles, np.pi - angles), misfit, atol=np.radians(1.0))
@@ -168,13 +167,13 @@ def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
             centre_x=0.5, width=WIDTH, height=0.1, bottom_y=top, speed=0.015, bonded=True, stop_travel=np.inf))
         solver = Solver(model)
         for _ in range(model.n_steps):
-            solver._advance(1)
+            solver.advance(1)
             if solver.pending_failures:
                 break
-        failing = np.flatnonzero(solver.mode != 0)
-        assert np.all(solver.mode[failing] == CRACK_SHEAR)
+        failing = np.flatnonzero(solver.fracture.mode != 0)
+        assert np.all(solver.fracture.mode[failing] == CRACK_SHEAR)
         ideal.append(np.degrees(solver.plane_angle[failing]) - 90.0)
-        solver._insert_failures()
+        solver.insert_pending()
         angles, modes, misfit = cracked_edge_angles(solver)
         from_axis = np.degrees(angles) - 90.0          # signed angle from the vertical load axis
         deviations.append(np.abs(from_axis))

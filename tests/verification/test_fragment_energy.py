@@ -26,7 +26,7 @@ from tests.verification.test_fracture_criteria import driven_plate
 def load_then_shatter(solver, elements, load_steps=300):
     """Load the plate for ``load_steps`` steps, then crack every interior edge of ``elements``
     at once (each becomes its own fragment) and rebuild the solver's lists; return the state."""
-    solver._advance(load_steps)
+    solver.advance(load_steps)
     state, model = solver.state, solver.model
     for _ in range(6):
         for angle in (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4):
@@ -34,8 +34,8 @@ def load_then_shatter(solver, elements, load_steps=300):
                                np.full(elements.size, angle), 0.0, state.x, state.v, state.reference_x,
                                state.mass, state.dof_kind, model.area, model.density)
     state.n_nodes = solver.topology.n_nodes
-    solver._relabel()
-    solver._rebuild_lists()
+    solver.relabel()
+    solver.rebuild_lists()
     return state
 
 
@@ -67,7 +67,7 @@ def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, a
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), alpha=alpha, beta=beta)
     solver = Solver(model)
     state = load_then_shatter(solver, np.arange(model.n_elements, dtype=np.int64))
-    solver.face_contact_on = False
+    solver.contact.bodies_touch = False
     assert solver.n_fragments == model.n_elements
     snap = solver.snapshot_at(state.step + 500)
     print(f"alpha {alpha}, beta {beta}: damping {snap.damping_energy:.2f} J of {snap.external_work:.2f} J, "
@@ -118,17 +118,17 @@ def test_insertion_energy_of_the_rows_near_each_change_is_that_of_all_rows():
     case = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
     deck = load_deck(case, ["mesh.size=0.2", "solver.end_time=0.03 s"])
     solver = Solver(build_model(deck, deck_path=case))
-    local_energy = solver._contact_energy_now
+    local_energy = solver.contact.energy
     evaluations = []
 
-    def local_and_full(contact=None, rows=None):
-        local = local_energy(contact, rows)
-        everything = (contact or solver._contact_inputs())[1].size
-        evaluations.append((local, local_energy(contact), rows.size, everything))
+    def local_and_full(contact, x, travel, loading, rows=None):
+        local = local_energy(contact, x, travel, loading, rows)
+        everything = contact.boundary_nodes.size
+        evaluations.append((local, local_energy(contact, x, travel, loading), rows.size, everything))
         return local
 
-    solver._contact_energy_now = local_and_full
-    solver._advance(int(round(0.03 / solver.model.dt)))
+    solver.contact.energy = local_and_full
+    solver.advance(int(round(0.03 / solver.model.dt)))
     record = np.array(evaluations)
     before, after = record[0::2], record[1::2]
     local_change = before[:, 0] - after[:, 0]

@@ -12,7 +12,8 @@ from scipy.linalg import polar
 
 from fragdem.kernels.elements import element_forces, gather_node_forces
 from fragdem.mesh import layer_mesh
-from fragdem.model import node_element_incidence, shape_gradients
+from fragdem.mesh import node_element_incidence
+from fragdem.model import shape_gradients
 
 E, NU = 3500e6, 0.35
 LAM = E * NU / ((1 + NU) * (1 - 2 * NU))

@@ -1,0 +1,1 @@
+"""The explicit time integrator: the compiled step loop over the state bundles."""

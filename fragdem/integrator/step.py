@@ -1,0 +1,100 @@
+"""The explicit step, compiled as one loop so the Python time loop only sees events.
+
+Per step n (state x_n, v_{n-1/2}):
+  1. element forces and stress at x_n (stiffness damping with v_{n-1/2}; for viscoplastic
+     schemes the viscoplastic strain advanced from t_{n-1} to t_n first); gather to nodes;
+  2. contact at x_n (fragdem.contact.dispatch.contact_forces): rigid indenter, node-to-face
+     contact between bodies, the cushion springs of a disc's cushioned jaws (the upper
+     jaw's springs give the indenter force);
+  3. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
+  4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
+  5. fragmentation criteria on the stress at x_n.
+The loop returns early after a step in which an element fails (the caller inserts cracks
+between steps, so the new topology applies from the next step) or in which a watched node
+(``Contact.watched_nodes``: every node, fragdem.contact.grid.CandidateList) moved more than
+half the Verlet skin since the contact candidates were built.
+"""
+
+from numba import njit
+
+from fragdem.contact.dispatch import contact_forces
+from fragdem.contact.grid import moved_more_than
+from fragdem.kernels.criteria import evaluate_criteria
+from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
+from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_ENERGY, CONTACT_REBUILD, DRIVEN,
+                                          ELEMENTS_FAILED, EXTERNAL_WORK, INDENTER_FX, INDENTER_FY, INDENTER_SPEED,
+                                          NO_INDENTER, POWER_PLUS, RAN_ALL_STEPS, TIME, TRAVEL)
+from fragdem.kernels.nodes import update_nodes
+from fragdem.kernels.options import JIT_FLAGS
+
+
+@njit(**JIT_FLAGS)
+def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, scalars):
+    """Advance up to ``n_steps`` steps in place; return (steps done, reason): RAN_ALL_STEPS,
+    ELEMENTS_FAILED or CONTACT_REBUILD (fragdem.kernels.enumerations).
+
+    ``first_step`` is the number of the first step (it seeds the random sign of the shear
+    planes); the bundles (fragdem.kernels.bundles) are StepParameters, Nodes, Elements,
+    Viscoplastic, Contact, ContactLaw, Loading and Fracture; ``scalars`` (N_SCALARS,) the
+    running scalars (TIME, TRAVEL, the energies and the indenter force).
+    """
+    for step in range(n_steps):
+        dt = params.dt
+        travel = scalars[TRAVEL]
+        speed_prev = scalars[INDENTER_SPEED]
+        speed = 0.0
+        if loading.indenter_kind != NO_INDENTER:
+            speed = min(loading.speed, max(0.0, (loading.stop_travel - travel) / dt))
+        element_step(params, nodes, elements, viscoplastic)
+        contact_force = nodes.contact_force
+        for i in range(contact_force.shape[0]):
+            contact_force[i, 0] = 0.0
+            contact_force[i, 1] = 0.0
+        fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars)
+        scalars[CONTACT_ENERGY] = stored
+        update_nodes(nodes.x, nodes.v, nodes.node_force, contact_force, nodes.mass, params.alpha, params.gravity_x,
+                     params.gravity_y, nodes.dof_kind, 0.0, -speed, dt, nodes.reaction, nodes.node_damping)
+        if loading.indenter_kind == BONDED_INDENTER:
+            for k in range(loading.driven_nodes.shape[0]):
+                i = loading.driven_nodes[k]
+                if nodes.dof_kind[i, 0] == DRIVEN:
+                    fx += nodes.reaction[i, 0]
+                if nodes.dof_kind[i, 1] == DRIVEN:
+                    fy += nodes.reaction[i, 1]
+        power_plus = -fy * speed
+        scalars[EXTERNAL_WORK] += 0.5 * dt * (-fy * speed_prev + power_plus)
+        scalars[POWER_PLUS] = power_plus
+        scalars[INDENTER_FX] = fx
+        scalars[INDENTER_FY] = fy
+        scalars[INDENTER_SPEED] = speed
+        scalars[TRAVEL] = travel + speed * dt
+        scalars[TIME] += dt
+        if fracture.active:
+            failing = evaluate_criteria(elements.stress, fracture.tensile_strength, viscoplastic.tensile_factor,
+                                        fracture.compressive_strength, fracture.crack_after, scalars[TIME] - dt,
+                                        fracture.kp, fracture.shear_offset, True, True,
+                                        fracture.tensile_states_only, fracture.seed, first_step + step,
+                                        fracture.mode, fracture.ratio, fracture.plane_angle)
+            if failing > 0:
+                return step + 1, ELEMENTS_FAILED
+        if contact.bodies_touch and moved_more_than(nodes.x, contact.watched_nodes, contact.watched_x,
+                                                    0.5 * law.skin):
+            return step + 1, CONTACT_REBUILD
+    return n_steps, RAN_ALL_STEPS
+
+
+@njit(**JIT_FLAGS)
+def element_step(params, nodes, elements, viscoplastic):
+    """Element forces and stress at x_n (the elastic or the elastic-viscoplastic kernel, as
+    ``params.flows`` says), gathered to the nodes' internal forces."""
+    e, vp = elements, viscoplastic
+    if params.flows:
+        viscoplastic_element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu,
+                                    params.beta, params.dt, vp.params, vp.soft_strain, vp.soft_cohesion,
+                                    vp.soft_friction, vp.soft_tensile, vp.strain, vp.vp_strain, vp.vp_rate,
+                                    vp.vp_history, vp.vp_work, e.stress, e.elem_force, e.elem_damping,
+                                    e.damping_stress)
+    else:
+        element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu, params.beta,
+                       params.dt, e.stress, e.elem_force, e.elem_damping, e.damping_stress)
+    gather_node_forces(e.node_elem_ptr, e.node_elem_id, e.node_elem_corner, e.elem_force, nodes.node_force)
