@@ -88,7 +88,8 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
     set_: Optional[List[str]] = SetOption,
     threads: Optional[int] = typer.Option(None, "--threads", min=1, help="Number of threads."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run directory (only a "
+                                   "fragdem run directory holding nothing else, and not while it runs)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
     resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the run in this directory from its "
                                           "last checkpoint."),
@@ -111,7 +112,8 @@ def run(
         run_dir = out if out is not None else Path("runs") / deck.stem
         from fragdem.run import execute
 
-        action = partial(execute, deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
+        action = partial(execute, deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet,
+                         deck_path=deck)
     try:
         summary = action()
     except RunInterrupted as error:
@@ -132,10 +134,11 @@ def info(
 ) -> None:
     """Status (running / finished / failed / interrupted), progress, deck and last checkpoint of a run."""
     from fragdem.report import InfoError, run_info
+    from fragdem.rundir import RunDirError
 
     try:
         text = run_info(run_dir)
-    except InfoError as error:
+    except (InfoError, RunDirError) as error:
         _fail(error.errors, "Cannot report:")
     console.print(text, markup=False, highlight=False, soft_wrap=True)
 
@@ -152,9 +155,17 @@ def sweep(
                                             "(tcp://host:8786) instead of a LocalCluster."),
     out: Optional[Path] = typer.Option(None, "--out", help="Sweep directory (default sweeps/<deck name>)."),
     set_: Optional[List[str]] = SetOption,
+    overwrite: bool = typer.Option(False, "--overwrite", help="Re-run members whose directory holds a run with "
+                                   "other settings (another deck, --set, --grid, seed or fragdem version); "
+                                   "without it such a sweep is refused."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
-    """Run a deck over seeds and parameter grids on Dask; write sweep.csv and one run directory per member."""
+    """Run a deck over seeds and parameter grids on Dask; write sweep.csv and one run directory per member.
+
+    Re-running a sweep into the same --out reuses a finished member only if it ran with the
+    same resolved deck (overrides and seed included) and fragdem version, resumes unfinished
+    ones from their checkpoints, and refuses members run with other settings unless
+    --overwrite is given."""
     from fragdem.sweep import SweepError, members, parse_grid, parse_seeds, run_sweep
 
     try:
@@ -174,8 +185,11 @@ def sweep(
     if problems:
         _fail(problems, f"Invalid deck {deck} for the sweep:")
     target = out if out is not None else Path("sweeps") / deck.stem
-    rows = run_sweep(deck, seed_list, grid_list, target, fixed=fixed, workers=workers, scheduler=scheduler,
-                     quiet=quiet)
+    try:
+        rows = run_sweep(deck, seed_list, grid_list, target, fixed=fixed, workers=workers, scheduler=scheduler,
+                         quiet=quiet, overwrite=overwrite)
+    except SweepError as error:
+        _fail(error.errors, f"Cannot run the sweep into {target}:")
     finished = sum(row["status"] == "finished" for row in rows)
     console.print(f"{finished} of {len(rows)} members finished; {target / 'sweep.csv'}")
     if finished < len(rows):

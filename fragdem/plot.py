@@ -19,12 +19,13 @@ matplotlib is imported inside :func:`plot_runs`, so importing this module stays 
 from __future__ import annotations
 
 import csv
-import json
 import textwrap
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
+from fragdem.output.files import replacing
 
 FIGURES = ("force_displacement", "energies", "cracks_fragments", "fragment_sizes")
 SIZE_CLASSES_PER_DECADE = 5
@@ -49,11 +50,14 @@ class PlotError(Exception):
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    with open(path, newline="", encoding="utf-8") as handle:
-        rows = list(csv.DictReader(handle))
-    if not rows:
-        return {}
-    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            rows = list(csv.DictReader(handle))
+        if not rows:
+            return {}
+        return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
+    except (ValueError, TypeError, UnicodeDecodeError) as error:
+        raise PlotError([f"{path}: damaged ({error}); run the deck again"]) from None
 
 
 class RunData:
@@ -65,7 +69,12 @@ class RunData:
                     for name in ("history.csv", "summary.json") if not (run_dir / name).is_file()]
         if problems:
             raise PlotError(problems)
-        self.summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+        from fragdem.rundir import RunDirError, read_json
+
+        try:
+            self.summary = read_json(run_dir / "summary.json")
+        except RunDirError as error:
+            raise PlotError(error.errors) from None
         self.history = _read_csv(run_dir / "history.csv")
         if not self.history:
             raise PlotError([f"{run_dir / 'history.csv'} has no rows yet"])
@@ -90,7 +99,8 @@ def _finish(fig, runs: list[RunData], path: Path) -> Path:
     width = int(fig.get_figwidth() * 20)      # characters of 6.5 pt text across the figure
     lines = [textwrap.fill(run.caption, width, subsequent_indent="    ") for run in runs]
     fig.text(0.01, 0.005, "\n".join(lines), fontsize=6.5, va="bottom", ha="left", color="0.3")
-    fig.savefig(path, dpi=150)
+    with replacing(path, suffix=".tmp.png") as tmp:     # never through a link at path
+        fig.savefig(tmp, dpi=150)
     return path
 
 

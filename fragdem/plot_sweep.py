@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fragdem.output.files import replacing
+
 from fragdem.plot import PlotError, RunData
 from fragdem.sweep import RESULT_COLUMNS, SWEEP_FILE
 
@@ -50,7 +52,8 @@ def _save(plt, fig, ax, footer: str, path: Path) -> Path:
     ax.legend(fontsize=8)
     fig.text(0.01, 0.005, footer, fontsize=6)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
-    fig.savefig(path, dpi=150)
+    with replacing(path, suffix=".tmp.png") as tmp:     # never through a link at path
+        fig.savefig(tmp, dpi=150)
     plt.close(fig)
     return path
 

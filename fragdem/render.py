@@ -25,6 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
+from fragdem.output.files import replacing
+
 EDGE_CELL_LIMIT = 20_000
 """Element edges are drawn by default only for meshes with at most this many cells."""
 
@@ -289,7 +291,8 @@ def render_frame(
             with _plain_text_rendering():
                 _draw(plotter, mesh, values, association, style, indenter, show_edges, title, cracks)
                 _fit_camera(plotter, mesh.bounds, window_size)
-                plotter.screenshot(str(out_path))
+                with replacing(out_path, suffix=".tmp.png") as tmp:   # never through a link at out_path
+                    plotter.screenshot(str(tmp))
         finally:
             plotter.close()
     return out_path

@@ -8,11 +8,11 @@ checkpoint, if any, can be resumed.
 
 from __future__ import annotations
 
-import json
 import socket
 from pathlib import Path
 
-from fragdem.output.checkpoint import CHECKPOINT_FILE, process_alive, read_status
+from fragdem.output.checkpoint import CHECKPOINT_FILE, STATUS_FILE, process_alive
+from fragdem.rundir import read_json
 
 
 class InfoError(Exception):
@@ -27,7 +27,10 @@ def _deck_lines(run_dir: Path) -> list[str]:
     path = run_dir / "deck.resolved.toml"
     if not path.is_file():
         return ["deck:       (no deck.resolved.toml)"]
-    deck = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:
+        deck = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as error:
+        raise InfoError([f"{path}: damaged ({error}); remove it or run the deck again"]) from None
     meta, geometry, mesh = deck.get("meta", {}), deck.get("geometry", {}), deck.get("mesh", {})
     fracture, solver = deck.get("fracture", {}), deck.get("solver", {})
     shape = (f"disc D = {geometry.get('diameter')}" if geometry.get("kind") == "disc"
@@ -41,9 +44,10 @@ def run_info(run_dir: Path) -> str:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise InfoError([f"{run_dir}: no such directory; give a run directory written by 'fragdem run'"])
-    status = read_status(run_dir)
+    # a damaged file raises fragdem.rundir.RunDirError, naming it
+    status = read_json(run_dir / STATUS_FILE) if (run_dir / STATUS_FILE).is_file() else None
     summary_path = run_dir / "summary.json"
-    summary = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.is_file() else None
+    summary = read_json(summary_path) if summary_path.is_file() else None
     if status is None and summary is None:
         raise InfoError([f"{run_dir}: neither status.json nor summary.json; this is not a fragdem run directory"])
     status = status or {"status": summary["status"], "step": summary["steps"], "n_steps": None,

@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import shutil
 import signal
 import threading
 import time
@@ -33,10 +32,12 @@ from fragdem import __version__
 from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
-                                       write_status)
+                                       write_atomic, write_status)
 from fragdem.output.fragments import FragmentWriter
 from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
+from fragdem.rundir import RunDirError, prepare_run_directory
+from fragdem.run_start import check_outputs, compile_kernels, prepare_resume, resume_problems
 
 
 class RunError(Exception):
@@ -45,20 +46,6 @@ class RunError(Exception):
     def __init__(self, errors: list[str]):
         super().__init__("; ".join(errors))
         self.errors = errors
-
-
-def _prepare_directory(run_dir: Path, overwrite: bool) -> None:
-    if run_dir.exists() and not run_dir.is_dir():
-        raise RunError([f"--out {run_dir}: exists and is not a directory; choose another path"])
-    if run_dir.exists() and any(run_dir.iterdir()):
-        if not overwrite:
-            raise RunError([f"run directory {run_dir} already exists; pass --overwrite to replace it "
-                            f"or --out to choose another directory"])
-        shutil.rmtree(run_dir)
-    try:
-        (run_dir / "frames").mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise RunError([f"--out {run_dir}: cannot create the run directory ({error.strerror})"]) from None
 
 
 def _set_threads(threads: int | None) -> int:
@@ -259,56 +246,70 @@ def _single_threaded_blas():
 
 
 def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite: bool = False,
-            quiet: bool = False) -> dict:
+            quiet: bool = False, deck_path: Path | None = None) -> dict:
     """Run ``model`` and write ``run_dir``; return the summary dict. Raise RunError on failure
-    (RunInterrupted after a signal, with a checkpoint to resume from)."""
+    (RunInterrupted after a signal, with a checkpoint to resume from). ``overwrite`` replaces
+    a run directory (only one, see fragdem.rundir); ``deck_path``: the deck file, whose
+    directories are never used as ``run_dir``."""
     with _single_threaded_blas():
-        return _execute(deck, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
+        n_threads = _set_threads(threads)
+        try:
+            lock = prepare_run_directory(Path(run_dir), overwrite=overwrite, deck_path=deck_path)
+        except RunDirError as error:
+            raise RunError(error.errors) from None
+        try:
+            return _execute(deck, model, Path(run_dir), n_threads, quiet)
+        finally:
+            lock.release()
 
 
-def _execute(deck, model, run_dir: Path, *, threads: int | None, overwrite: bool, quiet: bool) -> dict:
+def _execute(deck, model, run_dir: Path, n_threads: int, quiet: bool) -> dict:
     import tomli_w
 
     from fragdem.deck import resolved_deck_dict
 
-    run_dir = Path(run_dir)
-    n_threads = _set_threads(threads)
-    _prepare_directory(run_dir, overwrite)
-    (run_dir / "deck.resolved.toml").write_text(tomli_w.dumps(resolved_deck_dict(deck)), encoding="utf-8")
-
+    write_atomic(run_dir / "deck.resolved.toml", tomli_w.dumps(resolved_deck_dict(deck)).encode("utf-8"))
     from fragdem.solver import Solver
 
-    start = time.perf_counter()
-    solver = Solver(model)
-    solver.warm_up()
-    progress = {"next_event": 0, "max_error": 0.0, "wall_time_s": 0.0, "compile_time_s": time.perf_counter() - start,
+    solver, compile_time = compile_kernels(lambda: Solver(model), run_dir, model, quiet)
+    progress = {"next_event": 0, "max_error": 0.0, "wall_time_s": 0.0, "compile_time_s": compile_time,
                 "final": None, "history": None, "frames": None, "checkpoint": None}
     return _march(run_dir, solver, progress, n_threads, quiet)
 
 
 def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) -> dict:
     """Continue the run in ``run_dir`` from its checkpoint; the result is bit for bit that of
-    the run had it not stopped. Raise RunError if there is nothing to resume."""
+    the run had it not stopped. Raise RunError if there is nothing to resume, if a live
+    process holds the directory, or if it is damaged (links, a CSV file shorter than the
+    checkpoint records)."""
     with _single_threaded_blas():
-        return _resume(Path(run_dir), threads=threads, quiet=quiet)
+        run_dir = Path(run_dir)
+        problems = resume_problems(run_dir)
+        if problems:
+            raise RunError(problems)
+        try:
+            lock = prepare_resume(run_dir)
+        except RunDirError as error:
+            raise RunError(error.errors) from None
+        try:
+            return _resume(run_dir, threads=threads, quiet=quiet)
+        finally:
+            lock.release()
 
 
 def _resume(run_dir: Path, *, threads: int | None, quiet: bool) -> dict:
-    summary_path = run_dir / "summary.json"
-    if summary_path.is_file():
-        status = json.loads(summary_path.read_text(encoding="utf-8")).get("status")
-        if status == "finished":
-            raise RunError([f"{run_dir}: the run has finished; there is nothing to resume"])
     try:
         payload = load_checkpoint(run_dir)
     except CheckpointError as error:
         raise RunError([str(error)]) from None
+    progress = payload["progress"]
+    problems = check_outputs(run_dir, progress)
+    if problems:
+        raise RunError(problems)
     n_threads = _set_threads(threads)
     solver = payload["solver"]
-    start = time.perf_counter()
-    solver.warm_up()
-    progress = payload["progress"]
-    progress["compile_time_s"] += time.perf_counter() - start
+    solver, compile_time = compile_kernels(lambda: solver, run_dir, solver.model, quiet, resumed=True)
+    progress["compile_time_s"] += compile_time
     return _march(run_dir, solver, progress, n_threads, quiet)
 
 
@@ -341,7 +342,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     def report(state: str, step: int, text: str = "") -> None:
         write_status(run_dir, {"status": state, "message": text, "step": step, "n_steps": model.n_steps,
                                "time": step * model.dt, "end_time": model.end_time, "checkpoint": checkpoint,
-                               "resumed": resuming})
+                               "resumed": resuming, "fragdem_version": __version__})
 
     report("running", 0 if final is None else final["step"])
     try:
@@ -418,9 +419,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
         "scheme": model.scheme,
     }
     try:
-        tmp = run_dir / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, run_dir / "summary.json")
+        write_atomic(run_dir / "summary.json", (json.dumps(summary, indent=2) + "\n").encode("utf-8"))
         report(status, steps_done, message)
     except OSError as error:
         if status == "finished":

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from fragdem import __version__
 from fragdem.kernels.options import source_digest
+from fragdem.output.files import write_bytes_atomic
 
 CHECKPOINT_FILE = "checkpoint.pkl"
 STATUS_FILE = "status.json"
@@ -44,13 +45,9 @@ def source_fingerprint() -> str:
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file, synced before the rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    """Write ``data`` to ``path`` through a new temporary file of a unique name (never a link
+    planted at a fixed name), synced before the rename."""
+    write_bytes_atomic(Path(path), data, sync=True)
 
 
 def save_checkpoint(run_dir: Path, payload: dict) -> None:

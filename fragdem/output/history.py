@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 from pathlib import Path
+
+from fragdem.output.files import open_no_follow
 
 HISTORY_COLUMNS = (
     ("step", "", "step number"),
@@ -38,11 +41,17 @@ class RowFile:
     (a resumed run drops the rows written after its checkpoint); ``header`` starts a new file."""
 
     def __init__(self, path: Path, header: str, resume_at: int | None = None):
+        # never through a link (fragdem.output.files): a run writes only its own files
         if resume_at is None:
-            self._file = open(path, "wb", buffering=0)
+            self._file = open_no_follow(path, create=True)
             self.append(header)
         else:
-            self._file = open(path, "r+b", buffering=0)
+            self._file = open_no_follow(path, create=False)
+            size = os.fstat(self._file.fileno()).st_size
+            if size < resume_at:
+                # truncate() would pad the file with NUL bytes up to resume_at
+                self._file.close()
+                raise ValueError(f"{path}: {size} bytes, shorter than the {resume_at} bytes to resume at")
             self._file.truncate(resume_at)
             self._file.seek(resume_at)
 

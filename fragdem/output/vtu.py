@@ -1,21 +1,18 @@
 """VTU frames (meshio) and PVD collections for ParaView.
 
-Frames are written to a temporary name and renamed, so a killed run never leaves a truncated
-frame, and the PVD index is rewritten (also atomically) after each frame so it lists only
-complete files.
+Frames are written to a temporary file (a new one, with a unique name: fragdem.output.files)
+and renamed, so a killed run never leaves a truncated frame, and the PVD index is rewritten
+(also atomically) after each frame so it lists only complete files.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-
-def _atomic_replace(tmp: Path, final: Path) -> None:
-    os.replace(tmp, final)
+from fragdem.output.files import replacing, write_text_atomic
 
 
 def write_vtu(path: Path, points: np.ndarray, cells: list[tuple[str, np.ndarray]],
@@ -34,9 +31,8 @@ def write_vtu(path: Path, points: np.ndarray, cells: list[tuple[str, np.ndarray]
         cell_data={name: [np.ascontiguousarray(values)] for name, values in (cell_data or {}).items()},
         field_data=field_data or {},
     )
-    tmp = path.with_name(path.name + ".tmp")
-    meshio.write(tmp, mesh, file_format="vtu", binary=True, compression="zlib")
-    _atomic_replace(tmp, path)
+    with replacing(path) as tmp:
+        meshio.write(tmp, mesh, file_format="vtu", binary=True, compression="zlib")
 
 
 class PvdSeries:
@@ -60,6 +56,4 @@ class PvdSeries:
         lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>'
                   for t, f in self.entries]
         lines += ["  </Collection>", "</VTKFile>", ""]
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text("\n".join(lines), encoding="utf-8")
-        _atomic_replace(tmp, self.path)
+        write_text_atomic(self.path, "\n".join(lines))

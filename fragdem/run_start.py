@@ -1,0 +1,148 @@
+"""How a run starts (``fragdem.run``): compiling the kernels, and what a resumed run checks
+before it takes its directory.
+
+- The kernels are compiled once per build of fragdem (numba caches them, see
+  fragdem.kernels.options) and that takes about a minute, so a run whose cache is empty says
+  so first. Ctrl-C (or SIGTERM) during the compilation stops the run before its first step:
+  status.json records it as interrupted and the directory holds no history, checkpoint or
+  summary, which is what lets the next ``fragdem run`` take it over without --overwrite
+  (fragdem.rundir.STARTED_ENTRIES).
+- A resumed run continues the output files from the byte lengths and PVD entries its
+  checkpoint records. A file shorter than that, a missing frame or a link in the directory
+  means the directory was changed after the run stopped: continuing would pad the file
+  (with NUL bytes) or write through the link, so the resume is refused, naming the file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+from fragdem.output.checkpoint import CHECKPOINT_FILE, CheckpointError, load_checkpoint, write_status
+from fragdem.rundir import RunDirError, RunLock, _in_use, links_in, lock_holder, read_json, refuse_links
+
+COMPILING = "Compiling the kernels (once for this build of fragdem, about a minute)..."
+
+
+def kernels_cached() -> bool:
+    """Whether numba's cache directory for this build holds compiled kernels."""
+    import numba
+
+    cache = Path(numba.config.CACHE_DIR)
+    return cache.is_dir() and any(cache.rglob("*.nbi"))
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) while the kernels compile; handlers
+    can only be set in the main thread (not in a sweep's worker)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(number, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def compile_kernels(make_solver, run_dir: Path, model, quiet: bool, resumed: bool = False):
+    """``make_solver()`` warmed up (its kernels compiled or loaded) and the time it took;
+    RunInterrupted if Ctrl-C or SIGTERM stops it."""
+    if not quiet and not kernels_cached():
+        from rich.console import Console
+
+        Console(stderr=True).print(COMPILING, highlight=False)
+    start = time.perf_counter()
+    try:
+        with _sigterm_interrupts():
+            solver = make_solver()
+            solver.warm_up()
+    except KeyboardInterrupt:
+        from fragdem.run import RunInterrupted
+
+        if resumed:
+            message = (f"interrupted while compiling the kernels, before the first step; the checkpoint is "
+                       f"untouched: continue with: fragdem run --resume {run_dir}")
+        else:
+            message = (f"interrupted while compiling the kernels, before the first step: nothing was run; run "
+                       f"the deck again with the same --out (no --overwrite needed), or remove {run_dir}")
+            write_status(run_dir, {"status": "interrupted", "message": message, "step": 0,
+                                   "n_steps": model.n_steps, "time": 0.0, "end_time": model.end_time,
+                                   "checkpoint": None, "resumed": False})
+        raise RunInterrupted([message]) from None
+    return solver, time.perf_counter() - start
+
+
+def resume_problems(run_dir: Path) -> list[str]:
+    """Why ``run_dir`` cannot be resumed, before anything is read at length ([] if it can be
+    tried). A damaged summary.json or status.json does not stop a resume: the checkpoint
+    says where the run got to, and both files are written again."""
+    summary = None
+    with contextlib.suppress(RunDirError):
+        summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else None
+    if summary is not None and summary.get("status") == "finished":
+        return [f"{run_dir}: the run has finished; there is nothing to resume"]
+    if not run_dir.is_dir() or not (run_dir / CHECKPOINT_FILE).is_file():
+        try:
+            load_checkpoint(run_dir)
+        except CheckpointError as error:
+            status = None
+            with contextlib.suppress(RunDirError):
+                status = read_json(run_dir / "status.json") if (run_dir / "status.json").is_file() else None
+            if status and status.get("status") == "interrupted" and not status.get("step"):
+                return [f"{run_dir}: the run was stopped before its first step, so there is no checkpoint; "
+                        f"run the deck again with --out {run_dir} (no --overwrite needed)"]
+            return [str(error)]
+    try:
+        refuse_links(run_dir)
+    except RunDirError as error:
+        return error.errors
+    return []
+
+
+def prepare_resume(run_dir: Path) -> RunLock:
+    """The lock on ``run_dir`` for a resumed run; RunDirError if a live process holds it."""
+    holder = lock_holder(run_dir)
+    if holder is not None:
+        raise _in_use(run_dir, holder)
+    try:
+        lock = RunLock(run_dir)
+    except OSError as error:
+        raise RunDirError([f"{run_dir}: cannot take the run directory ({error.strerror})"]) from None
+    if links_in(run_dir):                 # a link planted since resume_problems looked
+        lock.release()
+        refuse_links(run_dir)
+    return lock
+
+
+def check_outputs(run_dir: Path, progress: dict) -> list[str]:
+    """The output files that do not hold what the checkpoint's ``progress`` records."""
+    checkpoint = progress.get("checkpoint") or {}
+    at = f"the checkpoint (step {checkpoint.get('step', '?')})"
+    fix = "the directory was changed after the run stopped; start the run again with --overwrite"
+    problems = []
+    frames = progress.get("frames") or {}
+    for name, offset in (("history.csv", progress.get("history")), ("fragments.csv", frames.get("fragments"))):
+        if offset is None:
+            continue
+        path = run_dir / name
+        size = os.path.getsize(path) if path.is_file() else None
+        if size is None:
+            problems.append(f"{path}: missing, but {at} records {offset} bytes of it; {fix}")
+        elif size < offset:
+            problems.append(f"{path}: {size} bytes, shorter than the {offset} bytes {at} records (the file "
+                            f"was cut); {fix}")
+    for key in ("series", "cracks", "indenter"):
+        missing = [file for _, file in frames.get(key) or [] if not (run_dir / file).is_file()]
+        if missing:
+            problems.append(f"{run_dir / missing[0]}: missing ({len(missing)} file(s) listed by {at}); {fix}")
+    return problems
