@@ -35,6 +35,15 @@ _TYPE_REASONS = {
 }
 
 
+LIMIT_HINTS = {
+    "output.frames": "each frame is a file of the run directory; a few hundred show any run smoothly",
+    "output.history_points": "history.csv holds one row per point; 1000 (the default) resolve any curve",
+    "output.checkpoint_frames": "it counts frames between checkpoints; 0 writes them only when the run is "
+                                "stopped",
+}
+"""Why a count of the deck has an upper bound (appended to "must be at most ..."), by key."""
+
+
 class DeckError(Exception):
     """A deck that cannot be used; ``errors`` holds one human-readable message per problem."""
 
@@ -109,7 +118,9 @@ def _describe(item: dict, keys: list, field: Optional[FieldInfo], parent, raw: A
         expected = ", ".join(show_value(choice) for choice in choices)
         return keys, raw, f"must be one of {expected}" + _did_you_mean(raw, choices)
     if kind in _BOUND_WORDS:
-        return keys, raw, _bound_reason(kind, ctx, _quantity_info(field), raw)
+        reason = _bound_reason(kind, ctx, _quantity_info(field), raw)
+        hint = LIMIT_HINTS.get(".".join(str(key) for key in keys)) if kind.startswith("less") else None
+        return keys, raw, reason + (f" ({hint})" if hint else "")
     if kind == "too_short":
         return keys, raw, f"needs at least {ctx['min_length']} entries"
     return keys, raw, _TYPE_REASONS.get(kind, item["msg"])
@@ -119,7 +130,7 @@ def _bound_reason(kind: str, ctx: dict, quantity: Optional[QuantityInfo], raw: A
     key, words = _BOUND_WORDS[kind]
     limit = ctx[key]
     if quantity is None:
-        return f"must be {words} {limit:g}"
+        return f"must be {words} {limit}" if isinstance(limit, int) else f"must be {words} {limit:g}"
     if quantity.unit != "rad":
         return f"must be {words} {limit:g} {quantity.unit}"
     reason = f"must be {words} {math.degrees(limit):.6g} deg ({limit:.6g} rad)"

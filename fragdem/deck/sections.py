@@ -387,14 +387,24 @@ class SolverSection(BaseModel):
     )
 
 
+MAX_FRAMES = 100_000
+"""At most this many frames (each is a file of the run directory)."""
+MAX_HISTORY_POINTS = 1_000_000
+"""At most this many rows of history.csv."""
+
+
 class OutputSection(BaseModel):
     """What the run writes."""
 
     model_config = SECTION_CONFIG
 
-    frames: int = Field(20, ge=1, description="Frames written after the initial one, evenly spaced in time.")
-    history_points: int = Field(1000, ge=10, description="Rows of history.csv, evenly spaced in time.")
+    # upper bounds: the frame and history tables are built from these counts, so they are
+    # bounded before anything is allocated (fragdem.deck.errors.LIMIT_HINTS says why)
+    frames: int = Field(20, ge=1, le=MAX_FRAMES,
+                        description="Frames written after the initial one, evenly spaced in time.")
+    history_points: int = Field(1000, ge=10, le=MAX_HISTORY_POINTS,
+                                description="Rows of history.csv, evenly spaced in time.")
     checkpoint_frames: int = Field(
-        5, ge=0,
+        5, ge=0, le=MAX_FRAMES,
         description="Write checkpoint.pkl every this many frames (0: only when Ctrl-C or SIGTERM asks the run "
                     "to stop); 'fragdem run --resume RUN' continues from the last one, bit for bit.")

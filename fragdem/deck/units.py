@@ -9,6 +9,7 @@ built on first use because building it takes about half a second.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from functools import cache
 from typing import Annotated, Any, Union
@@ -33,6 +34,12 @@ UNITS: dict[str, tuple[str, str]] = {
     "s": ("a time", "0.12 s"),
     "1/s": ("a rate", "1e-3 1/s"),
 }
+
+_NUMBER = r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|(?i:nan|inf|infinity))"
+_UNIT = r"[^\W\d]+(?:(?:\^|\*\*)[+-]?\d{1,2})?"
+_QUANTITY_TEXT = re.compile(rf"{_NUMBER}\s*(?:(?:1\s*/\s*)?{_UNIT}(?:\s*[*/]?\s*{_UNIT})*)?")
+"""What a quantity string may be: a number (nan and inf are refused later, as not finite), then a unit made of unit names with small integer
+powers (m^2, m**2), multiplied or divided ("0.3125 MPa*m^2", "1e-3 1/s", "2 g/cm^3")."""
 
 # annotated-types bound -> JSON Schema keyword.
 _BOUND_KEYWORDS = {"gt": "exclusiveMinimum", "ge": "minimum", "lt": "exclusiveMaximum", "le": "maximum"}
@@ -81,6 +88,11 @@ def _magnitude_of_text(text: str, unit: str) -> float:
     if "," in stripped:
         # pint would read "3,5 MPa" as 35 MPa.
         raise value_error("use a decimal point, not a comma")
+    if not _QUANTITY_TEXT.fullmatch(stripped):
+        # pint evaluates arithmetic ("9**9**9**9 Pa" would not end, "10**400 Pa" overflows)
+        raise value_error(
+            f'cannot read "{text}" as {name}: write a number and a unit, e.g. "{example}" (no arithmetic)'
+        )
     import pint
 
     try:

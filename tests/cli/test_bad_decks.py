@@ -169,6 +169,41 @@ BAD_DECKS = [
         id="zero-frames",
     ),
     pytest.param(
+        replaced("frames = 60", "frames = 1000000000"), [],
+        ["output.frames = 1000000000", "must be at most 100000", "each frame is a file"],
+        id="huge-frames",
+    ),
+    pytest.param(
+        replaced("frames = 60", "frames = 4294967296"), [],
+        ["output.frames = 4294967296", "must be at most 100000"],
+        id="frames-2-to-the-32",
+    ),
+    pytest.param(
+        replaced("frames = 60", "frames = 60\nhistory_points = 10000000000"), [],
+        ["output.history_points = 10000000000", "must be at most 1000000"],
+        id="huge-history-points",
+    ),
+    pytest.param(
+        replaced("frames = 60", "frames = 60\ncheckpoint_frames = 100000000000"), [],
+        ["output.checkpoint_frames = 100000000000", "must be at most 100000"],
+        id="huge-checkpoint-frames",
+    ),
+    pytest.param(
+        replaced('"3500 MPa"', '"9**9**9**9 Pa"'), [],
+        ['material.youngs_modulus = "9**9**9**9 Pa"', "a number and a unit", "no arithmetic"],
+        id="unit-string-power-tower",
+    ),
+    pytest.param(
+        replaced('"3500 MPa"', '"10**400 Pa"'), [],
+        ['material.youngs_modulus = "10**400 Pa"', "a number and a unit"],
+        id="unit-string-overflow",
+    ),
+    pytest.param(
+        replaced('"3500 MPa"', '"1e400 Pa"'), [],
+        ['material.youngs_modulus = "1e400 Pa"', "must be a finite number"],
+        id="unit-string-infinite",
+    ),
+    pytest.param(
         replaced("poissons_ratio = 0.35", 'poissons_ratio = "high"'), [],
         ['material.poissons_ratio = "high"', "must be a number"],
         id="string-for-number",
