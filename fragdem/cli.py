@@ -170,6 +170,7 @@ def sweep(
 
     try:
         seed_list, grid_list = parse_seeds(seeds), parse_grid(grid or [])
+        members(grid_list, seed_list)         # bounded (sweep.MAX_MEMBERS) before any member is built
     except SweepError as error:
         _fail(error.errors, "Invalid sweep:")
     # every member's deck is checked before anything runs, so a typo fails at once

@@ -9,8 +9,19 @@ oversubscribing them. ``sweep.csv`` gets one row per member (parameters, seed, s
 wall time, peak indenter force, final crack counts, fragment count, fragment size
 percentiles), rewritten atomically as members finish.
 
-Re-running the same sweep (same deck, grid and seeds, same OUT) skips members whose run
-directory holds a finished run and runs the rest again (failed, interrupted or missing ones).
+Re-running a sweep into the same OUT reuses a member's run directory only if its
+deck.resolved.toml is the one the member would run now (the deck with the --set, grid and
+seed overrides resolved, and the fragdem version): a finished one is kept as it is, an
+unfinished one with a checkpoint is resumed from it, anything else is run again. A member
+directory holding a run with other settings stops the sweep before anything runs, naming it,
+unless ``--overwrite`` is given (then it is run again with the new settings).
+
+Each member's result lives in its run directory: a worker returns only whether it ran, its
+future is released as soon as it is done (so a worker that dies later holds no result that
+Dask would recompute), a member never replaces a finished run of its own settings (a
+recomputed or duplicated task finds it finished and writes nothing; the run lock,
+fragdem.rundir, keeps two copies from running at once), and sweep.csv is written from what
+the directories hold.
 A member that fails (a model that cannot be built, a failed energy check, a crash of its worker)
 is recorded with its error and does not stop the others. Deck errors (a mistyped key or a
 value out of range in ``--grid`` or ``--set``) are caught before anything runs, for every grid
@@ -36,10 +47,16 @@ from pathlib import Path
 
 import numpy as np
 
+from fragdem.output.files import write_text_atomic
+
 SWEEP_FILE = "sweep.csv"
 MEMBER_PREFIX = "member_"
 SIZE_PERCENTILES = (10, 50, 90)
 """Percentiles of the fragment size d = sqrt(4 A / pi) in sweep.csv (last frame, by count)."""
+
+MAX_MEMBERS = 10_000
+"""At most this many members in one sweep (seeds times grid combinations): each is a run
+directory and a task; the counts are checked before any list is built."""
 
 RESULT_COLUMNS = ("status", "error", "wall_time_s", "peak_indenter_force", "cracks_tensile", "cracks_shear",
                   "fragments") + tuple(f"size_p{p}" for p in SIZE_PERCENTILES)
@@ -75,12 +92,15 @@ def parse_seeds(text: str) -> list[int]:
                 first, last = (int(v) for v in part.split("-", 1))
                 if last < first:
                     raise ValueError
-                seeds.update(range(first, last + 1))
             else:
-                seeds.add(int(part))
+                first = last = int(part)
         except ValueError:
             raise SweepError([f"--seeds {text!r}: {part!r} is not a seed or a range first-last; write e.g. "
                               f"'1-32' or '1,5,9'"]) from None
+        if last - first + 1 + len(seeds) > MAX_MEMBERS:      # before the range is built
+            raise SweepError([f"--seeds {text!r}: more than {MAX_MEMBERS} seeds; a sweep has at most "
+                              f"{MAX_MEMBERS} members: split it into several sweeps"])
+        seeds.update(range(first, last + 1))
     return sorted(seeds)
 
 
@@ -102,6 +122,13 @@ def parse_grid(entries: list[str]) -> list[tuple[str, list[str]]]:
 
 
 def members(grid: list[tuple[str, list[str]]], seeds: list[int]) -> list[Member]:
+    count = len(seeds)
+    for _, values in grid:
+        count *= len(values)
+    if count > MAX_MEMBERS:
+        sizes = " x ".join([*(str(len(values)) for _, values in grid), f"{len(seeds)} seeds"])
+        raise SweepError([f"--grid/--seeds: {sizes} = {count} members; a sweep has at most {MAX_MEMBERS}: "
+                          f"split it into several sweeps"])
     combos = itertools.product(*[[(key, v) for v in values] for key, values in grid]) if grid else [()]
     return [Member(k, seed, tuple(combo))
             for k, (combo, seed) in enumerate(itertools.product(list(combos), seeds))]
@@ -124,36 +151,113 @@ def member_result(run_dir: Path) -> dict:
     return row
 
 
-def run_member(deck_path: str, overrides: list[str], run_dir: str) -> dict:
-    """Run one member (in a Dask worker): never raises, returns its result columns."""
+def resolved_text(deck_path: Path, overrides: list[str]) -> str:
+    """The deck.resolved.toml a member with these overrides writes (DeckError if invalid)."""
+    import tomli_w
+
+    from fragdem.deck import load_deck, resolved_deck_dict
+
+    return tomli_w.dumps(resolved_deck_dict(load_deck(Path(deck_path), overrides)))
+
+
+def member_state(run_dir: Path, expected: str) -> str:
+    """What ``run_dir`` holds for a member that would write ``expected`` as its resolved deck:
+    "absent" (nothing, or a run that never got to its first step), "other" (a run with other
+    settings), "finished", "resumable" (a checkpoint) or "failed" (stopped without one)."""
+    from fragdem.rundir import has_started
+
+    resolved = run_dir / "deck.resolved.toml"
+    if not run_dir.is_dir() or not has_started(run_dir):
+        return "absent"
+    try:
+        same = resolved.read_text(encoding="utf-8") == expected
+    except (OSError, UnicodeDecodeError):
+        same = False
+    if not same:
+        return "other"
+    if _finished(run_dir):
+        return "finished"
+    return "resumable" if (run_dir / "checkpoint.pkl").is_file() else "failed"
+
+
+def run_member(deck_path: str, overrides: list[str], run_dir: str, replace: bool = False) -> dict:
+    """Run one member (in a Dask worker) unless its directory holds its finished run; resume it
+    from its checkpoint if it has one. Never raises; returns {"status", "error"} (the result
+    columns are read from the directory, ``member_result``). ``replace``: a directory holding
+    a run with other settings is run again (else the member fails, naming it)."""
     from fragdem.deck import DeckError, load_deck
     from fragdem.model import ModelError, build_model
-    from fragdem.run import RunError, execute
+    from fragdem.run import RunError, execute, resume
 
     start = time.perf_counter()
-    failed = {"status": "failed", "wall_time_s": 0.0}
+    run_dir = Path(run_dir)
+
+    def failed(error: str) -> dict:
+        return {"status": "failed", "error": error, "wall_time_s": time.perf_counter() - start}
+
     try:
+        state = member_state(run_dir, resolved_text(Path(deck_path), overrides))
+        if state == "finished":
+            return {"status": "finished", "error": ""}       # a recomputation: nothing is written
+        if state == "other" and not replace:
+            return failed(f"{run_dir} holds a run with other settings; give --overwrite to run it again")
+        if state == "resumable" and _checkpoint_loads(run_dir):
+            try:
+                resume(run_dir, threads=1, quiet=True)
+            except RunError as error:      # refused (damaged, in use) or stopped: summary.json says which
+                status = _status(run_dir)
+                return status if status["status"] == "finished" else {**status, "error": str(error)}
+            return _status(run_dir)
         deck = load_deck(Path(deck_path), overrides)
         model = build_model(deck, deck_path=Path(deck_path))
-        execute(deck, model, Path(run_dir), threads=1, overwrite=True, quiet=True)
+        execute(deck, model, run_dir, threads=1, overwrite=True, quiet=True, deck_path=Path(deck_path))
     except (DeckError, ModelError) as error:
-        return {**failed, "error": "; ".join(error.errors), "wall_time_s": time.perf_counter() - start}
+        return failed("; ".join(error.errors))
     except RunError:
         pass                              # recorded in summary.json, read below
     except Exception as error:            # a crash of one member must not stop the sweep
-        return {**failed, "error": f"{type(error).__name__}: {error}", "wall_time_s": time.perf_counter() - start}
-    from fragdem.plot import PlotError
+        return failed(f"{type(error).__name__}: {error}")
+    return _status(run_dir)
+
+
+def _checkpoint_loads(run_dir: Path) -> bool:
+    """Whether this build can resume the checkpoint (one of another build is run again)."""
+    from fragdem.output.checkpoint import CheckpointError, load_checkpoint
 
     try:
-        return member_result(Path(run_dir))
-    except (OSError, ValueError, KeyError, PlotError) as error:
-        return {**failed, "error": f"unreadable results ({error})", "wall_time_s": time.perf_counter() - start}
+        load_checkpoint(run_dir)
+    except CheckpointError:
+        return False
+    return True
+
+
+def _status(run_dir: Path) -> dict:
+    from fragdem.rundir import RunDirError, read_json
+
+    try:
+        summary = read_json(run_dir / "summary.json")
+        return {"status": summary["status"], "error": summary.get("message", "")}
+    except (RunDirError, KeyError) as error:
+        return {"status": "failed", "error": f"unreadable results ({error})"}
+
+
+def directory_result(run_dir: Path, fallback: dict | None = None) -> dict:
+    """The result columns of a member from what its directory holds; ``fallback`` (status and
+    error) when it holds no readable results (the member never ran, or its worker died)."""
+    from fragdem.plot import PlotError
+
+    if (run_dir / "summary.json").is_file():
+        try:
+            return member_result(run_dir)
+        except (OSError, ValueError, KeyError, PlotError) as error:
+            return {"status": "failed", "error": f"unreadable results ({error})"}
+    return dict(fallback or {"status": "pending", "error": ""})
 
 
 def _finished(run_dir: Path) -> bool:
     try:
         return json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))["status"] == "finished"
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, TypeError):
         return False
 
 
@@ -164,32 +268,47 @@ def write_sweep_csv(path: Path, grid_keys: list[str], rows: list[dict]) -> None:
     writer.writeheader()
     for row in rows:
         writer.writerow({key: (repr(v) if isinstance(v, float) else v) for key, v in row.items()})
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(buffer.getvalue(), encoding="utf-8")
-    os.replace(tmp, path)
+    write_text_atomic(path, buffer.getvalue())
+
+
+def _state(run_dir: Path, deck_path: Path, overrides: list[str]) -> str:
+    from fragdem.deck import DeckError
+
+    try:
+        expected = resolved_text(deck_path, overrides)
+    except DeckError:
+        return "absent"                  # the member fails in its worker, with the deck's message
+    return member_state(run_dir, expected)
 
 
 def run_sweep(deck_path: Path, seeds: list[int], grid: list[tuple[str, list[str]]], out: Path, *,
               fixed: list[str] = (), workers: int | None = None, scheduler: str | None = None,
-              quiet: bool = False) -> list[dict]:
+              quiet: bool = False, overwrite: bool = False) -> list[dict]:
     """Run (or finish) a sweep; return the sweep.csv rows in member order. ``fixed``: --set
-    overrides every member takes (before its grid values and seed)."""
+    overrides every member takes (before its grid values and seed). SweepError, before
+    anything runs, if a member directory holds a run with other settings and not
+    ``overwrite``."""
     from distributed import Client, LocalCluster, as_completed
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     plan = members(grid, seeds)
     grid_keys = [key for key, _ in grid]
+    states = {m.index: _state(out / m.name, deck_path, [*fixed, *m.overrides]) for m in plan}
+    other = [m.name for m in plan if states[m.index] == "other"]
+    if other and not overwrite:
+        shown = ", ".join(other[:8]) + (f" and {len(other) - 8} more" if len(other) > 8 else "")
+        raise SweepError([f"{out}: {shown} ran with other settings (deck.resolved.toml differs from this sweep's "
+                          f"deck, --set, --grid or seeds, or another fragdem version); give --overwrite to run "
+                          f"them again, or --out another directory"])
+    out.mkdir(parents=True, exist_ok=True)
     rows = []
     for member in plan:
         row = {"member": member.index, "run_dir": member.name, "seed": member.seed, **dict(member.params)}
-        if _finished(out / member.name):
-            row.update(member_result(out / member.name))
-        else:
-            row.update(status="pending")
+        finished = states[member.index] == "finished"
+        row.update(directory_result(out / member.name) if finished else {"status": "pending", "error": ""})
         rows.append(row)
-    todo = [m for m, row in zip(plan, rows) if row["status"] == "pending"]
+    todo = [m for m in plan if states[m.index] != "finished"]
     write_sweep_csv(out / SWEEP_FILE, grid_keys, rows)
     if not todo:
         return rows
@@ -202,8 +321,9 @@ def run_sweep(deck_path: Path, seeds: list[int], grid: list[tuple[str, list[str]
     try:
         with Client(cluster if cluster is not None else scheduler) as client:
             futures = {client.submit(run_member, str(Path(deck_path).resolve()), [*fixed, *m.overrides],
-                                     str((out / m.name).resolve()), key=f"fragdem-{out.name}-{m.name}-{time.time_ns()}",
-                                     pure=False): m for m in todo}
+                                     str((out / m.name).resolve()), overwrite,
+                                     key=f"fragdem-{out.name}-{m.name}-{time.time_ns()}", pure=False): m
+                       for m in todo}
             done = failed = 0
             with Progress(TextColumn("[bold]sweep[/bold]"), BarColumn(),
                           TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, "
@@ -211,14 +331,21 @@ def run_sweep(deck_path: Path, seeds: list[int], grid: list[tuple[str, list[str]
                           TimeElapsedColumn(), disable=quiet) as bar:
                 task = bar.add_task("sweep", total=len(todo), done=0, failed=0, running=0)
                 for future in as_completed(futures):
-                    member = futures[future]
+                    member = futures.pop(future)
                     try:
-                        result = future.result()
+                        outcome = future.result()
                     except Exception as error:       # the worker died (killed, out of memory)
-                        result = {"status": "failed", "error": f"{type(error).__name__}: {error}"}
-                    rows[member.index].update(result)
-                    done += result["status"] == "finished"
-                    failed += result["status"] != "finished"
+                        outcome = {"status": "failed", "error": f"{type(error).__name__}: {error} (a re-run of "
+                                   f"the sweep resumes it from its last checkpoint)"}
+                    # released now: a worker dying later holds no result for Dask to recompute
+                    future.release()
+                    del future
+                    # the row is what the directory holds; the outcome only when it holds nothing
+                    rows[member.index].update(directory_result(out / member.name, outcome))
+                    if rows[member.index]["status"] != "finished" and outcome.get("error"):
+                        rows[member.index]["error"] = outcome["error"]
+                    done += rows[member.index]["status"] == "finished"
+                    failed += rows[member.index]["status"] != "finished"
                     write_sweep_csv(out / SWEEP_FILE, grid_keys, rows)
                     running = sum(len(keys) for keys in client.processing().values())
                     bar.update(task, completed=done + failed, done=done, failed=failed, running=running)

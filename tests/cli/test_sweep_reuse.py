@@ -1,0 +1,79 @@
+"""A sweep reuses a member only if it ran with the same settings, never rewrites a finished
+member, resumes unfinished ones from their checkpoints, and bounds its size."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import fragdem.run as run_module
+from fragdem.cli import app
+from fragdem.sweep import SweepError, members, parse_grid, parse_seeds, run_member
+
+runner = CliRunner(env={"COLUMNS": "1000"})
+CASE = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
+SMALL = ["--set", "mesh.size=0.4", "--set", "solver.end_time=0.012", "--set", "output.frames=4"]
+
+
+def _rows(path):
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_a_sweep_with_other_settings_does_not_reuse_the_old_members(tmp_path):
+    out = tmp_path / "sweep"
+    args = ["sweep", str(CASE), "--seeds", "1", "--workers", "1", "--out", str(out), "--quiet", *SMALL]
+    assert runner.invoke(app, args).exit_code == 0
+    summary = out / "member_0000" / "summary.json"
+    stamp = summary.stat().st_mtime_ns
+    other = [*args, "--set", "solver.energy_tolerance=0.06"]
+    refused = runner.invoke(app, other)
+    assert refused.exit_code == 1 and "Traceback" not in refused.output
+    text = " ".join(refused.output.split())
+    assert "member_0000" in text and "other settings" in text and "--overwrite" in text
+    assert summary.stat().st_mtime_ns == stamp                 # nothing was touched
+    again = runner.invoke(app, [*other, "--overwrite"])
+    assert again.exit_code == 0, again.output
+    resolved = (out / "member_0000" / "deck.resolved.toml").read_text()
+    assert "energy_tolerance = 0.06" in resolved
+    assert summary.stat().st_mtime_ns != stamp
+    assert [r["status"] for r in _rows(out / "sweep.csv")] == ["finished"]
+
+
+def test_a_recomputed_member_does_not_rewrite_a_finished_one(tmp_path):
+    """Dask recomputes a task whose result a dead worker held: run_member called again on a
+    finished member returns its result and writes nothing."""
+    out = tmp_path / "member_0000"
+    overrides = [*(s for s in SMALL if s != "--set"), "meta.seed=1"]
+    first = run_member(str(CASE), overrides, str(out))
+    assert first["status"] == "finished"
+    stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    again = run_member(str(CASE), overrides, str(out))
+    assert again["status"] == "finished"
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == stamps
+
+
+def test_an_interrupted_member_is_resumed_from_its_checkpoint(tmp_path, monkeypatch):
+    from tests.cli.test_run_directory import _StopAfter
+
+    out = tmp_path / "member_0000"
+    overrides = [*(s for s in SMALL if s != "--set"), "meta.seed=1"]
+    with monkeypatch.context() as patch:
+        patch.setattr(run_module, "_StopRequests", _StopAfter)
+        stopped = run_member(str(CASE), overrides, str(out))
+    assert stopped["status"] == "interrupted" and (out / "checkpoint.pkl").is_file()
+    done = run_member(str(CASE), overrides, str(out))
+    assert done["status"] == "finished"
+    assert json.loads((out / "summary.json").read_text())["resumed"] is True
+
+
+def test_sweep_sizes_are_bounded_before_anything_is_allocated():
+    for seeds in ("1-20000", "1-1000000000000", "5,1-1000000000000000000000"):
+        with pytest.raises(SweepError, match="--seeds.*at most"):
+            parse_seeds(seeds)
+    with pytest.raises(SweepError, match="at most"):
+        members(parse_grid(["a.b=" + ",".join(map(str, range(200)))]), parse_seeds("1-200"))
+    result = runner.invoke(app, ["sweep", str(CASE), "--seeds", "1-20000", "--out", "/nonexistent/x"])
+    assert result.exit_code == 1 and "--seeds" in result.output and "Traceback" not in result.output
