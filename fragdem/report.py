@@ -1,7 +1,7 @@
 """``fragdem info RUN``: what a run directory holds, read from its files (nothing is computed).
 
 Status comes from status.json (rewritten at every frame and checkpoint). A status of
-"running" whose process no longer exists on this machine is reported as interrupted: the
+"running" whose process no longer holds the run's lock (fragdem.rundir) is reported as interrupted: the
 process was killed (SIGKILL, power loss) without a chance to record it, and the last
 checkpoint, if any, can be resumed.
 """
@@ -12,7 +12,7 @@ import socket
 from pathlib import Path
 
 from fragdem.output.checkpoint import CHECKPOINT_FILE, STATUS_FILE, process_alive
-from fragdem.rundir import read_json
+from fragdem.rundir import LOCK_FILE, lock_holder, read_json
 
 
 class InfoError(Exception):
@@ -40,6 +40,18 @@ def _deck_lines(run_dir: Path) -> list[str]:
             f"end time {solver.get('end_time')}"]
 
 
+def _alive(run_dir: Path, status: dict) -> bool:
+    """Whether the process that wrote a "running" status still runs: it holds run.lock
+    (fragdem.rundir), which a reused pid cannot fake; a run directory without a lock file
+    (an older build) falls back to the pid."""
+    if (run_dir / LOCK_FILE).is_file():
+        return lock_holder(run_dir) is not None
+    try:
+        return process_alive(int(status.get("pid", -1)))
+    except (TypeError, ValueError):
+        return False
+
+
 def run_info(run_dir: Path) -> str:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -55,7 +67,7 @@ def run_info(run_dir: Path) -> str:
     state = status["status"]
     note = status.get("message") or ""
     if state == "running" and status.get("host", socket.gethostname()) == socket.gethostname() \
-            and not process_alive(int(status.get("pid", -1))):
+            and not _alive(run_dir, status):
         state = "interrupted"
         note = "the process ended without recording it (killed?)"
     lines = [f"run:        {run_dir}", f"status:     {state}" + (f" ({note})" if note else "")]

@@ -37,7 +37,7 @@ UNITS: dict[str, tuple[str, str]] = {
 
 _NUMBER = r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|(?i:nan|inf|infinity))"
 _UNIT = r"[^\W\d]+(?:(?:\^|\*\*)[+-]?\d{1,2})?"
-_QUANTITY_TEXT = re.compile(rf"{_NUMBER}\s*(?:(?:1\s*/\s*)?{_UNIT}(?:\s*[*/]?\s*{_UNIT})*)?")
+_QUANTITY_TEXT = re.compile(rf"{_NUMBER}\s*(?:(?:1?\s*/\s*)?{_UNIT}(?:\s*[*/]?\s*{_UNIT})*)?")
 """What a quantity string may be: a number (nan and inf are refused later, as not finite), then a unit made of unit names with small integer
 powers (m^2, m**2), multiplied or divided ("0.3125 MPa*m^2", "1e-3 1/s", "2 g/cm^3")."""
 

@@ -143,6 +143,17 @@ def test_a_stale_lock_with_a_reused_pid_does_not_count_as_live(finished_run, sma
     assert result.exit_code == 0, result.output
 
 
+def test_info_reports_a_running_status_whose_lock_is_free_as_interrupted(finished_run):
+    """status.json says "running" with the pid of a live process (this one: a pid reused after
+    the run was killed), but nothing holds the run's lock: the run is gone."""
+    status = json.loads((finished_run / "status.json").read_text())
+    status.update(status="running", pid=os.getpid())
+    (finished_run / "status.json").write_text(json.dumps(status))
+    (finished_run / "summary.json").unlink()
+    result = runner.invoke(app, ["info", str(finished_run)])
+    assert result.exit_code == 0 and "status:     interrupted" in result.output, result.output
+
+
 # 4. a history.csv shorter than the checkpoint says
 
 def test_resume_refuses_a_history_shorter_than_its_checkpoint(interrupted_run):
@@ -256,6 +267,8 @@ def test_ctrl_c_while_compiling_exits_3_and_leaves_a_directory_the_next_run_take
     assert "compiling" in _plain(result.output) and "Traceback" not in result.output
     info = runner.invoke(app, ["info", str(out)])
     assert info.exit_code == 0 and "interrupted" in info.output
+    resumed = runner.invoke(app, ["run", "--resume", str(out), "--quiet"])
+    _refused(resumed, "before its first step", "no --overwrite needed")
     # no --overwrite needed: nothing had run
     again = _run(small_deck, out)
     assert again.exit_code == 0, again.output
