@@ -2,7 +2,8 @@
 
 - A fragdem run directory holds at least one of ``status.json``, ``summary.json`` or
   ``deck.resolved.toml`` (what ``fragdem run`` writes first). Replacing one (``--overwrite``)
-  removes only the entries a run writes (``RUN_ENTRIES``, their temporaries and rendered PNGs);
+  removes only the entries a run writes (``RUN_ENTRIES``, their temporaries and the PNGs
+  ``fragdem render`` writes by default);
   a directory holding anything else is refused, naming the foreign entries, and so is a
   directory that is not a run directory at all, the working directory, the home directory,
   ``/`` and any directory that holds the deck or the working directory.
@@ -22,6 +23,7 @@ import datetime
 import fcntl
 import json
 import os
+import re
 import shutil
 import socket
 from pathlib import Path
@@ -45,11 +47,18 @@ class RunDirError(Exception):
         self.errors = list(errors)
 
 
+_RENDERED = re.compile(r"[\w-]+_\d{4,}\.png")
+"""The default name of a PNG of ``fragdem render`` (fragdem.render.default_output_path)."""
+
+
 def _owned(name: str) -> bool:
-    if name in RUN_ENTRIES or name.endswith(".png"):
+    if name in RUN_ENTRIES or _RENDERED.fullmatch(name):
         return True
-    # temporaries: "summary.json.tmp" (older builds) and ".summary.json.<random>.tmp"
+    # temporaries: "summary.json.tmp" (older builds), ".summary.json.<random>.tmp" and a
+    # rendered PNG's ".von_mises_0004.png.<random>.tmp.png" (fragdem.output.files.replacing)
     base = name[1:] if name.startswith(".") else name
+    if name.startswith(".") and name.endswith(".tmp.png") and ".png." in base:
+        return bool(_RENDERED.fullmatch(base.split(".png.", 1)[0] + ".png"))
     return name.endswith(".tmp") and any(base.startswith(entry + ".") for entry in RUN_ENTRIES)
 
 
