@@ -18,9 +18,7 @@ aside, which record wall times and the resumption).
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import signal
 import threading
 import time
@@ -37,7 +35,8 @@ from fragdem.output.fragments import FragmentWriter
 from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
 from fragdem.rundir import RunDirError, prepare_run_directory
-from fragdem.run_start import check_outputs, compile_kernels, prepare_resume, resume_problems
+from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
+                                resume_problems, single_threaded_blas as _single_threaded_blas)
 
 
 class RunError(Exception):
@@ -208,41 +207,6 @@ def _final(snap) -> dict:
             "relative_energy_error": snap.relative_energy_error,
             "fragments": snap.n_fragments, "cracks_tensile": snap.crack_counts[0],
             "cracks_shear": snap.crack_counts[1]}
-
-
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-"""Environment variables that set the thread count of a BLAS library when it is loaded."""
-
-
-@contextlib.contextmanager
-def _single_threaded_blas():
-    """A context in which BLAS (numpy's and scipy's OpenBLAS, or MKL) uses one thread: a run's
-    parallelism is numba's.
-
-    Why: after each call, OpenBLAS keeps its worker threads spinning for a while (of the order
-    of 0.1 s) in wait for the next one, on the cores the step kernel's threads need. Any
-    numpy call that reaches BLAS between steps (a vector dot product in a snapshot, say, taken
-    at every history row) then stalls the steps that follow: on the Fig. 3 case, with a
-    snapshot every two steps, the compiled step took 9.3 ms instead of 2.0 and crack
-    insertion 2.6 times as long, with 40% of the CPU time spent in OpenBLAS's idle loop.
-
-    The libraries loaded already are limited through threadpoolctl; one loaded during the run
-    (numba loads scipy's when it first loads a kernel that does linear algebra) reads the
-    environment variables, set to 1 for the run (and it keeps one thread after it). Both are
-    restored at the end."""
-    from threadpoolctl import threadpool_limits
-
-    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
-    os.environ.update({name: "1" for name in BLAS_THREAD_VARIABLES})
-    try:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
 
 
 def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite: bool = False,

@@ -7,6 +7,8 @@ before it takes its directory.
   status.json records it as interrupted and the directory holds no history, checkpoint or
   summary, which is what lets the next ``fragdem run`` take it over without --overwrite
   (fragdem.rundir.STARTED_ENTRIES).
+- A run's parallelism is numba's: BLAS is held to one thread while it runs
+  (``single_threaded_blas``).
 - A resumed run continues the output files from the byte lengths and PVD entries its
   checkpoint records. A file shorter than that, a missing frame or a link in the directory
   means the directory was changed after the run stopped: continuing would pad the file
@@ -146,3 +148,38 @@ def check_outputs(run_dir: Path, progress: dict) -> list[str]:
         if missing:
             problems.append(f"{run_dir / missing[0]}: missing ({len(missing)} file(s) listed by {at}); {fix}")
     return problems
+
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""Environment variables that set the thread count of a BLAS library when it is loaded."""
+
+
+@contextlib.contextmanager
+def single_threaded_blas():
+    """A context in which BLAS (numpy's and scipy's OpenBLAS, or MKL) uses one thread: a run's
+    parallelism is numba's.
+
+    Why: after each call, OpenBLAS keeps its worker threads spinning for a while (of the order
+    of 0.1 s) in wait for the next one, on the cores the step kernel's threads need. Any
+    numpy call that reaches BLAS between steps (a vector dot product in a snapshot, say, taken
+    at every history row) then stalls the steps that follow: on the Fig. 3 case, with a
+    snapshot every two steps, the compiled step took 9.3 ms instead of 2.0 and crack
+    insertion 2.6 times as long, with 40% of the CPU time spent in OpenBLAS's idle loop.
+
+    The libraries loaded already are limited through threadpoolctl; one loaded during the run
+    (numba loads scipy's when it first loads a kernel that does linear algebra) reads the
+    environment variables, set to 1 for the run (and it keeps one thread after it). Both are
+    restored at the end."""
+    from threadpoolctl import threadpool_limits
+
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    os.environ.update({name: "1" for name in BLAS_THREAD_VARIABLES})
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
