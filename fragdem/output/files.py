@@ -18,6 +18,17 @@ import tempfile
 from pathlib import Path
 
 
+def _read_umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+"""The process's umask, read once at import (reading it means setting it): mkstemp creates
+files readable by their owner only, and outputs get the mode an open() would give them."""
+
+
 @contextlib.contextmanager
 def replacing(path: Path, suffix: str = ".tmp"):
     """Yield a new temporary path next to ``path``; on a normal exit it is renamed over
@@ -25,7 +36,10 @@ def replacing(path: Path, suffix: str = ".tmp"):
     the format from the extension need e.g. ".tmp.png")."""
     path = Path(path)
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
+    try:
+        os.fchmod(fd, 0o666 & ~_UMASK)
+    finally:
+        os.close(fd)
     tmp = Path(name)
     try:
         yield tmp

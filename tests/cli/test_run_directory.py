@@ -281,3 +281,12 @@ def test_the_first_run_says_it_compiles_the_kernels(small_deck, tmp_path, monkey
     result = runner.invoke(app, ["run", str(small_deck), "--out", str(tmp_path / "run")])
     assert result.exit_code == 0, result.output
     assert "Compiling the kernels" in _plain(result.output)
+
+
+def test_files_written_through_temporaries_get_the_usual_mode(tmp_path):
+    """mkstemp makes owner-only files; outputs get the mode open() would give them."""
+    from fragdem.output.files import write_text_atomic
+
+    write_text_atomic(tmp_path / "a.json", "{}")
+    (tmp_path / "b.json").write_text("{}")
+    assert (tmp_path / "a.json").stat().st_mode == (tmp_path / "b.json").stat().st_mode

@@ -77,3 +77,51 @@ def test_sweep_sizes_are_bounded_before_anything_is_allocated():
         members(parse_grid(["a.b=" + ",".join(map(str, range(200)))]), parse_seeds("1-200"))
     result = runner.invoke(app, ["sweep", str(CASE), "--seeds", "1-20000", "--out", "/nonexistent/x"])
     assert result.exit_code == 1 and "--seeds" in result.output and "Traceback" not in result.output
+
+
+async def _die():
+    """Kill the worker process at once (client.run(wait=False) wants a coroutine function)."""
+    import os
+
+    os._exit(1)
+
+
+def test_a_dying_worker_does_not_rewrite_a_finished_member(tmp_path, monkeypatch):
+    """Every worker is killed (os._exit) as soon as the first member has finished, while the
+    second (five times longer) runs: the finished member is not run again (its future was
+    released, and a recomputation would find it finished), the second is run to the end, and
+    sweep.csv says what the directories hold."""
+    import time as clock
+
+    from distributed import Client, LocalCluster
+
+    import fragdem.sweep as sweep_module
+
+    out = tmp_path / "sweep"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      env={"NUMBA_NUM_THREADS": "1"}) as cluster, Client(cluster) as client:
+        real_write = sweep_module.write_sweep_csv
+        killed = []
+
+        def write_and_kill(path, keys, rows):
+            real_write(path, keys, rows)
+            if not killed and any(row["status"] == "finished" for row in rows):
+                summary = out / "member_0000" / "summary.json"
+                killed.append(([dict(row) for row in rows], summary.stat().st_mtime_ns))
+                client.run(_die, wait=False)
+
+        monkeypatch.setattr(sweep_module, "write_sweep_csv", write_and_kill)
+        fixed = [s for s in SMALL if s != "--set" and not s.startswith("solver.end_time")]
+        rows = sweep_module.run_sweep(CASE, [1], [("solver.end_time", ["0.012", "0.06"])], out, fixed=fixed,
+                                      scheduler=cluster.scheduler_address, quiet=True)
+        assert killed and [r["status"] for r in killed[0][0]] == ["finished", "pending"]
+        first, stamp = out / "member_0000" / "summary.json", killed[0][1]
+        deadline = clock.monotonic() + 300          # whatever the workers still run, let it end
+        while any(client.processing().values()) and clock.monotonic() < deadline:
+            clock.sleep(0.2)
+        assert first.stat().st_mtime_ns == stamp
+        assert [r["status"] for r in rows] == ["finished", "finished"], rows
+        assert [r["status"] for r in _rows(out / "sweep.csv")] == ["finished", "finished"]
+        for member in ("member_0000", "member_0001"):
+            summary = json.loads((out / member / "summary.json").read_text())
+            assert summary["status"] == "finished" and summary["steps"] > 0
