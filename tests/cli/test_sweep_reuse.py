@@ -87,8 +87,8 @@ async def _die():
 
 
 def test_a_dying_worker_does_not_rewrite_a_finished_member(tmp_path, monkeypatch):
-    """Every worker is killed (os._exit) as soon as the first member has finished, while the
-    second (five times longer) runs: the finished member is not run again (its future was
+    """Every worker is killed (os._exit) as soon as the first member has finished (most likely
+    the shorter one) while the other runs: the finished member is not run again (its future was
     released, and a recomputation would find it finished), the second is run to the end, and
     sweep.csv says what the directories hold."""
     import time as clock
@@ -105,17 +105,18 @@ def test_a_dying_worker_does_not_rewrite_a_finished_member(tmp_path, monkeypatch
 
         def write_and_kill(path, keys, rows):
             real_write(path, keys, rows)
-            if not killed and any(row["status"] == "finished" for row in rows):
-                summary = out / "member_0000" / "summary.json"
-                killed.append(([dict(row) for row in rows], summary.stat().st_mtime_ns))
+            finished = [row for row in rows if row["status"] == "finished"]
+            if not killed and finished:
+                summary = out / finished[0]["run_dir"] / "summary.json"
+                killed.append((len(finished), summary, summary.stat().st_mtime_ns))
                 client.run(_die, wait=False)
 
         monkeypatch.setattr(sweep_module, "write_sweep_csv", write_and_kill)
         fixed = [s for s in SMALL if s != "--set" and not s.startswith("solver.end_time")]
         rows = sweep_module.run_sweep(CASE, [1], [("solver.end_time", ["0.012", "0.06"])], out, fixed=fixed,
                                       scheduler=cluster.scheduler_address, quiet=True)
-        assert killed and [r["status"] for r in killed[0][0]] == ["finished", "pending"]
-        first, stamp = out / "member_0000" / "summary.json", killed[0][1]
+        assert killed and killed[0][0] == 1          # one member had finished, the other was running
+        _, first, stamp = killed[0]
         deadline = clock.monotonic() + 300          # whatever the workers still run, let it end
         while any(client.processing().values()) and clock.monotonic() < deadline:
             clock.sleep(0.2)
