@@ -1,18 +1,18 @@
 """``fragdem info RUN``: what a run directory holds, read from its files (nothing is computed).
 
 Status comes from status.json (rewritten at every frame and checkpoint). A status of
-"running" whose process no longer exists on this machine is reported as interrupted: the
+"running" whose process no longer holds the run's lock (fragdem.rundir) is reported as interrupted: the
 process was killed (SIGKILL, power loss) without a chance to record it, and the last
 checkpoint, if any, can be resumed.
 """
 
 from __future__ import annotations
 
-import json
 import socket
 from pathlib import Path
 
-from fragdem.output.checkpoint import CHECKPOINT_FILE, process_alive, read_status
+from fragdem.output.checkpoint import CHECKPOINT_FILE, STATUS_FILE, process_alive
+from fragdem.rundir import LOCK_FILE, lock_holder, read_json
 
 
 class InfoError(Exception):
@@ -27,7 +27,10 @@ def _deck_lines(run_dir: Path) -> list[str]:
     path = run_dir / "deck.resolved.toml"
     if not path.is_file():
         return ["deck:       (no deck.resolved.toml)"]
-    deck = tomllib.loads(path.read_text(encoding="utf-8"))
+    try:
+        deck = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as error:
+        raise InfoError([f"{path}: damaged ({error}); remove it or run the deck again"]) from None
     meta, geometry, mesh = deck.get("meta", {}), deck.get("geometry", {}), deck.get("mesh", {})
     fracture, solver = deck.get("fracture", {}), deck.get("solver", {})
     shape = (f"disc D = {geometry.get('diameter')}" if geometry.get("kind") == "disc"
@@ -37,13 +40,26 @@ def _deck_lines(run_dir: Path) -> list[str]:
             f"end time {solver.get('end_time')}"]
 
 
+def _alive(run_dir: Path, status: dict) -> bool:
+    """Whether the process that wrote a "running" status still runs: it holds run.lock
+    (fragdem.rundir), which a reused pid cannot fake; a run directory without a lock file
+    (an older build) falls back to the pid."""
+    if (run_dir / LOCK_FILE).is_file():
+        return lock_holder(run_dir) is not None
+    try:
+        return process_alive(int(status.get("pid", -1)))
+    except (TypeError, ValueError):
+        return False
+
+
 def run_info(run_dir: Path) -> str:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise InfoError([f"{run_dir}: no such directory; give a run directory written by 'fragdem run'"])
-    status = read_status(run_dir)
+    # a damaged file raises fragdem.rundir.RunDirError, naming it
+    status = read_json(run_dir / STATUS_FILE) if (run_dir / STATUS_FILE).is_file() else None
     summary_path = run_dir / "summary.json"
-    summary = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.is_file() else None
+    summary = read_json(summary_path) if summary_path.is_file() else None
     if status is None and summary is None:
         raise InfoError([f"{run_dir}: neither status.json nor summary.json; this is not a fragdem run directory"])
     status = status or {"status": summary["status"], "step": summary["steps"], "n_steps": None,
@@ -51,7 +67,7 @@ def run_info(run_dir: Path) -> str:
     state = status["status"]
     note = status.get("message") or ""
     if state == "running" and status.get("host", socket.gethostname()) == socket.gethostname() \
-            and not process_alive(int(status.get("pid", -1))):
+            and not _alive(run_dir, status):
         state = "interrupted"
         note = "the process ended without recording it (killed?)"
     lines = [f"run:        {run_dir}", f"status:     {state}" + (f" ({note})" if note else "")]
