@@ -25,7 +25,8 @@ import numpy as np
 from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths, faces_from_local_edges,
                                    node_face_incidence)
 from fragdem.contact.grid import build_candidates, moved_more_than
-from fragdem.contact.nearest import contact_lanes, face_contact, force_quantum
+from fragdem.contact.nearest import contact_lanes, face_contact
+from fragdem.contact.nearest_terms import force_quantum
 from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan
 from fragdem.mesh import layer_mesh

@@ -80,6 +80,11 @@ class Solver:
         return Viscoplastic(self.vp_params, *self.softening, s.strain, s.vp_strain, s.vp_rate, s.vp_history,
                             s.vp_work, s.vp_history[:, VH_TENSILE_FACTOR])
 
+    @property
+    def crack_count(self) -> int:
+        """Cracked edges so far."""
+        return int(np.count_nonzero(self.topology.edge_state != INTACT))
+
     # ---------------------------------------------------------------- topology bookkeeping
     def relabel(self) -> None:
         """Fragments, their strengths and which elements can still crack."""

@@ -11,8 +11,8 @@ Why skin / 2 is enough: the distance from a point to a segment changes by at mos
 max(|da|, |db|) when the segment's end points move by da, db, and by at most |dp| when the
 point moves by dp. If no boundary node moved more than skin / 2, no node-face distance
 changed by more than skin, so every pair now closer than ``cutoff - skin`` was within
-``cutoff`` at the build. The narrow phase only looks at faces within ``depth_limit`` of the
-node, hence the rule **cutoff >= depth_limit + skin**.
+``cutoff`` at the build. The narrow phase weighs the faces within twice ``depth_limit`` of
+the node (fragdem.contact.nearest), hence the rule **cutoff >= 2 depth_limit + skin**.
 
 Grid: cell size h = max(longest face, cutoff) over the bounding box of the boundary nodes.
 Each face is binned into every cell that its bounding box, expanded by the cutoff, overlaps
@@ -87,7 +87,7 @@ def build_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff, 
 
     x: (n, 2) float64 current positions [m]
     faces: (F, 2) int64 node ids a -> b; face_element: (F,) int64; triangles: (m, 3) int64
-    boundary_nodes: (B,) int64; cutoff: float [m] (>= depth_limit + skin); capacity: int >= 0
+    boundary_nodes: (B,) int64; cutoff: float [m] (>= 2 depth_limit + skin); capacity: int >= 0
 
     Face f is a candidate of boundary node i = boundary_nodes[k] when the point-segment
     distance from x_i to [x_a, x_b] is <= cutoff, i is not a or b, and i is not a corner of
@@ -253,7 +253,7 @@ def moved_more_than(x, nodes, reference_x, distance):
 class CandidateList:
     """Verlet candidate list of boundary node -> faces, with automatic capacity growth.
 
-    ``cutoff`` [m] should be depth_limit + skin (see module docstring); ``skin`` [m], if given,
+    ``cutoff`` [m] at least 2 depth_limit + skin (see module docstring); ``skin`` [m], if given,
     lets the entered-body plan leave out the elements farther than the skin from a row's node
     (``fragdem.contact.plan.ENTRY_MARGIN``), and then the rebuild rule watches every node
     (the elements' corners too), not only the boundary nodes. Attributes after ``build``:

@@ -19,7 +19,8 @@ from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.faces import (csr_rows, face_map, node_face_incidence, nodes_on_faces, plan_rows,
                                    remap_shear_history, row_map, rows_near)
 from fragdem.contact.grid import CandidateList
-from fragdem.contact.nearest import contact_lanes, force_quantum
+from fragdem.contact.nearest import contact_lanes
+from fragdem.contact.nearest_terms import force_quantum
 from fragdem.contact.springs import empty_shear_history
 from fragdem.fracture.topology import contact_faces, face_nodes
 from fragdem.kernels.bundles import Contact, ContactLaw, EntryPlan

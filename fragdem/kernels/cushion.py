@@ -2,7 +2,7 @@
 
 The ISRM Brazilian test puts a cardboard or plywood cushion between each steel jaw and the
 disc, so that the load comes in as a smooth pressure instead of the rigid punch's, which is
-singular at the jaw edges. Here each node i of a loaded arc (``fragdem.model.disc_cushion``)
+singular at the jaw edges. Here each node i of a loaded arc (``fragdem.disc.disc_cushion``)
 is joined to its jaw by a linear spring along the fixed outward unit normal n_i of the disc
 at the node's reference position X_i (the radial direction), of stiffness k_i [N/m per metre
 thickness]. With the node's displacement u_i = x_i - X_i and the jaw's u_jaw ((0, -travel)
@@ -18,7 +18,7 @@ The spring only pushes (compression-only): once the disc has split, the two halv
 apart under the jaws, and a cushion cannot pull them back together. Tangentially the cushion
 is frictionless (no force along the arc). The force on the jaw is -F_i; the jaw's external
 work is booked by the step as the work of the force on the disc, sum_i F_i, on the jaw's
-displacement (fragdem.kernels.step). E_i is C^1 in x and the forces are its exact gradient.
+displacement (fragdem.integrator.step). E_i is C^1 in x and the forces are its exact gradient.
 
 The per-node data come in one (c, N_CUSHION) array with the columns CU_* of
 fragdem.kernels.enumerations: k_i, n_i (x, y), the offset X_i . n_i [m] and 1.0 for a node of

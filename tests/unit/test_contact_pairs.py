@@ -16,7 +16,8 @@ import pytest
 from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
                                    faces_from_local_edges, node_face_incidence, remap_shear_history)
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
-from fragdem.contact.nearest import contact_lanes, facing_length, force_quantum
+from fragdem.contact.nearest import contact_lanes
+from fragdem.contact.nearest_terms import facing_length, force_quantum
 from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, inside_entries

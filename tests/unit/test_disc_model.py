@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from fragdem.kernels.enumerations import CU_NX, CU_NY, CU_OFFSET, CU_STIFFNESS, CU_UPPER, DRIVEN, FIXED, FREE
-from fragdem.model import describe, disc_cushion, disc_jaw_nodes
+from fragdem.disc import disc_cushion, disc_jaw_nodes
+from fragdem.model import describe
 from fragdem.timestep import damped_limit, max_element_frequency
 from tests.conftest import DISC_DECK, load_model
 

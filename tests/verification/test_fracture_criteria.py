@@ -101,7 +101,7 @@ def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
     print(f"first crack at {force:.5g} N/m, predicted {predicted:.5g} N/m")
     assert force == pytest.approx(-predicted, rel=0.02)
     failing = np.flatnonzero(solver.fracture.mode != 0)
-    ideal = solver.plane_angle[failing].copy()
+    ideal = solver.fracture.plane_angle[failing].copy()
     assert np.all(solver.fracture.mode[failing] == CRACK_TENSILE)
     assert np.degrees(np.minimum(ideal, np.pi - ideal)).max() < 1.0
     topo = solver.topology
@@ -172,7 +172,7 @@ def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
                 break
         failing = np.flatnonzero(solver.fracture.mode != 0)
         assert np.all(solver.fracture.mode[failing] == CRACK_SHEAR)
-        ideal.append(np.degrees(solver.plane_angle[failing]) - 90.0)
+        ideal.append(np.degrees(solver.fracture.plane_angle[failing]) - 90.0)
         solver.insert_pending()
         angles, modes, misfit = cracked_edge_angles(solver)
         from_axis = np.degrees(angles) - 90.0          # signed angle from the vertical load axis
@@ -211,8 +211,8 @@ def test_cracked_element_and_neighbours_wait_for_the_crack_to_cross_them(tmp_pat
     assert model.max_crack_speed == pytest.approx(c_r, rel=1e-12)
     longest = np.max(np.linalg.norm(model.reference_nodes[model.triangles]
                                     - model.reference_nodes[np.roll(model.triangles, -1, axis=1)], axis=2), axis=1)
-    crackable = np.isfinite(solver.crack_after)
-    np.testing.assert_allclose(solver.crack_after[waiting][crackable[waiting]],
+    crackable = np.isfinite(solver.fracture.crack_after)
+    np.testing.assert_allclose(solver.fracture.crack_after[waiting][crackable[waiting]],
                                t + longest[waiting][crackable[waiting]] / c_r, rtol=1e-12)
     others = np.setdiff1d(np.arange(model.n_elements), waiting)
-    assert np.all(solver.crack_after[others] == 0.0)
+    assert np.all(solver.fracture.crack_after[others] == 0.0)
