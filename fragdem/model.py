@@ -146,7 +146,7 @@ class Model:
     frame_steps: np.ndarray         # (frames+1,) int64 steps at which frames are written
     history_interval: int
     energy_tolerance: float
-    checkpoint_steps: np.ndarray    # int64 frame steps after which checkpoint.pkl is written
+    checkpoint_steps: np.ndarray    # int64 frame steps after which the checkpoint is written
     scheme: str = "elastic"
     tensile_strength: StrengthLaw | None = None     # sigma_T(A) (eq 10)
     compressive_strength: StrengthLaw | None = None  # sigma_c(A) (eq 7), from eq 8 if not given
@@ -353,10 +353,12 @@ def _vertex_only_joints(triangles: np.ndarray, labels: np.ndarray) -> np.ndarray
     return np.flatnonzero(low != high)
 
 
-def build_model(deck, deck_path: Path | None = None) -> Model:
-    """Turn a validated Deck into a Model; raise ModelError for inconsistent combinations."""
+def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | None = None) -> Model:
+    """Turn a validated Deck into a Model; raise ModelError for inconsistent combinations.
+    ``mesh``: the (mesh, description) to use instead of the deck's (a resumed run's, from its
+    checkpoint, so that it needs no mesh file)."""
     try:
-        mesh, mesh_description = _build_mesh(deck, deck_path)
+        mesh, mesh_description = _build_mesh(deck, deck_path) if mesh is None else mesh
     except MeshError as error:
         raise ModelError([f"mesh: {message}" for message in error.errors]) from None
     nodes, triangles = mesh.nodes, mesh.triangles

@@ -2,7 +2,7 @@
 
 Layout (DESIGN.md section 5): deck.resolved.toml, series.pvd + frames/*.vtu,
 indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
-summary.json, status.json and checkpoint.pkl. A run that stops on a failed check still
+summary.json, status.json and checkpoint.npz. A run that stops on a failed check still
 writes summary.json with ``"status": "failed"`` and the reason.
 
 Checkpoints (fragdem.output.checkpoint) are written every ``output.checkpoint_frames``
@@ -263,27 +263,35 @@ def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) ->
 
 def _resume(run_dir: Path, *, threads: int | None, quiet: bool) -> dict:
     try:
-        payload = load_checkpoint(run_dir)
+        arrays, meta = load_checkpoint(run_dir)
     except CheckpointError as error:
         raise RunError([str(error)]) from None
-    progress = payload["progress"]
+    progress = meta["progress"]
     problems = check_outputs(run_dir, progress)
     if problems:
         raise RunError(problems)
     n_threads = _set_threads(threads)
-    solver = payload["solver"]
-    solver, compile_time = compile_kernels(lambda: solver, run_dir, solver.model, quiet, resumed=True)
+    from fragdem.persist import solver_from_checkpoint
+
+    try:
+        solver, compile_time = compile_kernels(lambda: solver_from_checkpoint(run_dir, arrays, meta), run_dir,
+                                               None, quiet, resumed=True)
+    except CheckpointError as error:
+        raise RunError([str(error)]) from None
     progress["compile_time_s"] += compile_time
     return _march(run_dir, solver, progress, n_threads, quiet)
 
 
 def _checkpoint(run_dir: Path, solver, progress: dict, next_event: int, history, frames, wall_time: float,
                 event_step: int) -> dict:
-    """Write checkpoint.pkl for a continuation at event ``next_event``; return its {step, time}."""
+    """Write the checkpoint for a continuation at event ``next_event``; return its {step, time}."""
+    from fragdem.persist import checkpoint_contents
+
     progress = {**progress, "next_event": next_event, "wall_time_s": wall_time,
                 "history": history.offset(), "frames": frames.positions(),
                 "checkpoint": {"step": event_step, "time": event_step * solver.model.dt}}
-    save_checkpoint(run_dir, {"solver": solver, "progress": progress})
+    arrays, meta = checkpoint_contents(solver)
+    save_checkpoint(run_dir, arrays, {"progress": progress, **meta})
     return progress["checkpoint"]
 
 

@@ -32,9 +32,11 @@ RUN_MARKERS = ("status.json", "summary.json", "deck.resolved.toml")
 LOCK_FILE = "run.lock"
 RUN_ENTRIES = frozenset({
     "deck.resolved.toml", "series.pvd", "frames", "indenter.pvd", "indenter", "cracks.pvd", "cracks",
-    "history.csv", "fragments.csv", "summary.json", "status.json", "checkpoint.pkl", LOCK_FILE, "plots"})
-"""Entries ``fragdem run`` (and ``plot``, into plots/) writes in a run directory."""
-STARTED_ENTRIES = ("history.csv", "checkpoint.pkl", "summary.json")
+    "history.csv", "fragments.csv", "summary.json", "status.json", "checkpoint.npz",
+    "checkpoint.pkl", LOCK_FILE, "plots"})
+"""Entries ``fragdem run`` (and ``plot``, into plots/) writes in a run directory (checkpoint.pkl:
+the checkpoint of earlier versions, so their run directories can be replaced)."""
+STARTED_ENTRIES = ("history.csv", "checkpoint.npz", "checkpoint.pkl", "summary.json")
 """A run directory holding none of these never got to its first step (e.g. it was stopped
 while the kernels compiled): a new run takes it over without --overwrite."""
 

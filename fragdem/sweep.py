@@ -177,7 +177,9 @@ def member_state(run_dir: Path, expected: str) -> str:
         return "other"
     if _finished(run_dir):
         return "finished"
-    return "resumable" if (run_dir / "checkpoint.pkl").is_file() else "failed"
+    from fragdem.output.checkpoint import CHECKPOINT_FILE
+
+    return "resumable" if (run_dir / CHECKPOINT_FILE).is_file() else "failed"
 
 
 def run_member(deck_path: str, overrides: list[str], run_dir: str, replace: bool = False) -> dict:

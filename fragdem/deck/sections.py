@@ -406,5 +406,5 @@ class OutputSection(BaseModel):
                                 description="Rows of history.csv, evenly spaced in time.")
     checkpoint_frames: int = Field(
         5, ge=0, le=MAX_FRAMES,
-        description="Write checkpoint.pkl every this many frames (0: only when Ctrl-C or SIGTERM asks the run "
+        description="Write checkpoint.npz every this many frames (0: only when Ctrl-C or SIGTERM asks the run "
                     "to stop); 'fragdem run --resume RUN' continues from the last one, bit for bit.")

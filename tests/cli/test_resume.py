@@ -42,7 +42,7 @@ def test_a_run_stopped_by_sigterm_and_resumed_equals_the_uninterrupted_run(tmp_p
     subprocess.run(_fragdem("run", CASE, "--out", whole, *SETTINGS), check=True, timeout=600)
     summary = json.loads((whole / "summary.json").read_text())
     assert summary["status"] == "finished" and summary["final"]["fragments"] > 10
-    assert not (whole / "checkpoint.pkl").exists()      # a finished run keeps none
+    assert not (whole / "checkpoint.npz").exists()      # a finished run keeps none
     n_steps = summary["steps"]
 
     process = subprocess.Popen(_fragdem("run", CASE, "--out", stopped, *SETTINGS), stderr=subprocess.PIPE,
@@ -71,7 +71,7 @@ def test_a_run_stopped_by_sigterm_and_resumed_equals_the_uninterrupted_run(tmp_p
 def test_resume_refuses_clearly(small_deck, tmp_path):
     out = tmp_path / "run"
     nothing = runner.invoke(app, ["run", "--resume", str(tmp_path / "absent")])
-    assert nothing.exit_code == 1 and "no checkpoint.pkl" in " ".join(nothing.output.split())
+    assert nothing.exit_code == 1 and "no checkpoint.npz" in " ".join(nothing.output.split())
     assert runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"]).exit_code == 0
     finished = runner.invoke(app, ["run", "--resume", str(out)])
     assert finished.exit_code == 1 and "nothing to resume" in " ".join(finished.output.split())
@@ -173,3 +173,42 @@ def test_an_unwritable_run_directory_is_refused_clearly(small_deck, tmp_path):
         assert result.exit_code == 1 and expected in text and str(out) in text, text
         assert "Traceback" not in result.output
     assert blocker.read_text() == "not a directory"
+
+
+class _RunsCode:
+    """Unpickling this writes a marker file: the stand-in for a payload that runs code."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.mark.parametrize("name", ["checkpoint.npz", "checkpoint.pkl"])
+@pytest.mark.parametrize("crafted", ["pickle", "npz with an object array"])
+def test_resume_of_a_crafted_checkpoint_runs_no_code(small_deck, tmp_path, name, crafted):
+    """A run directory someone sends: an interrupted run whose checkpoint is a pickle (or an npz
+    holding a pickled object array) that would create a file when unpickled. ``--resume``
+    refuses it with a message naming the file, and the file is never created."""
+    import io
+    import pickle
+
+    import numpy as np
+
+    out = tmp_path / "run"
+    assert runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"]).exit_code == 0
+    (out / "summary.json").unlink()
+    (out / "status.json").write_text(json.dumps({"status": "interrupted", "step": 5}))
+    marker = tmp_path / "code-ran"
+    if crafted == "pickle":
+        data = pickle.dumps(_RunsCode(marker))
+    else:
+        buffer = io.BytesIO()
+        np.savez(buffer, payload=np.array([_RunsCode(marker)], dtype=object))
+        data = buffer.getvalue()
+    (out / name).write_bytes(data)
+    refused = runner.invoke(app, ["run", "--resume", str(out)])
+    output = " ".join(refused.output.split())
+    assert refused.exit_code == 1 and name in output and "Traceback" not in output
+    assert not marker.exists()

@@ -71,7 +71,7 @@ def interrupted_run(small_deck, tmp_path, monkeypatch):
         patch.setattr(run_module, "_StopRequests", _StopAfter)
         result = _run(small_deck, out)
     assert result.exit_code == 3, result.output
-    assert (out / "checkpoint.pkl").is_file()
+    assert (out / "checkpoint.npz").is_file()
     return out
 
 

@@ -63,7 +63,7 @@ def test_an_interrupted_member_is_resumed_from_its_checkpoint(tmp_path, monkeypa
     with monkeypatch.context() as patch:
         patch.setattr(run_module, "_StopRequests", _StopAfter)
         stopped = run_member(str(CASE), overrides, str(out))
-    assert stopped["status"] == "interrupted" and (out / "checkpoint.pkl").is_file()
+    assert stopped["status"] == "interrupted" and (out / "checkpoint.npz").is_file()
     done = run_member(str(CASE), overrides, str(out))
     assert done["status"] == "finished"
     assert json.loads((out / "summary.json").read_text())["resumed"] is True

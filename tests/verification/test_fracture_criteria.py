@@ -78,7 +78,7 @@ def cracked_edge_angles(solver):
     """Angles in [0, pi) of the cracked edges (reference configuration) and their modes."""
     topo = solver.topology
     cracked = np.flatnonzero(topo.edge_state != INTACT)
-    ends = solver.fracture.model.reference_nodes[topo.edges[cracked]]
+    ends = solver.model.reference_nodes[topo.edges[cracked]]
     d = ends[:, 1] - ends[:, 0]
     return np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), topo.edge_state[cracked], topo.edge_misfit[cracked]
 
