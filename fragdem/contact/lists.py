@@ -16,8 +16,8 @@ import numba
 import numpy as np
 
 from fragdem.contact.dispatch import contact_forces
-from fragdem.contact.faces import (csr_rows, face_map, node_face_incidence, nodes_on_faces, plan_rows,
-                                   remap_shear_history, row_map, rows_near)
+from fragdem.contact.carry import carry_histories, dense_face_map
+from fragdem.contact.faces import csr_rows, node_face_incidence, nodes_on_faces, plan_rows, rows_near
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import force_quantum
@@ -95,34 +95,11 @@ class ContactLists:
         node_face_ptr, node_face_ids = node_face_incidence(faces, boundary)
         # carry contact histories over by node id and by stable face key (3 element + local edge)
         keys = 3 * face_element + face_local_edge
-        old_nodes, old_shear = self.boundary_nodes, self.indenter_shear
-        old_slot_face, old_slot_spring = self.slot_face, self.slot_spring
-        if split_parents is not None and old_nodes.size:
-            # copies of split nodes inherit their parents' rows
-            row = np.searchsorted(old_nodes, split_parents)
-            found = (split_parents >= 0) & (row < old_nodes.size)
-            found[found] = old_nodes[row[found]] == split_parents[found]
-            copies = np.arange(n - split_parents.size, n)[found]
-            old_nodes = np.concatenate([old_nodes, copies])
-            old_shear = np.concatenate([old_shear, old_shear[row[found]]])
-            old_slot_face = np.concatenate([old_slot_face, old_slot_face[row[found]]])
-            old_slot_spring = np.concatenate([old_slot_spring, old_slot_spring[row[found]]])
-            order = np.argsort(old_nodes, kind="stable")
-            old_nodes, old_shear = old_nodes[order], old_shear[order]
-            old_slot_face, old_slot_spring = old_slot_face[order], old_slot_spring[order]
-        indenter_shear = np.zeros((boundary.shape[0], 3))
-        indenter_shear[:, 1] = -1.0       # no side yet (fragdem.contact.indenter)
-        if old_nodes.size:
-            where = np.searchsorted(boundary, old_nodes)
-            keep = (where < boundary.size) & (boundary[np.minimum(where, boundary.size - 1)] == old_nodes)
-            indenter_shear[where[keep]] = old_shear[keep]
-        old_to_new = face_map(self.face_id, keys)          # old face id -> new (or -1)
-        if old_slot_face.shape[0] == 0:
-            slot_face, slot_spring = empty_shear_history(boundary.shape[0], SHEAR_SLOTS)
-        else:
-            slot_face, slot_spring = remap_shear_history(old_nodes, self.face_id, old_slot_face, old_slot_spring,
-                                                         boundary, keys, old_to_new)
-        old_boundary = self.boundary_nodes
+        old_to_new = dense_face_map(self.face_id, keys, 3 * topo.n_elements)   # old face id -> new (or -1)
+        parents = np.zeros(0, np.int64) if split_parents is None else np.asarray(split_parents, dtype=np.int64)
+        indenter_shear, slot_face, slot_spring, old_row = carry_histories(
+            self.boundary_nodes, self.indenter_shear, self.slot_face, self.slot_spring, parents, n - parents.size,
+            boundary, old_to_new)
         self.indenter_shear, self.slot_face, self.slot_spring = indenter_shear, slot_face, slot_spring
         self.boundary_nodes, self.face_id = boundary, keys
         self.node_face_ptr, self.node_face_ids = node_face_ptr, node_face_ids
@@ -143,7 +120,7 @@ class ContactLists:
             rows = self.rows_near(x, changed, topo.triangles, node_elem_ptr, node_elem_id)
         if rows is not None and self.bodies_touch and self.candidates.refresh(
                 x, self.faces, self.face_element, topo.triangles, self.boundary_nodes, self.face_body,
-                node_elem_ptr, node_elem_id, rows, row_map(old_boundary, self.boundary_nodes), old_to_new):
+                node_elem_ptr, node_elem_id, rows, old_row, old_to_new):
             return rows
         self.rebuild_candidates(x, topo.triangles, node_elem_ptr, node_elem_id)
         return rows
