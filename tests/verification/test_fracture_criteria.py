@@ -52,13 +52,16 @@ WIDTH, HEIGHT = 1.0, 2.0
 CRACKS_PER_SEED = 10
 
 
-def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5):
-    """Plate whose top nodes move at ``speed`` downwards (negative: pulled up)."""
+def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5, pin_x=None):
+    """Plate whose top nodes move at ``speed`` downwards (negative: pulled up). One base node is
+    pinned horizontally so that the plate cannot drift sideways: the first of the base group,
+    or with ``pin_x`` the base node nearest x = pin_x [m]."""
     _, model = load_model(PLATE.format(seed=seed, mesh=mesh, size=size, sigma_c=sigma_c), tmp_path)
     dof_kind = model.dof_kind.copy()
     dof_kind[model.mesh.groups["top"], 1] = DRIVEN
-    # pin one base node horizontally so the plate cannot drift sideways
-    dof_kind[model.mesh.groups["base"][0], 0] = 1
+    base = model.mesh.groups["base"]
+    pin = base[0] if pin_x is None else base[np.argmin(np.abs(model.reference_nodes[base, 0] - pin_x))]
+    dof_kind[pin, 0] = 1
     indenter = Indenter(centre_x=0.5, width=WIDTH, height=0.1, bottom_y=HEIGHT, speed=speed, bonded=True,
                         stop_travel=np.inf)
     return dataclasses.replace(model, dof_kind=dof_kind, indenter=indenter)
@@ -84,23 +87,48 @@ def cracked_edge_angles(solver):
     return np.mod(np.arctan2(d[:, 1], d[:, 0]), np.pi), topo.edge_state[cracked], topo.edge_misfit[cracked]
 
 
-def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
-    """First crack when the top force reaches sigma_T * width (2%); its ideal plane is normal
-    to the load (within 1 deg) and the cracked edge is, of the element's uncracked interior
-    edges, the one closest to that plane: its tilt from horizontal is the recorded misfit."""
-    # sigma_c well above 3 sigma_T, so that shear (which ties with tension in uniaxial tension
-    # when sigma_c = K_p sigma_T, as in the paper's laws) stays out of the way
-    model = driven_plate(tmp_path, speed=-0.005, mesh="unstructured", size=0.05, sigma_c=15.0)
+FIRST_CRACK_BOUND = 5e-3
+"""Relative bound on the top force at the first crack against sigma W (measured -0.02% in
+tension and +0.05% in compression, see ``first_crack_force``)."""
+
+
+def first_crack_force(tmp_path, speed, sigma_c):
+    """Top force [N/m] of the step whose stress first meets a criterion, and the solver.
+
+    The plate is pinned horizontally at mid-base. With the pin at a base corner (x = 0) the
+    first crack came systematically early, at -1.8% of sigma W: the plate's lateral Poisson
+    contraction moves every node towards the pin at a speed proportional to its distance
+    from it, the mass damping alpha m v_x of that motion (about alpha rho nu/(1-nu) (v/H) W^2 H / 2
+    = 540 N/m in tension) is reacted by the single pinned node, and that point load raised
+    the stress in the corner element beside it by ~2% of sigma_T, so the corner element
+    failed first, at a lower mean stress (the bias is proportional to alpha v: halving the
+    speed halved it). Pinned at mid-base, the contraction is symmetric and the pin reacts
+    almost nothing; the first element to fail is then under the driven top, where the stress
+    is the top force over the width (the mass damping of the vertical motion lowers the stress
+    towards the base by alpha rho v H / 2 = 0.4% of sigma_T there). What remains is the
+    stress increment of one step (below 1e-4 of sigma) and the decaying ringing of the
+    suddenly started loading."""
+    model = driven_plate(tmp_path, speed=speed, mesh="unstructured", size=0.05, sigma_c=sigma_c, pin_x=0.5 * WIDTH)
     solver = Solver(model)
-    force = None
     for _ in range(model.n_steps):
         solver._advance(1)
         if solver.pending_failures:
-            force = -solver.state.scalars[INDENTER_FY]
-            break
+            return -solver.state.scalars[INDENTER_FY], solver
+    raise AssertionError("no crack within the run")
+
+
+def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
+    """First crack when the top force reaches sigma_T * width (within FIRST_CRACK_BOUND; the
+    reference and its bias are in ``first_crack_force``); its ideal plane is normal to the
+    load (within 1 deg) and the cracked edge is, of the element's uncracked interior edges,
+    the one closest to that plane: its tilt from horizontal is the recorded misfit."""
+    # sigma_c well above 3 sigma_T, so that shear (which ties with tension in uniaxial tension
+    # when sigma_c = K_p sigma_T, as in the paper's laws) stays out of the way
+    force, solver = first_crack_force(tmp_path, speed=-0.005, sigma_c=15.0)
+    model = solver.model
     predicted = 0.5e6 * WIDTH
-    print(f"first crack at {force:.5g} N/m, predicted {predicted:.5g} N/m")
-    assert force == pytest.approx(-predicted, rel=0.02)
+    print(f"first crack at {force:.6g} N/m, predicted {-predicted:.6g} N/m, ratio {-force / predicted:.5f}")
+    assert force == pytest.approx(-predicted, rel=FIRST_CRACK_BOUND)
     failing = np.flatnonzero(solver.mode != 0)
     ideal = solver.plane_angle[failing].copy()
     assert np.all(solver.mode[failing] == CRACK_TENSILE)
@@ -122,12 +150,11 @@ def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
 
 def test_compression_first_crack_at_compressive_strength(tmp_path):
     """Uniaxial compression: the first (shear) crack when the top force reaches sigma_c * width
-    (eq 7 with sigma_3 = 0), within 2%."""
-    model = driven_plate(tmp_path, speed=0.015, mesh="unstructured", size=0.05)
-    solver = Solver(model)
-    force = march_to_first_crack(solver, model.n_steps)
-    print(f"first crack at {force:.5g} N/m, predicted {1.5e6 * WIDTH:.5g} N/m")
-    assert force == pytest.approx(1.5e6 * WIDTH, rel=0.02)
+    (eq 7 with sigma_3 = 0), within FIRST_CRACK_BOUND (reference and bias: ``first_crack_force``)."""
+    force, solver = first_crack_force(tmp_path, speed=0.015, sigma_c=1.5)
+    print(f"first crack at {force:.6g} N/m, predicted {1.5e6 * WIDTH:.6g} N/m, ratio {force / 1.5e6 / WIDTH:.5f}")
+    assert force == pytest.approx(1.5e6 * WIDTH, rel=FIRST_CRACK_BOUND)
+    solver._insert_failures()
     assert np.all(solver.topology.edge_state[solver.topology.edge_state != INTACT] == CRACK_SHEAR)
 
 
@@ -152,7 +179,7 @@ def equilateral_lattice_deck(tmp_path, seed, spacing=0.1):
 
 def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
     """Shear cracks at pi/4 - phi/2 = 30 deg to the loading axis, averaged over 20 seeds
-    (within 5 deg), both conjugate signs drawn about equally.
+    (within 5 deg), both conjugate signs drawn about equally; every seed cracks.
 
     The cracked edges are checked on an equilateral mesh whose edges lie along both conjugate
     planes, so a free element can follow the drawn plane exactly (eq 9 itself, in an exactly
@@ -172,10 +199,14 @@ def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
             if solver.pending_failures:
                 break
         failing = np.flatnonzero(solver.mode != 0)
+        # every seed must crack: a seed that never reached the criterion would otherwise
+        # leave the averages below to the others
+        assert solver.pending_failures and failing.size > 0, f"seed {seed}: no crack within the run"
         assert np.all(solver.mode[failing] == CRACK_SHEAR)
         ideal.append(np.degrees(solver.plane_angle[failing]) - 90.0)
         solver._insert_failures()
         angles, modes, misfit = cracked_edge_angles(solver)
+        assert angles.size > 0, f"seed {seed}: no edge cracked"
         from_axis = np.degrees(angles) - 90.0          # signed angle from the vertical load axis
         deviations.append(np.abs(from_axis))
         signs.append(np.sign(ideal[-1]))

@@ -40,7 +40,12 @@ def load_then_shatter(solver, elements, load_steps=300):
 
 
 def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
-    """81 single-element fragments under load for 1000 steps: energy balance within 2%."""
+    """81 single-element fragments under load for 1000 steps: energy balance within 8e-4.
+
+    Measured 7.6e-5: the leapfrog energy is exact for linear forces only, and what remains
+    comes from the penalty springs of the patch's many contacts opening, closing and sliding
+    from face to face; the bound is about ten times the measured value (the issue's 2% for
+    a brittle run is far looser than this patch needs)."""
     model = driven_plate(tmp_path, speed=0.05, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12))
     solver = Solver(model)
@@ -51,7 +56,7 @@ def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
     assert solver.n_fragments > 50
     snap = solver.snapshot_at(state.step + 1000)
     print(f"{solver.n_fragments} fragments, relative energy error {snap.relative_energy_error:.3g}")
-    assert snap.relative_energy_error < 0.02
+    assert snap.relative_energy_error < 8e-4
 
 
 @pytest.mark.parametrize("alpha, beta", [(200.0, 0.0), (0.0, 5e-7)])

@@ -104,7 +104,9 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
     the friction force oscillate; light stiffness damping (beta = 1e-5 s, no resistance to
     rigid sliding) calms the element modes, and the velocity is fitted after the first
     tenth of the run, from 30 samples so that the rocking averages out. (A fit to 15 samples
-    from the first quarter moved by a few percent with the window.)"""
+    from the first quarter moved by a few percent with the window; measured -1.8% with this
+    window, which the 3% leaves room for.) The energy balance closes within 5e-4 (measured
+    5.3e-5)."""
     model, block_nodes, _, _ = two_body_model(tmp_path, tilt=35.0, end_time=0.08, beta=1e-5)
     solver = Solver(model)
     steps = np.linspace(0.1 * model.n_steps, model.n_steps, 30).astype(int)
@@ -118,9 +120,11 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
           f"of {snap.external_work:.2f} J done by gravity")
     assert acceleration == pytest.approx(expected, rel=0.03)
     # the frictional dissipation is the work of the capped shear springs: the balance closes
-    # (it did not while the stretch jumped where a node passed from one face to the next)
+    # (it did not while the stretch jumped where a node passed from one face to the next).
+    # Measured 5.3e-5 (what the leapfrog energy leaves for the nonlinear penalty and capped
+    # shear springs); bounded at ten times that
     assert snap.friction_energy > 0.5 * snap.external_work
-    assert snap.relative_energy_error < 0.02
+    assert snap.relative_energy_error < 5e-4
 
 
 def test_block_sticks_on_a_25_degree_incline(tmp_path):

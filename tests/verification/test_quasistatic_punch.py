@@ -2,8 +2,10 @@
 
 Reference: the static linear plane-strain FE solution on the same mesh (tests/verification/
 static_fe.py, scipy sparse). The dynamic run drives the bonded indenter to a small travel,
-holds it, and lets heavy mass-proportional damping remove the kinetic energy; the indenter
-force must match the static reaction within 1% (DESIGN.md section 7).
+holds it, and lets heavy mass-proportional damping remove the kinetic energy. What separates
+the two is the corotational element's geometric nonlinearity, of the order of the strain
+under the punch (TRAVEL / thickness = 5e-5), and the kinetic energy left (below 1e-8 of the
+strain energy): measured ratios differ from 1 by 3e-5 at most, so the bound is 3e-4.
 """
 
 import numpy as np
@@ -15,6 +17,7 @@ from tests.conftest import SMALL_DECK, load_model
 from tests.verification.static_fe import driven_supports, solve_prescribed, stiffness_matrix
 
 TRAVEL = 1e-4  # m, small against the 2 m layer: linear response
+BOUND = 3e-4   # relative, from the measured 3e-5 (module docstring)
 
 
 def punch_overrides(size, width=2.4):
@@ -37,27 +40,33 @@ def dynamic_force(model):
 
 
 def test_damped_dynamic_punch_matches_static_solve(tmp_path):
-    """Indenter force within 1% of the static FE reaction on the same mesh."""
+    """Indenter force within 3e-4 of the static FE reaction on the same mesh (measured 3e-5)."""
     _, model = load_model(SMALL_DECK, tmp_path, punch_overrides(0.25))
     reference = static_force(model)
     assert reference > 0
     force = dynamic_force(model)
-    print(f"dynamic {force:.6g} N/m, static {reference:.6g} N/m, ratio {force / reference:.5f}")
-    assert force == pytest.approx(reference, rel=0.01)
+    print(f"dynamic {force:.6g} N/m, static {reference:.6g} N/m, ratio {force / reference:.6f}")
+    assert force == pytest.approx(reference, rel=BOUND)
 
 
-def test_punch_force_converges_with_mesh_refinement(tmp_path):
-    """Mesh convergence of the quasi-static punch force with a fitted rate.
-
-    Successive differences |F(h) - F(h/2)| fall as h^p; the fit over h = 1, 0.5, 0.25, 0.125 m
-    (crossed meshes). The punch is 2 m wide so that its edges fall on nodes of every mesh and
-    only the discretisation changes. The rigid bonded punch has stress singularities at its
-    corners, so the force converges more slowly than the O(h^2) of a smooth energy norm; the
-    test accepts rates 0.6 to 2.2 and requires each refinement to shrink the change."""
+def test_punch_force_matches_the_static_solve_on_every_mesh(tmp_path):
+    """Mesh refinement h = 1, 0.5, 0.25, 0.125 m (crossed meshes, a 2 m punch whose edges fall
+    on nodes of every mesh): on each mesh the dynamic force equals the independent static
+    solve on that mesh within 3e-4 (module docstring; measured 1.9e-5 to 2.8e-5), and the force changes by more than
+    fifty times that bound from one mesh to the next (the comparison is sharp enough to
+    see a mesh's discretisation error). The static forces decrease towards the limit with
+    shrinking changes (the rigid bonded punch's corner singularities set the rate, measured
+    1.1 in the change of the force)."""
     sizes = [1.0, 0.5, 0.25, 0.125]
-    forces = [dynamic_force(load_model(SMALL_DECK, tmp_path, punch_overrides(h, width=2.0))[1]) for h in sizes]
-    differences = np.abs(np.diff(forces))
-    assert np.all(differences[1:] < differences[:-1])
-    rate = np.polyfit(np.log(sizes[:-1]), np.log(differences), 1)[0]
-    print(f"punch forces {forces}, fitted rate {rate:.2f}")
-    assert 0.6 < rate < 2.2
+    forces, references = [], []
+    for h in sizes:
+        _, model = load_model(SMALL_DECK, tmp_path, punch_overrides(h, width=2.0))
+        references.append(static_force(model))
+        forces.append(dynamic_force(model))
+    forces, references = np.array(forces), np.array(references)
+    ratios = forces / references
+    print(f"static {references}, dynamic / static - 1: {ratios - 1}")
+    np.testing.assert_allclose(ratios, 1.0, rtol=0, atol=BOUND)
+    changes = np.abs(np.diff(references))
+    assert np.all(changes > 50 * BOUND * references[1:])
+    assert np.all(np.diff(references) < 0) and np.all(changes[1:] < changes[:-1])

@@ -55,9 +55,16 @@ def test_p_wave_front_arrives_at_d_over_cp(tmp_path):
     assert slope == pytest.approx(c_p, rel=0.03)
 
 
-@pytest.mark.parametrize("contact", ["frictional", "bonded"])
-def test_undamped_energy_balance_below_half_percent(tmp_path, contact):
-    """Undamped elastic indentation: |W - (E_k + E_s + E_c + D_f)| < 0.5% of W at every sample."""
+@pytest.mark.parametrize(("contact", "bound"), [("frictional", 2.5e-6), ("bonded", 5e-7)])
+def test_undamped_energy_balance(tmp_path, contact, bound):
+    """Undamped elastic indentation: |W - (E_k + E_s + E_c + D_f)| / W below ``bound`` at
+    every one of 30 samples over 30 ms.
+
+    Reference: central differences conserve the leapfrog energy v_{n-1/2} . M v_{n+1/2} / 2 +
+    E_s exactly for linear forces, so what is left comes from the nonlinear parts: the
+    corotational elements' rotations and, with frictional contact, the penalty springs that
+    open and close under the indenter's edges. Measured worst errors: 2.4e-7 frictional,
+    4.2e-8 bonded; the bounds are about ten times those."""
     _, model = load_model(SMALL_DECK, tmp_path, ["mesh.size=0.2", "solver.end_time=0.03",
                                                  f"indenter.contact='{contact}'"])
     solver = Solver(model)
@@ -67,7 +74,7 @@ def test_undamped_energy_balance_below_half_percent(tmp_path, contact):
         worst = max(worst, abs(snap.energy_error) / snap.external_work)
     print(f"{contact}: worst relative energy error {worst:.2e}")
     assert snap.external_work > 0 and snap.strain_energy > 0.5 * snap.external_work
-    assert worst < 0.005
+    assert worst < bound
 
 
 def test_damped_run_with_gravity_closes_its_energy_balance(tmp_path):
