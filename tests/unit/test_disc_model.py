@@ -6,8 +6,8 @@ import pytest
 
 from fragdem.kernels.enumerations import CU_NX, CU_NY, CU_OFFSET, CU_STIFFNESS, CU_UPPER, DRIVEN, FIXED, FREE
 from fragdem.model import describe, disc_cushion, disc_jaw_nodes
-from fragdem.timestep import damped_limit, max_element_frequency
 from tests.conftest import DISC_DECK, load_model
+from tests.verification.static_fe import element_frequencies
 
 # the shared disc with jaws of chord 0.2 m and a chosen lower support
 DISC = DISC_DECK.replace('width = "10 cm"', 'width = "0.2 m"') + '[boundary]\nbase = "{base}"\n'
@@ -137,14 +137,17 @@ def test_split_arc_node_partitions_its_spring(tmp_path):
 
 
 def test_time_step_includes_the_cushion_springs(tmp_path):
-    """The cushion adds omega_c^2 = max k_i / m_i to the element frequency (the contact limit)."""
+    """The cushion adds omega_c^2 = max k_i / m_i to the element frequency (the contact limit):
+    undamped, 2 / sqrt(omega_e^2 + omega_c^2), with omega_e the largest element frequency of
+    K_e and lumped masses assembled independently (tests/verification/static_fe.py)."""
     _, model = load_model(CUSHIONED.format(base="cushioned"), tmp_path)
     _, bonded = load_model(DISC.format(base="bonded"), tmp_path, name="bonded.toml")
     k = model.cushion.node_stiffness(model.triangles, model.n_nodes)
     omega_sq = float(np.max(k / model.mass))
-    omega = max_element_frequency(model.grad_n, model.area, model.lam, model.mu, model.density)
+    omega = element_frequencies(model.reference_nodes, model.triangles, model.youngs_modulus, model.poissons_ratio,
+                                model.density).max()
+    assert model.alpha == 0.0 and model.beta == 0.0
     assert "contact" not in load_model(DISC_DECK, tmp_path, name="plain.toml")[1].dt_limits
-    assert model.dt_limits["contact"] == pytest.approx(damped_limit(np.sqrt(omega ** 2 + omega_sq), 0.0, 0.0),
-                                                        rel=1e-12)
+    assert model.dt_limits["contact"] == pytest.approx(2.0 / np.sqrt(omega ** 2 + omega_sq), rel=1e-12)
     assert model.dt_limits["contact"] < model.dt_limits["eq26"]
     assert bonded.cushion is None

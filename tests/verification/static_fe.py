@@ -94,3 +94,19 @@ def solve_cushioned(stiffness, nodes, centre, spring_nodes, spring_stiffness, no
     displacement = u.reshape(-1, 2)[spring_nodes]
     closure = np.einsum("ij,ij->i", displacement - jaw_displacement, normal)
     return u, closure, -(spring_stiffness * closure)[:, None] * normal
+
+
+def element_frequencies(nodes, triangles, youngs_modulus, poissons_ratio, density):
+    """Largest eigenfrequency omega [rad/s] of each element's stiffness K_e (as above) over its
+    lumped corner masses density * A / 3, (m,): the generalised eigenproblem K_e u = omega^2 M_e u."""
+    import scipy.linalg
+
+    omegas = np.empty(len(triangles))
+    local = np.arange(3)[None, :]
+    for e, tri in enumerate(triangles):
+        k = stiffness_matrix(nodes[tri], local, youngs_modulus, poissons_ratio).toarray()
+        (x1, y1), (x2, y2), (x3, y3) = nodes[tri]
+        area = 0.5 * abs((x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1))
+        mass = np.diag(np.full(6, density * area / 3))
+        omegas[e] = np.sqrt(scipy.linalg.eigh(k, mass, eigvals_only=True)[-1])
+    return omegas
