@@ -258,11 +258,23 @@ def _single_threaded_blas():
                 os.environ[name] = value
 
 
+@contextlib.contextmanager
+def _numba_threads_restored():
+    """A context that gives numba's thread count back as it was (``--threads`` sets it for the run)."""
+    import numba
+
+    before = numba.get_num_threads()
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
 def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite: bool = False,
             quiet: bool = False) -> dict:
     """Run ``model`` and write ``run_dir``; return the summary dict. Raise RunError on failure
     (RunInterrupted after a signal, with a checkpoint to resume from)."""
-    with _single_threaded_blas():
+    with _single_threaded_blas(), _numba_threads_restored():
         return _execute(deck, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet)
 
 
@@ -289,7 +301,7 @@ def _execute(deck, model, run_dir: Path, *, threads: int | None, overwrite: bool
 def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) -> dict:
     """Continue the run in ``run_dir`` from its checkpoint; the result is bit for bit that of
     the run had it not stopped. Raise RunError if there is nothing to resume."""
-    with _single_threaded_blas():
+    with _single_threaded_blas(), _numba_threads_restored():
         return _resume(Path(run_dir), threads=threads, quiet=quiet)
 
 

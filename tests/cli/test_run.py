@@ -4,6 +4,7 @@ import json
 import re
 
 import meshio
+import numba
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -86,13 +87,14 @@ BRITTLE_VISCOPLASTIC = BRITTLE + ["--set", 'fracture.scheme="brittle-viscoplasti
 EXTRA = {"elastic": [], "brittle": BRITTLE, "brittle-viscoplastic": BRITTLE_VISCOPLASTIC}
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="compares 1 thread with several: needs 2 threads")
 @pytest.mark.parametrize("scheme", ["elastic", "brittle", "brittle-viscoplastic"])
-def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
-    """Parallel loops gather, never race, and crack insertion is serial: 1 and 2 threads give
-    identical bytes, with and without fragmentation and viscoplastic flow."""
+def test_bitwise_identical_on_one_and_all_threads(small_deck, tmp_path, scheme):
+    """Parallel loops gather, never race, and crack insertion is serial: 1 thread and all of
+    numba's threads give identical bytes, with and without fragmentation and viscoplastic flow."""
     outputs = []
     extra = EXTRA[scheme]
-    for threads in (1, 2):
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
         out = tmp_path / f"t{threads}"
         result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
                                      "--threads", str(threads), "--set", "mesh.size=0.25", *extra])
@@ -198,3 +200,20 @@ def test_blas_runs_on_one_thread_during_a_run(small_deck, tmp_path, monkeypatch)
         assert seen and all(set(threads.values()) == {1} and set(before) <= set(threads) for threads in seen)
         after = blas_threads()
         assert {path: after[path] for path in before} == before
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads to tell a changed count")
+def test_run_gives_numba_its_thread_count_back(small_deck, tmp_path):
+    """``--threads`` sets numba's thread count for the run only: after a run that finishes and
+    after one that fails, the caller's count is back (a sweep worker or a script that runs
+    several decks would otherwise inherit it)."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    try:
+        for name, extra, code in (("ok", [], 0), ("failed", ["--set", "solver.energy_tolerance=1e-12"], 1)):
+            result = runner.invoke(app, ["run", str(small_deck), "--out", str(tmp_path / name), "--quiet",
+                                         "--threads", "1", *extra])
+            assert result.exit_code == code, result.output
+            assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS, name
+    finally:
+        numba.set_num_threads(before)

@@ -7,7 +7,6 @@ docs/contracts.md "Contact between bodies".
 
 from __future__ import annotations
 
-import time
 
 import numba
 import numpy as np
@@ -275,8 +274,10 @@ def test_stale_verlet_list_gives_the_same_contact_forces():
     np.testing.assert_array_equal(results[0][2][0], results[1][2][0])
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="compares 1 thread with several: needs 2 threads")
 def test_broad_phase_independent_of_thread_count():
-    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count)."""
+    """Reference: bitwise identical results for any thread count (each node's candidate row is
+    built by one thread, in face order): 1 thread against all of numba's threads."""
     mesh = layer_mesh(2.0, 0.5, 0.05, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
     nodes = np.unique(faces)
@@ -293,39 +294,25 @@ def test_broad_phase_independent_of_thread_count():
     np.testing.assert_array_equal(out[0][1], out[1][1])
 
 
-def test_broad_phase_scales_linearly():
-    """Reference: DESIGN.md section 3 (O(N) broad phase). Loose bound, times are printed:
-    bench/bench_contact.py is the place to look at figures."""
-    times = []
-    sizes = []
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)      # a busy shared machine makes thread wake-ups the noise
-    try:
-        _time_builds(times, sizes)
-    finally:
-        numba.set_num_threads(before)
-    ratio = times[1] / times[0]
-    print(f"\nbroad phase (1 thread): {sizes[0]} faces {times[0] * 1e3:.2f} ms, {sizes[1]} faces "
-          f"{times[1] * 1e3:.2f} ms, size ratio {sizes[1] / sizes[0]:.1f}, time ratio {ratio:.1f}")
-    assert ratio < 30.0 * (sizes[1] / sizes[0]) / 10.0
-
-
-def _time_builds(times, sizes):
+def test_broad_phase_output_grows_linearly():
+    """Reference: the O(N) broad phase (uniform cell grid): on a shattered layer refined ten
+    times in faces, with the cutoff a fixed fraction of the mesh size, the candidates per
+    boundary node are the same (within 10%; measured 4%, the layer's outer edges weigh less on
+    the finer mesh), so the lists grow in proportion to the faces, and
+    no list overflows. Its CPU time is printed by bench/bench_broad_phase_scaling.py (a time
+    ratio asserted here failed when the machine was loaded)."""
+    per_node = []
     for h in (0.1, 0.1 / np.sqrt(10.0)):
         mesh = layer_mesh(4.0, 1.0, h, "crossed")
         x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
         nodes = np.unique(faces)
-        cutoff = 0.3 * h
-        build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))  # compile/warm
-        best = np.inf
-        for _ in range(5):
-            # CPU time of this process: another job on the machine stretches wall time (this
-            # test failed once while a second test suite ran), not the work done here
-            t0 = time.process_time()
-            build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))
-            best = min(best, time.process_time() - t0)
-        times.append(best)
-        sizes.append(len(faces))
+        ptr, ids, overflow = build_candidates(x, faces, face_element, tri, nodes, 0.3 * h, 20 * len(nodes))
+        assert not overflow
+        assert np.all(ids[:ptr[-1]] >= 0) and np.all(ids[:ptr[-1]] < len(faces))
+        per_node.append(ptr[-1] / len(nodes))
+    print(f"candidates per boundary node: {per_node}")
+    assert per_node[0] > 1.0
+    assert per_node[1] == pytest.approx(per_node[0], rel=0.1)
 
 
 # --- narrow phase: analytical closure and shear ------------------------------------------------
@@ -608,12 +595,13 @@ def test_narrow_phase_same_to_the_bit_for_any_number_of_lanes():
     """Reference: DESIGN.md section 4 (bitwise identical results for any thread count) and
     nearest.py ``force_quantum``: each lane sums its force contributions in whole quanta, and
     integer sums do not depend on how the rows are shared out. 1, 2, 3 and 7 lanes, on 1 and
-    on all threads, give the same forces, energies and shear histories."""
+    on all threads, give the same forces, energies and shear histories (on a one-thread
+    machine, the lanes alone are compared)."""
     args = pressed_patch()
     before = numba.get_num_threads()
     out = []
     try:
-        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
             numba.set_num_threads(threads)
             for lanes in (1, 2, 3, 7):
                 slots = empty_shear_history(len(args[6]))
