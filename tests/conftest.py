@@ -7,8 +7,15 @@ from pathlib import Path
 
 import pytest
 
+REPOSITORY = Path(__file__).resolve().parents[1]
+CASES = REPOSITORY / "cases"
+"""The shipped decks; every test that runs one takes its path from here."""
+CASE_DECKS = sorted(CASES.glob("*.toml"))
+INDENTATION_CASE = CASES / "indentation.toml"
+"""The paper's Fig. 3 case (brittle indentation)."""
+
 # The suite runs on small meshes; keep numba's on-disk cache inside the checkout unless told.
-os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(__file__).resolve().parents[1] / ".numba_cache"))
+os.environ.setdefault("NUMBA_CACHE_DIR", str(REPOSITORY / ".numba_cache"))
 
 SMALL_DECK = """\
 [meta]

@@ -217,3 +217,31 @@ def test_run_gives_numba_its_thread_count_back(small_deck, tmp_path):
             assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS, name
     finally:
         numba.set_num_threads(before)
+
+
+# Explicit Perzyna flow with the exponential flow function and a cohesion of 1 Pa: once the
+# overstress passes ~700 F0 the rate exp(M F / F0) - 1 overflows to infinity within a few
+# steps of loading, whatever the (tiny) fluidity, and the state turns NaN. A deterministic route
+# to a blow-up through the deck alone (eq 21 holds only up to an overstress of F0).
+BLOWS_UP = ["--set", 'fracture.scheme="viscoplastic"', "--set", 'material.cohesion="1 Pa"',
+            "--set", 'material.friction_angle="30 deg"',
+            "--set", 'material.viscoplastic={fluidity="1e-9 1/s", flow_function="exponential", exponent=1}']
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_a_state_that_turns_nan_stops_the_run_with_status_failed(small_deck, tmp_path):
+    """End to end: the check after each sample sees the non-finite state, stops the run well
+    before its end, says why on the console (no traceback) and leaves summary.json and
+    status.json with status "failed" and the failed check's message."""
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet", *BLOWS_UP])
+    assert result.exit_code == 1
+    text = _plain(result.output)
+    assert "non-finite value (NaN or infinity)" in text and "at step" in text
+    assert "Traceback" not in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    status = json.loads((out / "status.json").read_text())
+    assert summary["status"] == "failed" and status["status"] == "failed"
+    assert summary["message"].startswith("non-finite value (NaN or infinity)")
+    assert status["message"] == summary["message"]
+    assert 0 < summary["steps"] and 0 < status["step"] < status["n_steps"]
