@@ -5,7 +5,18 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Hypothesis profiles: "ci" (the default, and what .ci/run selects) is derandomized, so a run
+# of the suite draws the same examples every time; "dev" draws ten times more, at random, for
+# a developer hunting for new failures: HYPOTHESIS_PROFILE=dev python3 -m pytest tests/cli/test_deck_fuzz.py
+_HEALTH = [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+settings.register_profile("ci", derandomize=True, database=None, max_examples=80, deadline=None,
+                          suppress_health_check=_HEALTH, print_blob=True)
+settings.register_profile("dev", max_examples=800, deadline=None, suppress_health_check=_HEALTH)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 CASES = REPOSITORY / "cases"
@@ -92,3 +103,45 @@ def load_model(text: str, tmp_path: Path, overrides=(), name: str = "deck.toml")
     path.write_text(text, encoding="utf-8")
     deck = load_deck(path, list(overrides))
     return deck, build_model(deck, deck_path=path)
+
+
+COARSE_FIG3 = ("mesh.size=0.2", "solver.end_time=0.03 s")
+"""The Fig. 3 case coarsened for tests: a 0.2 m mesh, 30 ms (some 170 crack insertions)."""
+
+
+def coarse_fig3_solver():
+    """A Solver of the coarse Fig. 3 case (``COARSE_FIG3``), not yet stepped."""
+    from fragdem.deck import load_deck
+    from fragdem.model import build_model
+    from fragdem.solver import Solver
+
+    deck = load_deck(INDENTATION_CASE, list(COARSE_FIG3))
+    return Solver(build_model(deck, deck_path=INDENTATION_CASE))
+
+
+@pytest.fixture(scope="session")
+def coarse_fig3_run():
+    """The coarse Fig. 3 case run to its end once per test session, shared by the tests that
+    look at it (it takes a while): ``.solver`` at the end (do not step it further) and
+    ``.insertions``, one row per crack insertion: (insertion energy over the rows near the
+    change, the same over all rows, rows near, all rows), from the contact energy evaluated
+    before and after each insertion both ways (the run itself uses the first)."""
+    from types import SimpleNamespace
+
+    solver = coarse_fig3_solver()
+    local_energy = solver._contact_energy_now
+    evaluations = []
+
+    def local_and_full(contact=None, rows=None):
+        local = local_energy(contact, rows)
+        everything = (contact or solver._contact_inputs())[1].size
+        evaluations.append((local, local_energy(contact), rows.size, everything))
+        return local
+
+    solver._contact_energy_now = local_and_full
+    solver._advance(solver.model.n_steps)
+    del solver._contact_energy_now
+    record = np.array(evaluations)
+    before, after = record[0::2], record[1::2]
+    insertions = np.column_stack([before[:, 0] - after[:, 0], before[:, 1] - after[:, 1], before[:, 2], before[:, 3]])
+    return SimpleNamespace(solver=solver, insertions=insertions, energies=record[:, :2])

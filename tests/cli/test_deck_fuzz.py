@@ -9,7 +9,7 @@ import tomllib
 
 import numpy as np
 import tomli_w
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -63,9 +63,7 @@ def _finite(value):
     return not isinstance(value, float) or math.isfinite(value)
 
 
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
-                                                                  HealthCheck.too_slow])
-@given(mutation=mutations)
+@given(mutation=mutations)     # examples, deadline, health checks: the profile (tests/conftest.py)
 def test_a_mutated_deck_validates_and_runs_or_fails_naming_the_field(tmp_path_factory, mutation):
     kind, target, value = mutation
     deck, named = _mutated(kind, target, value)

@@ -87,6 +87,7 @@ BRITTLE_VISCOPLASTIC = BRITTLE + ["--set", 'fracture.scheme="brittle-viscoplasti
 EXTRA = {"elastic": [], "brittle": BRITTLE, "brittle-viscoplastic": BRITTLE_VISCOPLASTIC}
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="compares 1 thread with several: needs 2 threads")
 @pytest.mark.parametrize("scheme", ["elastic", "brittle", "brittle-viscoplastic"])
 def test_bitwise_identical_on_one_and_all_threads(small_deck, tmp_path, scheme):
@@ -115,6 +116,7 @@ def test_bitwise_identical_on_one_and_all_threads(small_deck, tmp_path, scheme):
         assert summary["final"]["viscoplastic_energy"] > 0
 
 
+@pytest.mark.slow
 def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_path):
     """A brittle run writes cracks/*.vtu, fragments.csv and the fracture cell data, and
     `fragdem render --field fragment` draws the fragments with the cracks."""
@@ -137,6 +139,7 @@ def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_pa
     assert png.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_brittle_viscoplastic_run_writes_the_flow_fields_and_plots(small_deck, tmp_path):
     """A brittle-viscoplastic run writes F, eps_vp and the yielding flag; elements flow only
     where both in-plane principal stresses are compressive (at the frame, the flag is set

@@ -21,6 +21,7 @@ def _rows(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_four_member_sweep_records_failures_skips_finished_members_and_plots(tmp_path):
     out = tmp_path / "sweep"
     # two seeds x two tolerances: the 1e-12 members fail their energy check, the others finish

@@ -1,8 +1,9 @@
 """Unit tests of contact between bodies: broad phase (fragdem.contact.grid), narrow phase
 (fragdem.contact.pairs) and face helpers (fragdem.contact.faces).
 
-References: DESIGN.md sections 1 ("Fragment interaction", paper eqs 12-14) and 3 (Contact);
-docs/contracts.md "Contact between bodies".
+References: the paper's fragment interaction (eqs 12-14: penalty normal stiffness k_n,
+incremental shear stiffness k_s with a Coulomb-adhesion cap), brute-force searches for the
+broad phase, and docs/contracts.md "Contact between bodies".
 """
 
 from __future__ import annotations
@@ -171,7 +172,7 @@ def random_soup(rng, n_triangles, width, size):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("cutoff_factor", [0.0, 0.05, 0.3, 1.0, 2.5])
 def test_broad_phase_matches_brute_force_on_segment_soup(seed, cutoff_factor):
-    """Reference: DESIGN.md section 3 (broad phase verified against brute force)."""
+    """Reference: brute force (every node against every face) gives the same candidate lists."""
     rng = np.random.default_rng(seed)
     size = 0.1
     x, tri, faces, face_element = random_soup(rng, 300, 2.0, size)
@@ -183,7 +184,7 @@ def test_broad_phase_matches_brute_force_on_segment_soup(seed, cutoff_factor):
 @pytest.mark.parametrize("gap", [0.0, 1e-4, 0.01, 0.04])
 @pytest.mark.parametrize("cutoff", [0.005, 0.02, 0.05, 0.2])
 def test_broad_phase_matches_brute_force_on_opening_crack(gap, cutoff):
-    """Reference: DESIGN.md section 3; two blocks facing each other across a crack of width
+    """Reference: brute force; two blocks facing each other across a crack of width
     `gap` (0 = coincident faces), different node spacings."""
     lower = block(0.0, -0.3, 1.0, 0.3, 13, 3)
     upper = block(0.0, gap, 1.0, 0.3, 17, 4)
@@ -195,7 +196,7 @@ def test_broad_phase_matches_brute_force_on_opening_crack(gap, cutoff):
 
 @pytest.mark.parametrize("cutoff", [0.0, 0.01, 0.05, 0.3])
 def test_broad_phase_matches_brute_force_on_shattered_mesh(cutoff):
-    """Reference: DESIGN.md section 2-3: every edge cracked, crack faces coincident (zero gap)."""
+    """Reference: brute force, on a mesh with every edge cracked and the crack faces coincident (zero gap)."""
     mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
     assert_same_as_brute_force(x, faces, face_element, tri, cutoff)
@@ -224,7 +225,7 @@ def test_overflow_flag_and_capacity_doubling():
 
 
 def test_verlet_rebuild_rule_triggers_at_half_skin():
-    """Reference: Verlet list rule (rebuild when a node moved more than skin/2), DESIGN.md section 3."""
+    """Reference: the Verlet list rule (rebuild when a node moved more than skin/2)."""
     x, tri = block(0.0, 0.0, 1.0, 0.2, 10, 2)
     faces, face_element = boundary_faces(tri)
     nodes = np.unique(faces)
@@ -377,7 +378,7 @@ class Interface:
 
 
 def test_closure_of_aligned_faces_is_sigma_over_kn():
-    """Reference: paper eq 14 / DESIGN.md section 1: two faces pressed together see k_n, so the
+    """Reference: paper eq 14: two faces pressed together see k_n, so the
     force per unit length at closure d is k_n d (both passes), stored energy k_n d^2 L / 2."""
     c = Interface(10, 10)
     d = 1e-4
@@ -392,7 +393,7 @@ def test_closure_of_aligned_faces_is_sigma_over_kn():
 
 
 def test_closure_of_non_matching_faces():
-    """Reference: DESIGN.md section 1 ("whatever the contact algorithm does"): offset meshes with
+    """Reference: the interface law holds whatever the meshes on either side: offset meshes with
     different node spacing still close by sigma_n / k_n, to the tributary-length approximation
     (2 %), over the overlap length."""
     d = 1e-4
@@ -436,7 +437,7 @@ def test_separation_has_zero_stiffness():
 
 
 def test_shear_loading_cap_dissipation_unloading_and_reset():
-    """Reference: paper eqs 12-13 / DESIGN.md section 1: incremental shear, slope k_s (both
+    """Reference: paper eqs 12-13: incremental shear, slope k_s (both
     passes), Coulomb-adhesion cap c_f + mu_f sigma_n, dissipation cap * plastic slip * length
     (the trapezoid-rule work less the stored energy, nearest.py docstring), elastic unloading,
     history reset on separation.
@@ -546,7 +547,7 @@ def test_contact_adds_to_contact_force():
 
 
 def test_narrow_phase_is_deterministic():
-    """Reference: DESIGN.md section 4 (reproducible runs): same inputs -> bitwise same outputs."""
+    """Reference: reproducible runs: same inputs -> bitwise same outputs."""
     mesh = layer_mesh(1.0, 0.4, 0.05, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.02)
     lengths = face_lengths(x, faces)
@@ -592,7 +593,7 @@ def pressed_patch(seed=0):
 
 
 def test_narrow_phase_same_to_the_bit_for_any_number_of_lanes():
-    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count) and
+    """Reference: bitwise identical results for any thread count, and
     nearest.py ``force_quantum``: each lane sums its force contributions in whole quanta, and
     integer sums do not depend on how the rows are shared out. 1, 2, 3 and 7 lanes, on 1 and
     on all threads, give the same forces, energies and shear histories (on a one-thread

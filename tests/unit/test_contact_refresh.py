@@ -1,40 +1,28 @@
 """Local refresh of the contact candidate lists after crack insertions (fragdem.contact.refresh)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from fragdem.contact.refresh import faces_near
-from fragdem.deck import load_deck
-from fragdem.model import build_model
-from fragdem.solver import Solver
 from fragdem.state import CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY
-
-CASE = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
-
-
-def brittle_run(refresh: bool, seconds: float = 0.03):
-    """The shipped Fig. 3 case on a 0.2 m mesh for ``seconds``, its candidate lists refreshed
-    near each insertion (as the solver does) or built afresh after every one."""
-    deck = load_deck(CASE, ["mesh.size=0.2"])
-    solver = Solver(build_model(deck, deck_path=CASE))
-    if not refresh:
-        solver.candidates.refresh = lambda *args: False
-    solver._advance(int(round(seconds / solver.model.dt)))
-    return solver
+from tests.conftest import coarse_fig3_solver
 
 
-def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh():
+@pytest.mark.slow
+def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh(coarse_fig3_run):
     """Reference: ``fragdem.contact.refresh`` docstring: the rows kept after an insertion hold
     every face and element that can reach their node before the next full build, and the
     rebuilt rows hold them with a longer cutoff, so the narrow phase decides every contact as
     with lists built afresh and the forces are the same to the bit. 30 ms of the Fig. 3 case on
-    a 0.2 m mesh (some 170 insertions): positions and velocities equal to the bit; the
+    a 0.2 m mesh (some 170 insertions; the session's ``coarse_fig3_run``, whose lists are
+    refreshed as the solver does, against the same run with lists built afresh after every
+    insertion): positions and velocities equal to the bit; the
     contact, friction and insertion energies equal to round-off (rows and bodies may be
     visited in another order, the sums then rounded otherwise)."""
-    refreshed = brittle_run(refresh=True)
-    afresh = brittle_run(refresh=False)
+    refreshed = coarse_fig3_run.solver
+    afresh = coarse_fig3_solver()
+    afresh.candidates.refresh = lambda *args: False
+    afresh._advance(afresh.model.n_steps)
     assert refreshed.candidates.n_refreshes >= 100
     # the full builds left: the Verlet rule's, and those the entry growth limit forces while
     # the coarse mesh fragments (``grid.ENTRY_GROWTH``; about one in six here)

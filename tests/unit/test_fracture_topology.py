@@ -1,6 +1,6 @@
 """Unit tests of fragdem.fracture: topology, crack insertion by node splitting, fragments.
 
-References: DESIGN.md section 2 (fragmentation algorithm); docs/contracts.md "Fracture
+References: docs/contracts.md "Fracture
 topology"; Selvadurai & Sepehr (1999) section 3 (cracks along element edges).
 """
 
@@ -426,6 +426,7 @@ def test_random_batches_keep_every_invariant(seed):
     assert total > 100
 
 
+@pytest.mark.slow
 def test_batch_of_1000_cracks_on_40k_elements(capsys):
     """Throughput check (printed, not asserted): 1000 candidates on a 40 000-element mesh."""
     small = make_body(layer_mesh(2.0, 1.0, 0.5, "crossed"))
@@ -444,6 +445,7 @@ def test_batch_of_1000_cracks_on_40k_elements(capsys):
     check_invariants(body)
 
 
+@pytest.mark.slow
 def test_full_fragmentation_fills_the_node_capacity_exactly():
     """Cracking every interior edge leaves every corner its own node: n_nodes = 3m, m fragments."""
     body = make_body(layer_mesh(2.0, 1.0, 0.25, "unstructured"))

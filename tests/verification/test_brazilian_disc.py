@@ -1,4 +1,4 @@
-"""Brazilian (indirect tension) test of a disc between jaws, bonded or cushioned (DESIGN.md section 7).
+"""Brazilian (indirect tension) test of a disc between jaws, bonded or cushioned (verification).
 
 References. Hondros (1959): a disc of diameter D loaded by a radial pressure over two
 opposite arcs of half-angle a, of resultant P per unit thickness, has at its centre
@@ -121,6 +121,7 @@ def point_load_sxx(xy, force):
                                                                       + x * x * (r + y) / below ** 2)
 
 
+@pytest.mark.slow
 def test_centre_stress_under_bonded_jaws_is_hondros(tmp_path):
     """Elastic disc, jaws driven 20 um and held, heavy mass damping until static
     (KE < 1e-10 of the strain energy): over the central elements (r < R/10), sigma_xx
@@ -167,6 +168,7 @@ def element_stresses(model, displacement):
     return np.column_stack([lam * (exx + eyy) + 2 * mu * exx, lam * (exx + eyy) + 2 * mu * eyy, mu * gxy])
 
 
+@pytest.mark.slow
 def test_first_crack_where_and_when_the_static_solution_reaches_sigma_t(tmp_path):
     """Brittle disc, upper jaw driven at 0.02 m/s (the first crack comes after about 20
     transits of the P wave across the disc; light stiffness damping): the first crack forms
@@ -314,6 +316,7 @@ def cushioned_run(tmp_path_factory):
     return result
 
 
+@pytest.mark.slow
 def test_cushioned_first_crack_where_and_when_the_static_solution_reaches_sigma_t(cushioned_run):
     """Brittle disc between cushioned jaws (arcs of 0.2 m, D/30 mesh): every spring of the static
     solution is squeezed (the compression-only law is linear there); the centre stress per unit
@@ -343,6 +346,7 @@ def test_cushioned_first_crack_where_and_when_the_static_solution_reaches_sigma_
     assert first["lower_force"] == pytest.approx(first["force"], rel=0.01)
 
 
+@pytest.mark.slow
 def test_disc_splits_along_the_loaded_diameter_near_sigma_t_pi_d_over_2f(cushioned_run):
     """Acceptance, between cushioned jaws: the peak jaw force P_max against the Brazilian load
     sigma_T pi D / (2 f), f from the springs' forces at the peak (0.967, against 0.953 for a

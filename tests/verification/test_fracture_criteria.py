@@ -1,4 +1,4 @@
-"""Fracture initiation in uniform stress states (DESIGN.md section 7).
+"""Fracture initiation in uniform stress states (verification against the criteria in closed form).
 
 References: the tensile criterion of eq 10 (first crack when s_max = sigma_T(A), plane normal
 to the load, eq 11) and the compressive Mohr-Coulomb criterion of eq 7 with its conjugate
@@ -117,6 +117,7 @@ def first_crack_force(tmp_path, speed, sigma_c):
     raise AssertionError("no crack within the run")
 
 
+@pytest.mark.slow
 def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
     """First crack when the top force reaches sigma_T * width (within FIRST_CRACK_BOUND; the
     reference and its bias are in ``first_crack_force``); its ideal plane is normal to the
@@ -148,6 +149,7 @@ def test_tension_first_crack_at_tensile_strength_normal_to_load(tmp_path):
     assert misfit.min() <= np.minimum(tilt, np.pi - tilt).min() + np.radians(1.0)
 
 
+@pytest.mark.slow
 def test_compression_first_crack_at_compressive_strength(tmp_path):
     """Uniaxial compression: the first (shear) crack when the top force reaches sigma_c * width
     (eq 7 with sigma_3 = 0), within FIRST_CRACK_BOUND (reference and bias: ``first_crack_force``)."""
@@ -177,6 +179,7 @@ def equilateral_lattice_deck(tmp_path, seed, spacing=0.1):
     return model, rows * h
 
 
+@pytest.mark.slow
 def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
     """Shear cracks at pi/4 - phi/2 = 30 deg to the loading axis, averaged over 20 seeds
     (within 5 deg), both conjugate signs drawn about equally; every seed cracks.
@@ -224,8 +227,9 @@ def test_compression_shear_planes_at_mohr_coulomb_angle(tmp_path):
 
 
 def test_cracked_element_and_neighbours_wait_for_the_crack_to_cross_them(tmp_path):
-    """Reference: DESIGN.md section 2 (stress must redistribute before a neighbour cracks) and
-    the deck's fracture.max_crack_speed: after the first crack, the two elements beside it and
+    """Reference: a crack may not outrun the stress redistribution it causes (the stress of a
+    neighbour is not yet relieved when it is evaluated one step later), hence the deck's
+    fracture.max_crack_speed: after the first crack, the two elements beside it and
     their edge neighbours may not crack before t + (longest edge) / c_R, c_R the Rayleigh
     speed (Viktorov), so no crack runs faster than c_R; every other element may crack at once."""
     model = driven_plate(tmp_path, speed=-0.5)

@@ -1,7 +1,7 @@
-"""Energy balance once a region is broken into many fragments (issue: fragmentation).
+"""Energy balance once a region is broken into many fragments.
 
-Reference: conservation of energy (DESIGN.md section 7; the fragmentation issue asks a
-brittle run to close its balance within 2%). A compressed plate has a 0.5 m x 0.5 m patch
+Reference: conservation of energy (work of the loads = stored energies + dissipation; a
+brittle run is required to close its balance within 2%). A compressed plate has a 0.5 m x 0.5 m patch
 cracked along every interior edge (81 single-element fragments) and is then loaded on.
 The many coincident nodes and acute corners of such a patch are where node-to-face contact
 is hardest: a node behind a face's line but outside the target (near an acute corner) must
@@ -11,8 +11,6 @@ kernel required the node to be inside the target).
 """
 
 import dataclasses
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -44,8 +42,8 @@ def test_fully_fragmented_patch_keeps_its_energy_balance(tmp_path):
 
     Measured 7.6e-5: the leapfrog energy is exact for linear forces only, and what remains
     comes from the penalty springs of the patch's many contacts opening, closing and sliding
-    from face to face; the bound is about ten times the measured value (the issue's 2% for
-    a brittle run is far looser than this patch needs)."""
+    from face to face; the bound is about ten times the measured value (the 2% required of
+    a whole brittle run is far looser than this patch needs)."""
     model = driven_plate(tmp_path, speed=0.05, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12))
     solver = Solver(model)
@@ -81,9 +79,10 @@ def test_damping_dissipation_of_ringing_fragments_closes_the_balance(tmp_path, a
     assert snap.relative_energy_error < 1e-5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("friction", [0.0, 0.577])
 def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path, friction):
-    """Reference: conservation of energy (the fragmentation issue: a brittle run closes its
+    """Reference: conservation of energy (a brittle run is required to close its
     balance within 2%). The middle 1 m of a loaded 1 m x 2 m plate is cut into 400
     single-element fragments at once and the plate is then loaded on for 3000 steps: the
     fragments ring, collide, slide on each other and on the intact blocks above and below.
@@ -106,43 +105,25 @@ def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path,
     assert snap.relative_energy_error < 0.02
 
 
-def test_insertion_energy_of_the_rows_near_each_change_is_that_of_all_rows():
+@pytest.mark.slow
+def test_insertion_energy_of_the_rows_near_each_change_is_that_of_all_rows(coarse_fig3_run):
     """Reference: ``Solver._rows_near`` docstring: an insertion leaves the contact data of the
     boundary rows beyond its reach (cutoff + skin + the longest edge at the changed nodes)
     as they were, so the contact energy difference booked as insertion energy, taken over
     the rows near the change, equals the difference over all rows up to round-off (the
     unchanged rows' sums are added in another order when face and body ids are renumbered).
-    The shipped Fig. 3 case on a 0.2 m mesh for 30 ms: some 175 insertions, single-element
+    The shipped Fig. 3 case on a 0.2 m mesh for 30 ms (the session's ``coarse_fig3_run``): some 175 insertions, single-element
     fragments splitting off the layer and each other, each energy evaluated both ways. The
     tolerance, 1e-10 of the largest stored energy, is round-off with room to spare (the
     differences reach 1e1 J/m; a row left out that loses a contact of 1 mm depth changes it
     by ~1e2 J/m x 1e-4)."""
-    from fragdem.deck import load_deck
-    from fragdem.model import build_model
-
-    case = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
-    deck = load_deck(case, ["mesh.size=0.2", "solver.end_time=0.03 s"])
-    solver = Solver(build_model(deck, deck_path=case))
-    local_energy = solver._contact_energy_now
-    evaluations = []
-
-    def local_and_full(contact=None, rows=None):
-        local = local_energy(contact, rows)
-        everything = (contact or solver._contact_inputs())[1].size
-        evaluations.append((local, local_energy(contact), rows.size, everything))
-        return local
-
-    solver._contact_energy_now = local_and_full
-    solver._advance(int(round(0.03 / solver.model.dt)))
-    record = np.array(evaluations)
-    before, after = record[0::2], record[1::2]
-    local_change = before[:, 0] - after[:, 0]
-    full_change = before[:, 1] - after[:, 1]
+    solver = coarse_fig3_run.solver
+    local_change, full_change, near, everything = coarse_fig3_run.insertions.T
     error = np.abs(local_change - full_change)
-    share = np.median(before[:, 2] / before[:, 3])
-    print(f"{after.shape[0]} insertions, {solver.n_fragments} fragments; rows evaluated: median share "
+    share = np.median(near / everything)
+    print(f"{local_change.size} insertions, {solver.n_fragments} fragments; rows evaluated: median share "
           f"{share:.2f}; largest change {np.abs(full_change).max():.3g} J/m, largest error {error.max():.3g} J/m")
-    assert after.shape[0] >= 100 and solver.n_fragments >= 50
+    assert local_change.size >= 100 and solver.n_fragments >= 50
     assert np.abs(full_change).max() > 1.0
-    assert error.max() <= 1e-10 * np.abs(record[:, :2]).max()
+    assert error.max() <= 1e-10 * np.abs(coarse_fig3_run.energies).max()
     assert share < 0.25

@@ -1,4 +1,4 @@
-"""Contact between bodies at system level (DESIGN.md section 7).
+"""Contact between bodies at system level (verification against closed forms).
 
 References: a penalty interface closes by sigma_n / k_n under a normal stress sigma_n
 (eq 12); a rigid-like block on a plane inclined by alpha with Coulomb friction mu slides with
@@ -65,6 +65,7 @@ def two_body_model(tmp_path, tilt=0.0, end_time=0.05, alpha=0.0, beta=2e-6, size
     return model, block_nodes, interface_top, interface_bottom
 
 
+@pytest.mark.slow
 def test_interface_closure_is_sigma_over_kn(tmp_path):
     """A layer resting on a slab of the same width under its weight (frictionless, so only
     the normal law acts): away from the free ends, where the stress is uniform,
@@ -97,6 +98,7 @@ def block_velocity(solver, block_nodes, steps):
     return np.array(times), np.array(velocities)
 
 
+@pytest.mark.slow
 def test_block_slides_on_a_35_degree_incline(tmp_path):
     """Acceleration along the slope g (sin 35 - 0.577 cos 35) within 3%.
 
@@ -127,6 +129,7 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
     assert snap.relative_energy_error < 5e-4
 
 
+@pytest.mark.slow
 def test_block_sticks_on_a_25_degree_incline(tmp_path):
     """tan 25 deg < 0.577: the block stays put. The suddenly applied gravity makes it slip a
     little at first (about 0.1% of the frictionless distance while the contact settles);

@@ -1,4 +1,4 @@
-"""Element-level verification of the corotational CST (DESIGN.md section 7).
+"""Element-level verification of the corotational CST.
 
 References: the patch test (Irons & Razzaque 1972; any linear displacement field must be
 reproduced exactly by constant-strain elements, with zero net force at interior nodes), and

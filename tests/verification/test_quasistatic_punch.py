@@ -49,6 +49,7 @@ def test_damped_dynamic_punch_matches_static_solve(tmp_path):
     assert force == pytest.approx(reference, rel=BOUND)
 
 
+@pytest.mark.slow
 def test_punch_force_matches_the_static_solve_on_every_mesh(tmp_path):
     """Mesh refinement h = 1, 0.5, 0.25, 0.125 m (crossed meshes, a 2 m punch whose edges fall
     on nodes of every mesh): on each mesh the dynamic force equals the independent static

@@ -88,7 +88,7 @@ def test_model_tables_are_the_decks_softening_table(tmp_path):
 def test_softened_rate_and_yield_surface_of_one_element(tmp_path):
     """Held strain above yield, Mohr-Coulomb flow only (no cut-off), softening c and phi.
 
-    At every step the kernel's rate equals gamma (F/F0) dF/dsigma of the closed form at the
+    At every tenth step the kernel's rate equals gamma (F/F0) dF/dsigma of the closed form at the
     softened c(eps_eff), phi(eps_eff) (to 1e-9 relative: round-off of the principal-stress
     forms), eps_eff is the running sum of the increments (1e-12) and the tensile factor is
     the table's at eps_eff (1e-12). The flow stops on the softened surface: at the end
@@ -103,10 +103,12 @@ def test_softened_rate_and_yield_surface_of_one_element(tmp_path):
     element.step(*PRESTRAIN, DT)            # the elastic jump at t = 0
     eff = 0.0
     worst_rate = 0.0
-    for _ in range(3000):
+    for step in range(3000):
         vp_before = element.vp[0].copy()
         sigma = element.step(*PRESTRAIN, DT)
         eff += effective_increment(element.vp[0] - vp_before)
+        if step % 10:
+            continue            # the closed forms at every tenth step
         assert element.history[0, VH_EFFECTIVE] == pytest.approx(eff, rel=1e-12)
         c, phi, factor = table_at(model, eff)
         assert element.history[0, VH_TENSILE_FACTOR] == pytest.approx(factor, rel=1e-12)

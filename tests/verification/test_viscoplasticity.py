@@ -294,6 +294,7 @@ def uniaxial_strain_run(rate, fluidity, lam, mu, dt, start, load_steps, hold_ste
     return np.array(history)
 
 
+@pytest.mark.slow
 def test_uniaxial_strain_rate_loading_overshoots_with_the_rate_and_relaxes_at_gamma():
     """Uniaxial strain at a constant rate (nu = 0.2, so that confined compression reaches the
     surface: sigma_1 - 3 sigma_3 = 2 (mu - lambda) |eps| grows): the stress path runs along the

@@ -1,4 +1,4 @@
-"""Dynamic verification: P-wave arrival and energy conservation (DESIGN.md section 7).
+"""Dynamic verification: P-wave arrival and energy conservation.
 
 References: the plane-strain P-wave speed c_p = sqrt(E (1-nu) / (rho (1+nu) (1-2nu))) for a
 laterally constrained strip (uniaxial strain), and conservation of energy for undamped
@@ -20,6 +20,7 @@ COLUMN = SMALL_DECK.replace('length = "12 m"', 'length = "0.5 m"').replace(
     'thickness = "2 m"', 'thickness = "10 m"').replace('width = "2.4 m"', 'width = "0.2 m"')
 
 
+@pytest.mark.slow
 def test_p_wave_front_arrives_at_d_over_cp(tmp_path):
     """Top of a 10 m column (rollers on the sides, bonded base) is driven down at constant
     speed; the front (half the driven speed) reaches depth d at d / c_p within 3%."""
