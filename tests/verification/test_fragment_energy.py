@@ -89,7 +89,9 @@ def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path,
     Every kind of contact occurs here: flat faces, corners into faces, nodes in corners of the
     target, reflex vertices, nodes sliding off the end of a face. (The balance was off by 14%
     while damping was counted with the lagged velocity alone, and by 2.5% frictionless while
-    vertex contacts were taken where the node was not beyond both faces.)"""
+    vertex contacts were taken where the node was not beyond both faces.) Measured 2.3e-3
+    frictionless and 2.8e-3 with friction: what the leapfrog energy leaves for 400 ringing,
+    colliding fragments over 3000 steps; the 2% bound is about seven times that."""
     model = driven_plate(tmp_path, speed=0.2, mesh="crossed", size=0.1, sigma_c=1e6)
     model = dataclasses.replace(model, tensile_strength=StrengthLaw("constant", value=1e12), friction=friction)
     solver = Solver(model)

@@ -69,7 +69,9 @@ def two_body_model(tmp_path, tilt=0.0, end_time=0.05, alpha=0.0, beta=2e-6, size
 def test_interface_closure_is_sigma_over_kn(tmp_path):
     """A layer resting on a slab of the same width under its weight (frictionless, so only
     the normal law acts): away from the free ends, where the stress is uniform,
-    sigma_n = rho g h and the interface closes by sigma_n / k_n within 2%."""
+    sigma_n = rho g h and the interface closes by sigma_n / k_n within 2%. (Measured: closures
+    of 9.73e-7 to 9.82e-7 m in the central half against 9.81e-7 m, 0.78% at worst: the
+    closure varies along the interface, so the bound stays at 2%, about 2.5 times that.)"""
     model, block_nodes, top, bottom = two_body_model(tmp_path, end_time=0.06, alpha=300.0,
                                                      block_width=SLAB[0], mu=0.0)
     solver = Solver(model)
