@@ -36,7 +36,7 @@ from fragdem.output.history import HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
 from fragdem.rundir import RunDirError, prepare_run_directory
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
-                                resume_problems, single_threaded_blas as _single_threaded_blas)
+                                numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas)
 
 
 class RunError(Exception):
@@ -215,7 +215,7 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
     (RunInterrupted after a signal, with a checkpoint to resume from). ``overwrite`` replaces
     a run directory (only one, see fragdem.rundir); ``deck_path``: the deck file, whose
     directories are never used as ``run_dir``."""
-    with _single_threaded_blas():
+    with _single_threaded_blas(), numba_threads_restored():
         n_threads = _set_threads(threads)
         try:
             lock = prepare_run_directory(Path(run_dir), overwrite=overwrite, deck_path=deck_path)
@@ -246,7 +246,7 @@ def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) ->
     the run had it not stopped. Raise RunError if there is nothing to resume, if a live
     process holds the directory, or if it is damaged (links, a CSV file shorter than the
     checkpoint records)."""
-    with _single_threaded_blas():
+    with _single_threaded_blas(), numba_threads_restored():
         run_dir = Path(run_dir)
         problems = resume_problems(run_dir)
         if problems:

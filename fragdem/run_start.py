@@ -183,3 +183,15 @@ def single_threaded_blas():
                 os.environ.pop(name, None)
             else:
                 os.environ[name] = value
+
+
+@contextlib.contextmanager
+def numba_threads_restored():
+    """A context that gives numba's thread count back as it was (``--threads`` sets it for the run)."""
+    import numba
+
+    before = numba.get_num_threads()
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)

@@ -4,6 +4,7 @@ import json
 import re
 
 import meshio
+import numba
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -86,13 +87,15 @@ BRITTLE_VISCOPLASTIC = BRITTLE + ["--set", 'fracture.scheme="brittle-viscoplasti
 EXTRA = {"elastic": [], "brittle": BRITTLE, "brittle-viscoplastic": BRITTLE_VISCOPLASTIC}
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="compares 1 thread with several: needs 2 threads")
 @pytest.mark.parametrize("scheme", ["elastic", "brittle", "brittle-viscoplastic"])
-def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
-    """Parallel loops gather, never race, and crack insertion is serial: 1 and 2 threads give
-    identical bytes, with and without fragmentation and viscoplastic flow."""
+def test_bitwise_identical_on_one_and_all_threads(small_deck, tmp_path, scheme):
+    """Parallel loops gather, never race, and crack insertion is serial: 1 thread and all of
+    numba's threads give identical bytes, with and without fragmentation and viscoplastic flow."""
     outputs = []
     extra = EXTRA[scheme]
-    for threads in (1, 2):
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
         out = tmp_path / f"t{threads}"
         result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet",
                                      "--threads", str(threads), "--set", "mesh.size=0.25", *extra])
@@ -113,6 +116,7 @@ def test_bitwise_identical_on_one_and_two_threads(small_deck, tmp_path, scheme):
         assert summary["final"]["viscoplastic_energy"] > 0
 
 
+@pytest.mark.slow
 def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_path):
     """A brittle run writes cracks/*.vtu, fragments.csv and the fracture cell data, and
     `fragdem render --field fragment` draws the fragments with the cracks."""
@@ -135,6 +139,7 @@ def test_brittle_run_writes_cracks_fragments_and_renders_them(small_deck, tmp_pa
     assert png.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_brittle_viscoplastic_run_writes_the_flow_fields_and_plots(small_deck, tmp_path):
     """A brittle-viscoplastic run writes F, eps_vp and the yielding flag; elements flow only
     where both in-plane principal stresses are compressive (at the frame, the flag is set
@@ -198,3 +203,48 @@ def test_blas_runs_on_one_thread_during_a_run(small_deck, tmp_path, monkeypatch)
         assert seen and all(set(threads.values()) == {1} and set(before) <= set(threads) for threads in seen)
         after = blas_threads()
         assert {path: after[path] for path in before} == before
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads to tell a changed count")
+def test_run_gives_numba_its_thread_count_back(small_deck, tmp_path):
+    """``--threads`` sets numba's thread count for the run only: after a run that finishes and
+    after one that fails, the caller's count is back (a sweep worker or a script that runs
+    several decks would otherwise inherit it)."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    try:
+        for name, extra, code in (("ok", [], 0), ("failed", ["--set", "solver.energy_tolerance=1e-12"], 1)):
+            result = runner.invoke(app, ["run", str(small_deck), "--out", str(tmp_path / name), "--quiet",
+                                         "--threads", "1", *extra])
+            assert result.exit_code == code, result.output
+            assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS, name
+    finally:
+        numba.set_num_threads(before)
+
+
+# Explicit Perzyna flow with the exponential flow function and a cohesion of 1 Pa: once the
+# overstress passes ~700 F0 the rate exp(M F / F0) - 1 overflows to infinity within a few
+# steps of loading, whatever the (tiny) fluidity, and the state turns NaN. A deterministic route
+# to a blow-up through the deck alone (eq 21 holds only up to an overstress of F0).
+BLOWS_UP = ["--set", 'fracture.scheme="viscoplastic"', "--set", 'material.cohesion="1 Pa"',
+            "--set", 'material.friction_angle="30 deg"',
+            "--set", 'material.viscoplastic={fluidity="1e-9 1/s", flow_function="exponential", exponent=1}']
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_a_state_that_turns_nan_stops_the_run_with_status_failed(small_deck, tmp_path):
+    """End to end: the check after each sample sees the non-finite state, stops the run well
+    before its end, says why on the console (no traceback) and leaves summary.json and
+    status.json with status "failed" and the failed check's message."""
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet", *BLOWS_UP])
+    assert result.exit_code == 1
+    text = _plain(result.output)
+    assert "non-finite value (NaN or infinity)" in text and "at step" in text
+    assert "Traceback" not in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    status = json.loads((out / "status.json").read_text())
+    assert summary["status"] == "failed" and status["status"] == "failed"
+    assert summary["message"].startswith("non-finite value (NaN or infinity)")
+    assert status["message"] == summary["message"]
+    assert 0 < summary["steps"] and 0 < status["step"] < status["n_steps"]

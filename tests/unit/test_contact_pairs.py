@@ -1,13 +1,13 @@
 """Unit tests of contact between bodies: broad phase (fragdem.contact.grid), narrow phase
 (fragdem.contact.nearest) and face helpers (fragdem.contact.faces).
 
-References: DESIGN.md sections 1 ("Fragment interaction", paper eqs 12-14) and 3 (Contact);
-docs/contracts.md "Contact between bodies".
+References: the paper's fragment interaction (eqs 12-14: penalty normal stiffness k_n,
+incremental shear stiffness k_s with a Coulomb-adhesion cap), brute-force searches for the
+broad phase, and docs/contracts.md "Contact between bodies".
 """
 
 from __future__ import annotations
 
-import time
 
 import numba
 import numpy as np
@@ -173,7 +173,7 @@ def random_soup(rng, n_triangles, width, size):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("cutoff_factor", [0.0, 0.05, 0.3, 1.0, 2.5])
 def test_broad_phase_matches_brute_force_on_segment_soup(seed, cutoff_factor):
-    """Reference: DESIGN.md section 3 (broad phase verified against brute force)."""
+    """Reference: brute force (every node against every face) gives the same candidate lists."""
     rng = np.random.default_rng(seed)
     size = 0.1
     x, tri, faces, face_element = random_soup(rng, 300, 2.0, size)
@@ -185,7 +185,7 @@ def test_broad_phase_matches_brute_force_on_segment_soup(seed, cutoff_factor):
 @pytest.mark.parametrize("gap", [0.0, 1e-4, 0.01, 0.04])
 @pytest.mark.parametrize("cutoff", [0.005, 0.02, 0.05, 0.2])
 def test_broad_phase_matches_brute_force_on_opening_crack(gap, cutoff):
-    """Reference: DESIGN.md section 3; two blocks facing each other across a crack of width
+    """Reference: brute force; two blocks facing each other across a crack of width
     `gap` (0 = coincident faces), different node spacings."""
     lower = block(0.0, -0.3, 1.0, 0.3, 13, 3)
     upper = block(0.0, gap, 1.0, 0.3, 17, 4)
@@ -197,7 +197,7 @@ def test_broad_phase_matches_brute_force_on_opening_crack(gap, cutoff):
 
 @pytest.mark.parametrize("cutoff", [0.0, 0.01, 0.05, 0.3])
 def test_broad_phase_matches_brute_force_on_shattered_mesh(cutoff):
-    """Reference: DESIGN.md section 2-3: every edge cracked, crack faces coincident (zero gap)."""
+    """Reference: brute force, on a mesh with every edge cracked and the crack faces coincident (zero gap)."""
     mesh = layer_mesh(1.0, 0.4, 0.1, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
     assert_same_as_brute_force(x, faces, face_element, tri, cutoff)
@@ -226,7 +226,7 @@ def test_overflow_flag_and_capacity_doubling():
 
 
 def test_verlet_rebuild_rule_triggers_at_half_skin():
-    """Reference: Verlet list rule (rebuild when a node moved more than skin/2), DESIGN.md section 3."""
+    """Reference: the Verlet list rule (rebuild when a node moved more than skin/2)."""
     x, tri = block(0.0, 0.0, 1.0, 0.2, 10, 2)
     faces, face_element = boundary_faces(tri)
     nodes = np.unique(faces)
@@ -276,8 +276,10 @@ def test_stale_verlet_list_gives_the_same_contact_forces():
     np.testing.assert_array_equal(results[0][2][0], results[1][2][0])
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="compares 1 thread with several: needs 2 threads")
 def test_broad_phase_independent_of_thread_count():
-    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count)."""
+    """Reference: bitwise identical results for any thread count (each node's candidate row is
+    built by one thread, in face order): 1 thread against all of numba's threads."""
     mesh = layer_mesh(2.0, 0.5, 0.05, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
     nodes = np.unique(faces)
@@ -294,39 +296,25 @@ def test_broad_phase_independent_of_thread_count():
     np.testing.assert_array_equal(out[0][1], out[1][1])
 
 
-def test_broad_phase_scales_linearly():
-    """Reference: DESIGN.md section 3 (O(N) broad phase). Loose bound, times are printed:
-    bench/bench_contact.py is the place to look at figures."""
-    times = []
-    sizes = []
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)      # a busy shared machine makes thread wake-ups the noise
-    try:
-        _time_builds(times, sizes)
-    finally:
-        numba.set_num_threads(before)
-    ratio = times[1] / times[0]
-    print(f"\nbroad phase (1 thread): {sizes[0]} faces {times[0] * 1e3:.2f} ms, {sizes[1]} faces "
-          f"{times[1] * 1e3:.2f} ms, size ratio {sizes[1] / sizes[0]:.1f}, time ratio {ratio:.1f}")
-    assert ratio < 30.0 * (sizes[1] / sizes[0]) / 10.0
-
-
-def _time_builds(times, sizes):
+def test_broad_phase_output_grows_linearly():
+    """Reference: the O(N) broad phase (uniform cell grid): on a shattered layer refined ten
+    times in faces, with the cutoff a fixed fraction of the mesh size, the candidates per
+    boundary node are the same (within 10%; measured 4%, the layer's outer edges weigh less on
+    the finer mesh), so the lists grow in proportion to the faces, and
+    no list overflows. Its CPU time is printed by bench/bench_broad_phase_scaling.py (a time
+    ratio asserted here failed when the machine was loaded)."""
+    per_node = []
     for h in (0.1, 0.1 / np.sqrt(10.0)):
         mesh = layer_mesh(4.0, 1.0, h, "crossed")
         x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.01)
         nodes = np.unique(faces)
-        cutoff = 0.3 * h
-        build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))  # compile/warm
-        best = np.inf
-        for _ in range(5):
-            # CPU time of this process: another job on the machine stretches wall time (this
-            # test failed once while a second test suite ran), not the work done here
-            t0 = time.process_time()
-            build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))
-            best = min(best, time.process_time() - t0)
-        times.append(best)
-        sizes.append(len(faces))
+        ptr, ids, overflow = build_candidates(x, faces, face_element, tri, nodes, 0.3 * h, 20 * len(nodes))
+        assert not overflow
+        assert np.all(ids[:ptr[-1]] >= 0) and np.all(ids[:ptr[-1]] < len(faces))
+        per_node.append(ptr[-1] / len(nodes))
+    print(f"candidates per boundary node: {per_node}")
+    assert per_node[0] > 1.0
+    assert per_node[1] == pytest.approx(per_node[0], rel=0.1)
 
 
 # --- narrow phase: analytical closure and shear ------------------------------------------------
@@ -391,7 +379,7 @@ class Interface:
 
 
 def test_closure_of_aligned_faces_is_sigma_over_kn():
-    """Reference: paper eq 14 / DESIGN.md section 1: two faces pressed together see k_n, so the
+    """Reference: paper eq 14: two faces pressed together see k_n, so the
     force per unit length at closure d is k_n d (both passes), stored energy k_n d^2 L / 2."""
     c = Interface(10, 10)
     d = 1e-4
@@ -406,7 +394,7 @@ def test_closure_of_aligned_faces_is_sigma_over_kn():
 
 
 def test_closure_of_non_matching_faces():
-    """Reference: DESIGN.md section 1 ("whatever the contact algorithm does"): offset meshes with
+    """Reference: the interface law holds whatever the meshes on either side: offset meshes with
     different node spacing still close by sigma_n / k_n, to the tributary-length approximation
     (2 %), over the overlap length."""
     d = 1e-4
@@ -450,7 +438,7 @@ def test_separation_has_zero_stiffness():
 
 
 def test_shear_loading_cap_dissipation_unloading_and_reset():
-    """Reference: paper eqs 12-13 / DESIGN.md section 1: incremental shear, slope k_s (both
+    """Reference: paper eqs 12-13: incremental shear, slope k_s (both
     passes), Coulomb-adhesion cap c_f + mu_f sigma_n, dissipation cap * plastic slip * length
     (the trapezoid-rule work less the stored energy, nearest.py docstring), elastic unloading,
     history reset on separation.
@@ -560,7 +548,7 @@ def test_contact_adds_to_contact_force():
 
 
 def test_narrow_phase_is_deterministic():
-    """Reference: DESIGN.md section 4 (reproducible runs): same inputs -> bitwise same outputs."""
+    """Reference: reproducible runs: same inputs -> bitwise same outputs."""
     mesh = layer_mesh(1.0, 0.4, 0.05, "crossed")
     x, tri, faces, face_element = shattered(mesh.nodes, mesh.triangles, expand=0.02)
     lengths = face_lengths(x, faces)
@@ -606,15 +594,16 @@ def pressed_patch(seed=0):
 
 
 def test_narrow_phase_same_to_the_bit_for_any_number_of_lanes():
-    """Reference: DESIGN.md section 4 (bitwise identical results for any thread count) and
+    """Reference: bitwise identical results for any thread count, and
     nearest.py ``force_quantum``: each lane sums its force contributions in whole quanta, and
     integer sums do not depend on how the rows are shared out. 1, 2, 3 and 7 lanes, on 1 and
-    on all threads, give the same forces, energies and shear histories."""
+    on all threads, give the same forces, energies and shear histories (on a one-thread
+    machine, the lanes alone are compared)."""
     args = pressed_patch()
     before = numba.get_num_threads()
     out = []
     try:
-        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):
             numba.set_num_threads(threads)
             for lanes in (1, 2, 3, 7):
                 slots = empty_shear_history(len(args[6]))

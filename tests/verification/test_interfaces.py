@@ -1,4 +1,4 @@
-"""Contact between bodies at system level (DESIGN.md section 7).
+"""Contact between bodies at system level (verification against closed forms).
 
 References: a penalty interface closes by sigma_n / k_n under a normal stress sigma_n
 (eq 12); a rigid-like block on a plane inclined by alpha with Coulomb friction mu slides with
@@ -65,10 +65,13 @@ def two_body_model(tmp_path, tilt=0.0, end_time=0.05, alpha=0.0, beta=2e-6, size
     return model, block_nodes, interface_top, interface_bottom
 
 
+@pytest.mark.slow
 def test_interface_closure_is_sigma_over_kn(tmp_path):
     """A layer resting on a slab of the same width under its weight (frictionless, so only
     the normal law acts): away from the free ends, where the stress is uniform,
-    sigma_n = rho g h and the interface closes by sigma_n / k_n within 2%."""
+    sigma_n = rho g h and the interface closes by sigma_n / k_n within 2%. (Measured: closures
+    of 9.73e-7 to 9.82e-7 m in the central half against 9.81e-7 m, 0.78% at worst: the
+    closure varies along the interface, so the bound stays at 2%, about 2.5 times that.)"""
     model, block_nodes, top, bottom = two_body_model(tmp_path, end_time=0.06, alpha=300.0,
                                                      block_width=SLAB[0], mu=0.0)
     solver = Solver(model)
@@ -97,6 +100,7 @@ def block_velocity(solver, block_nodes, steps):
     return np.array(times), np.array(velocities)
 
 
+@pytest.mark.slow
 def test_block_slides_on_a_35_degree_incline(tmp_path):
     """Acceleration along the slope g (sin 35 - 0.577 cos 35) within 3%.
 
@@ -104,7 +108,9 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
     the friction force oscillate; light stiffness damping (beta = 1e-5 s, no resistance to
     rigid sliding) calms the element modes, and the velocity is fitted after the first
     tenth of the run, from 30 samples so that the rocking averages out. (A fit to 15 samples
-    from the first quarter moved by a few percent with the window.)"""
+    from the first quarter moved by a few percent with the window; measured -1.8% with this
+    window, which the 3% leaves room for.) The energy balance closes within 5e-4 (measured
+    5.3e-5)."""
     model, block_nodes, _, _ = two_body_model(tmp_path, tilt=35.0, end_time=0.08, beta=1e-5)
     solver = Solver(model)
     steps = np.linspace(0.1 * model.n_steps, model.n_steps, 30).astype(int)
@@ -118,11 +124,14 @@ def test_block_slides_on_a_35_degree_incline(tmp_path):
           f"of {snap.external_work:.2f} J done by gravity")
     assert acceleration == pytest.approx(expected, rel=0.03)
     # the frictional dissipation is the work of the capped shear springs: the balance closes
-    # (it did not while the stretch jumped where a node passed from one face to the next)
+    # (it did not while the stretch jumped where a node passed from one face to the next).
+    # Measured 5.3e-5 (what the leapfrog energy leaves for the nonlinear penalty and capped
+    # shear springs); bounded at ten times that
     assert snap.friction_energy > 0.5 * snap.external_work
-    assert snap.relative_energy_error < 0.02
+    assert snap.relative_energy_error < 5e-4
 
 
+@pytest.mark.slow
 def test_block_sticks_on_a_25_degree_incline(tmp_path):
     """tan 25 deg < 0.577: the block stays put. The suddenly applied gravity makes it slip a
     little at first (about 0.1% of the frictionless distance while the contact settles);
