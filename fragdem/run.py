@@ -1,6 +1,6 @@
 """``fragdem run``: march a Model through time and write the run directory.
 
-Layout (DESIGN.md section 5): deck.resolved.toml, series.pvd + frames/*.vtu,
+Layout: deck.resolved.toml, series.pvd + frames/*.vtu,
 indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
 summary.json, status.json and checkpoint.npz. A run that stops on a failed check still
 writes summary.json with ``"status": "failed"`` and the reason.

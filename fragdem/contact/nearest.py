@@ -47,7 +47,7 @@ spring keeps its energy; a contact with a body not touched in the last step star
 unstretched. A separated node has its slots cleared (separation resets history; the spring
 has no energy left there, its cap mu_f k_n p / 2 having gone to zero with the depth). Face
 ids change when the face list is rebuilt: translate the slots with
-``fragdem.contact.faces.remap_shear_history``.
+``fragdem.contact.carry.carry_histories``.
 
 Forces are the exact gradient of U in every position (node, B's face ends, the node's own
 faces' ends), so while sticking the contact conserves energy. Slip dissipates the work of

@@ -1,7 +1,7 @@
 """Local refresh of the contact candidate lists after a crack insertion.
 
 An insertion changes the faces, candidates and entered-body plan of the boundary nodes near
-it only (``fragdem.solver.Solver._rows_near``: within the cutoff plus the skin plus the
+it only (``fragdem.contact.lists.ContactLists.rows_near``: within the cutoff plus the skin plus the
 longest edge at the changed nodes). Building every list afresh after each insertion cost
 about as much as ten steps of contact at the end of the Fig. 3 case, and insertions come
 every few steps; ``refresh_rows`` rebuilds the rows near the change and keeps the others,

@@ -1,4 +1,4 @@
-"""Fragments: connected components of elements through uncracked edges (DESIGN.md section 2.4).
+"""Fragments: connected components of elements through uncracked edges.
 
 Relabelled after each batch of crack insertions; fragment areas feed the size-dependent
 strength laws (``fragdem.fracture.size_laws``) and the final ``fragments.csv``.

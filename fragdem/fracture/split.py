@@ -1,4 +1,4 @@
-"""Crack insertion along element edges by node splitting (DESIGN.md section 2, steps 2-3).
+"""Crack insertion along element edges by node splitting.
 
 ``insert_cracks`` is a serial numba kernel over plain arrays: it processes failing elements in
 the order given, cracks one edge per element and splits the nodes at both ends of the crack.
