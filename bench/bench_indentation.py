@@ -58,7 +58,7 @@ def contact_call_time(solver: Solver, repeats: int = CALL_REPEATS) -> float:
                                    slot_spring=contact.slot_spring.copy())
         force, scalars = np.zeros((n, 2)), np.zeros(N_SCALARS)
         start = time.perf_counter()
-        contact_forces(x, travel, contact, lists.law, solver.loading, force, scalars)
+        contact_forces(x, travel, contact, lists.law, solver.loading, force, scalars, np.empty(4))
         times.append(time.perf_counter() - start)
     return float(np.median(times))
 

@@ -2,7 +2,6 @@
 evaluates their energy: the rigid indenter, contact between bodies, and the cushion springs
 of a disc's cushioned jaws."""
 
-import numpy as np
 from numba import njit
 
 from fragdem.contact.indenter import indenter_contact
@@ -12,10 +11,10 @@ from fragdem.kernels.enumerations import FRICTION_ENERGY, RIGID_INDENTER
 from fragdem.kernels.options import JIT_FLAGS
 
 
-@njit(**JIT_FLAGS)
-def contact_forces(x, travel, contact, law, loading, contact_force, scalars):
+@njit(inline="always", **JIT_FLAGS)
+def contact_forces(x, travel, contact, law, loading, contact_force, scalars, box):
     """Add every contact force at positions x (indenter travel ``travel`` [m]) to contact_force
-    (n, 2), which the caller zeroes; add the frictional dissipation of the step to
+    (n, 2), which the caller zeroes (``box`` (4,) is scratch for the indenter's rectangle); add the frictional dissipation of the step to
     scalars[FRICTION_ENERGY]; return (fx, fy, stored): the force of the indenter (or upper
     jaw) on the model [N/m] and the energy stored in all contact springs [J/m].
 
@@ -27,7 +26,6 @@ def contact_forces(x, travel, contact, law, loading, contact_force, scalars):
     fy = 0.0
     stored = 0.0
     if loading.indenter_kind == RIGID_INDENTER:
-        box = np.empty(4)
         box[0] = loading.xmin
         box[1] = loading.xmax
         box[2] = loading.bottom - travel

@@ -179,4 +179,4 @@ class ContactLists:
                                    slot_spring=contact.slot_spring.copy(), lane_force=self.lane_force)
         no_cushion = loading._replace(cushion_nodes=loading.cushion_nodes[:0], cushion=loading.cushion[:0])
         return float(contact_forces(x, travel, contact, self.law, no_cushion, np.zeros((n, 2)),
-                                    np.zeros(N_SCALARS))[2])
+                                    np.zeros(N_SCALARS), np.empty(4))[2])

@@ -15,6 +15,7 @@ between steps, so the new topology applies from the next step) or in which a wat
 half the Verlet skin since the contact candidates were built.
 """
 
+import numpy as np
 from numba import njit
 
 from fragdem.contact.dispatch import contact_forces
@@ -38,6 +39,7 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
     Viscoplastic, Contact, ContactLaw, Loading and Fracture; ``scalars`` (N_SCALARS,) the
     running scalars (TIME, TRAVEL, the energies and the indenter force).
     """
+    box = np.empty(4)
     for step in range(n_steps):
         dt = params.dt
         travel = scalars[TRAVEL]
@@ -50,7 +52,7 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         for i in range(contact_force.shape[0]):
             contact_force[i, 0] = 0.0
             contact_force[i, 1] = 0.0
-        fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars)
+        fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars, box)
         scalars[CONTACT_ENERGY] = stored
         update_nodes(nodes.x, nodes.v, nodes.node_force, contact_force, nodes.mass, params.alpha, params.gravity_x,
                      params.gravity_y, nodes.dof_kind, 0.0, -speed, dt, nodes.reaction, nodes.node_damping)
@@ -83,7 +85,10 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
     return n_steps, RAN_ALL_STEPS
 
 
-@njit(**JIT_FLAGS)
+# inline="always" here and on contact_forces: as separate calls from the loop they made the
+# 20k-element elastic step 1.4-1.5x slower on two threads (0.83 against 1.2-1.3 ms per step,
+# old and new loop alternating in one session), the same on one thread.
+@njit(inline="always", **JIT_FLAGS)
 def element_step(params, nodes, elements, viscoplastic):
     """Element forces and stress at x_n (the elastic or the elastic-viscoplastic kernel, as
     ``params.flows`` says), gathered to the nodes' internal forces."""
