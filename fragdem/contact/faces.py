@@ -60,7 +60,8 @@ def boundary_nodes_and_tributary(faces, reference_face_length, n_nodes: int):
 
 def remap_shear_history(old_boundary_nodes, old_face_keys, slot_face, slot_spring,
                         new_boundary_nodes, new_face_keys, old_to_new=None):
-    """Carry shear history across a change of the face set (e.g. after crack insertion).
+    """Carry shear history across a change of the face set, step by step in numpy: the
+    reference that the solver's compiled pass (``fragdem.contact.carry``) is tested against.
 
     Face ids are positions in the face list, which is rebuilt (in edge order) when cracks are
     inserted, so history keyed by face id must be translated. A face's stable identity is
