@@ -15,24 +15,16 @@ from __future__ import annotations
 import argparse
 import time
 
+import sys
+from pathlib import Path
+
 import numba
 import numpy as np
 
-from fragdem.contact.faces import faces_from_local_edges
 from fragdem.contact.grid import build_candidates
-from fragdem.mesh import layer_mesh
 
-
-def shattered(size: float, expand: float = 0.01):
-    mesh = layer_mesh(4.0, 1.0, size, "crossed")
-    m = mesh.triangles.shape[0]
-    corners = mesh.nodes[mesh.triangles]
-    centroid = corners.mean(axis=1, keepdims=True)
-    x = (centroid + (1.0 + expand) * (corners - centroid)).reshape(-1, 2)
-    tri = np.arange(3 * m, dtype=np.int64).reshape(m, 3)
-    face_element = np.repeat(np.arange(m, dtype=np.int64), 3)
-    faces = faces_from_local_edges(tri, face_element, np.tile(np.arange(3), m))
-    return x, tri, faces, face_element
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_contact import shattered_layer  # noqa: E402
 
 
 def main() -> None:
@@ -44,7 +36,7 @@ def main() -> None:
     rows = []
     try:
         for h in (0.1, 0.1 / np.sqrt(10.0)):
-            x, tri, faces, face_element = shattered(h)
+            x, tri, faces, face_element = shattered_layer(h)
             nodes = np.unique(faces)
             cutoff = 0.3 * h
             ptr, _, _ = build_candidates(x, faces, face_element, tri, nodes, cutoff, 20 * len(nodes))  # compile/warm

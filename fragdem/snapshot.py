@@ -83,7 +83,7 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
     ``v_before`` the positions x_s and velocities v_{s-1/2} copied before it, ``state`` the
     State after it (v_{s+1/2}, the running scalars), ``initial_energy`` the kinetic energy
     given at t = 0 and ``floor`` the round-off scale (``energy_floor``). Returns the
-    Snapshot's energy fields and ``finite``."""
+    Snapshot's energy fields, ``velocity`` v_s and ``finite``."""
     m, s = model, state
     n = x_n.shape[0]
     mass = s.mass[:n]
@@ -110,7 +110,7 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
     velocity = 0.5 * (v_before + v_after)
     finite = bool(np.isfinite(x_n).all() and np.isfinite(velocity).all() and np.isfinite(s.stress).all()
                   and np.isfinite(error))
-    return {"kinetic_energy": kinetic, "strain_energy": strain, "contact_energy": contact,
+    return {"velocity": velocity, "kinetic_energy": kinetic, "strain_energy": strain, "contact_energy": contact,
             "damping_energy": damping, "friction_energy": friction, "viscoplastic_energy": viscoplastic,
             "insertion_energy": insertion, "external_work": external, "energy_error": error,
             "relative_energy_error": relative, "finite": finite}
