@@ -2,8 +2,10 @@
 them, and takes snapshots (fragdem.snapshot says what a snapshot reports).
 
 Fragmentation happens between steps: when the compiled loop reports failing elements, the
-solver inserts cracks (node splitting) for all of them at once, relabels fragments, updates
-their strengths and rebuilds the node incidence and the contact lists. Splitting copies
+solver inserts cracks (node splitting) for all of them at once, gives the parts that broke
+off a body new fragment labels (``fragdem.fracture.fragments.split_bodies``: labels are kept,
+not renumbered, so the work is local to the change; snapshots number fragments canonically),
+updates their strengths and rebuilds the node incidence and the contact lists. Splitting copies
 positions and velocities and partitions masses, so it changes no energy; the contact energy
 it changes at fixed positions is booked as insertion energy.
 """
@@ -16,7 +18,7 @@ import time
 import numpy as np
 
 from fragdem.contact.lists import ContactLists
-from fragdem.fracture.fragments import fragment_areas, fragment_labels
+from fragdem.fracture.fragments import area_quanta, canonical_labels, fragment_labels, labelled_quanta, split_bodies
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, crackable_elements
 from fragdem.integrator.step import advance
@@ -49,12 +51,16 @@ class Solver:
         # earliest time each element may crack: inf without an uncracked interior edge, and
         # after a crack in it or a neighbour, not before the crack could have run across it
         self.locked_until = np.zeros(m)
+        # element areas in exact quanta (fragment areas are their sums) and the local search's scratch
+        self.area_quanta, self.area_quantum = area_quanta(model.area)
+        self.search_region = np.full(m, -1, np.int64)
+        self.search_relabelled = np.empty(m, np.int64)
         phi = model.friction_angle
         self.fracture = Fracture(
             active=bool(model.fragmenting), kp=math.tan(0.25 * math.pi + 0.5 * phi) ** 2 if model.fragmenting else 0.0,
             shear_offset=0.25 * math.pi - 0.5 * phi if model.fragmenting else 0.0, seed=int(model.seed),
-            tensile_states_only=bool(model.fragmenting and model.flows), tensile_strength=np.full(m, np.nan),
-            compressive_strength=np.full(m, np.nan), crack_after=np.full(m, np.inf),
+            tensile_states_only=bool(model.fragmenting and model.flows), fragment=np.zeros(m, np.int64),
+            tensile_strength=np.full(m, np.nan), compressive_strength=np.full(m, np.nan), crack_after=np.full(m, np.inf),
             mode=np.zeros(m, dtype=np.int8), ratio=np.zeros(m), plane_angle=np.zeros(m))
         if model.flows:
             self.vp_params = model.viscoplastic_parameters
@@ -81,22 +87,63 @@ class Solver:
                             s.vp_work, s.vp_history[:, VH_TENSILE_FACTOR])
 
     @property
+    def fragment(self) -> np.ndarray:
+        """(m,) int64 the fragment label of each element (labels < n_fragments, kept as bodies
+        split: not numbered by lowest element, see ``Snapshot.fragment`` for that)."""
+        return self.fracture.fragment
+
+    @property
+    def fragment_area(self) -> np.ndarray:
+        """(n_fragments,) float64 reference area of each fragment label [m^2]."""
+        return self.fragment_quanta[: self.n_fragments] * self.area_quantum
+
+    @property
     def crack_count(self) -> int:
         """Cracked edges so far."""
         return int(np.count_nonzero(self.topology.edge_state != INTACT))
 
     # ---------------------------------------------------------------- topology bookkeeping
     def relabel(self) -> None:
-        """Fragments, their strengths and which elements can still crack."""
-        topo, model, fr = self.topology, self.model, self.fracture
-        self.fragment, self.n_fragments = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
-        self.fragment_area = fragment_areas(self.fragment, model.area, self.n_fragments)
-        if model.fragmenting:
-            element_area = self.fragment_area[self.fragment]
-            fr.tensile_strength[:] = model.tensile_strength(element_area)
-            fr.compressive_strength[:] = model.compressive_strength(element_area)
+        """Fragments of the whole mesh, their strengths and which elements can still crack
+        (at the start; crack insertion updates them locally, ``_split_fragments``)."""
+        topo, fr = self.topology, self.fracture
+        labels, self.n_fragments = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
+        fr.fragment[:] = labels
+        self.fragment_quanta = labelled_quanta(labels, self.area_quanta, labels.shape[0])
+        self._update_strengths(np.arange(self.n_fragments))
+        if self.model.fragmenting:
             crackable = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
             fr.crack_after[:] = np.where(crackable, self.locked_until, np.inf)
+
+    def _update_strengths(self, labels: np.ndarray) -> None:
+        """sigma_T(A) and sigma_c(A) of the fragments ``labels`` from their areas."""
+        model, fr = self.model, self.fracture
+        if model.fragmenting and labels.size:
+            area = self.fragment_quanta[labels] * self.area_quantum
+            fr.tensile_strength[labels] = model.tensile_strength(area)
+            fr.compressive_strength[labels] = model.compressive_strength(area)
+
+    def _split_fragments(self, sides: np.ndarray, touched: np.ndarray) -> np.ndarray:
+        """After an insertion that cracked edges beside the elements ``sides``: new labels
+        for the parts that broke off a body, their strengths and the strengths of the bodies
+        they left, and whether the elements ``touched`` (sides and neighbours, whose crack
+        delay changed) can still crack. Returns the relabelled elements."""
+        topo, fr = self.topology, self.fracture
+        seeds = np.unique(sides)
+        seeds = seeds[np.lexsort((seeds, fr.fragment[seeds]))]
+        bodies = np.unique(fr.fragment[seeds])
+        first_new = self.n_fragments
+        self.n_fragments, n_moved = split_bodies(topo.element_edges, topo.edge_elements, topo.edge_state,
+                                                 fr.fragment, self.area_quanta, self.fragment_quanta,
+                                                 self.n_fragments, seeds, self.search_region,
+                                                 self.search_relabelled)
+        if self.n_fragments > first_new:
+            self._update_strengths(np.concatenate([bodies, np.arange(first_new, self.n_fragments)]))
+        if self.model.fragmenting:
+            own = topo.element_edges[touched]
+            crackable = np.any((topo.edge_elements[own, 1] >= 0) & (topo.edge_state[own] == INTACT), axis=1)
+            fr.crack_after[touched] = np.where(crackable, self.locked_until[touched], np.inf)
+        return self.search_relabelled[:n_moved].copy()
 
     def rebuild_lists(self, split_parents: np.ndarray | None = None,
                       changed: np.ndarray | None = None) -> np.ndarray | None:
@@ -139,7 +186,7 @@ class Solver:
         old_n = s.n_nodes
         was_intact = topo.edge_state == INTACT
         now = float(s.scalars[TIME])
-        old_contact, old_fragment = self.contact.bundle(), self.fragment
+        old_contact = self.contact.bundle()
         inserted = insert_cracks_into(
             topo, order.astype(np.int64), fr.mode[order], fr.plane_angle[order],
             now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
@@ -156,9 +203,9 @@ class Solver:
         touched = np.unique(np.concatenate([sides, around[around >= 0]]))
         self.locked_until[touched] = np.maximum(self.locked_until[touched], now + model.crack_delay[touched])
         s.n_nodes = topo.n_nodes
-        self.relabel()
+        moved = self._split_fragments(sides, touched)
         parents = self.split_parents(old_n)
-        changed = self._changed_nodes(sides, old_n, parents, old_fragment)
+        changed = self._changed_nodes(sides, old_n, parents, moved)
         listed = time.perf_counter()
         rows = self.rebuild_lists(split_parents=parents, changed=changed)
         evaluated = time.perf_counter()
@@ -185,29 +232,15 @@ class Solver:
                 parent[k] = parent[parent[k] - old_n]
         return parent
 
-    def _changed_nodes(self, sides, old_n: int, parents, old_fragment) -> np.ndarray:
+    def _changed_nodes(self, sides, old_n: int, parents, moved) -> np.ndarray:
         """Nodes whose surroundings an insertion changed: the corners of the elements on both
         sides of the new crack edges (their faces are new, their fans regrouped), the new
-        nodes and their parents, and, of each body that the insertion split, the corners of
-        every part but the largest (its faces now bound several bodies, which the narrow
-        phase tells apart)."""
-        s, tri = self.state, self.topology.triangles
-        pieces = [tri[sides].ravel(), np.arange(old_n, s.n_nodes), parents[parents >= 0]]
-        # an old body split if its elements now carry more than one fragment label; a row
-        # tells the parts apart only if it has candidates on two of them, hence near every
-        # part but the largest, whose corners are all that need to count
-        if self.n_fragments > old_fragment.max(initial=-1) + 1:         # cracks never join bodies
-            # the parts of each old body (labels are 0 .. count - 1), their sizes in elements
-            pair, size = np.unique(old_fragment * self.n_fragments + self.fragment, return_counts=True)
-            body = pair // self.n_fragments
-            parts = np.bincount(body)[body]
-            split = parts > 1
-            body, part, size = body[split], pair[split] % self.n_fragments, size[split]
-            # per split body, all parts but its largest (the first of the largest)
-            order = np.lexsort((-size, body))
-            later = np.zeros(order.size, dtype=bool)
-            later[1:] = body[order[1:]] == body[order[:-1]]
-            pieces.append(tri[np.isin(self.fragment, part[order[later]])].ravel())
+        nodes and their parents, and the corners of the elements ``moved`` to new fragment
+        labels: the faces of a body that split now bound several bodies, which the narrow
+        phase tells apart, and a row tells them apart only if it has candidates on two of
+        them, hence near every part but the one that kept the body's label."""
+        tri = self.topology.triangles
+        pieces = [tri[sides].ravel(), np.arange(old_n, self.state.n_nodes), parents[parents >= 0], tri[moved].ravel()]
         return np.unique(np.concatenate(pieces)).astype(np.int64)
 
     # ---------------------------------------------------------------- time stepping
@@ -264,14 +297,16 @@ class Solver:
         m, s, topo = self.model, self.state, self.topology
         n = x_n.shape[0]
         balance = energy_balance(m, s, x_n, v_before, self.initial_energy, self.energy_floor)
+        fr, labels = self.fracture, self.fracture.fragment
+        fragment, order = canonical_labels(labels, self.n_fragments)
         sc = s.scalars
         return Snapshot(
             step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
             mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
             stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
-            fragment=self.fragment.copy(), n_fragments=int(self.n_fragments), fragment_area=self.fragment_area.copy(),
-            tensile_strength=self.fracture.tensile_strength * s.vp_history[:, VH_TENSILE_FACTOR],
-            compressive_strength=self.fracture.compressive_strength.copy(),
+            fragment=fragment, n_fragments=int(self.n_fragments), fragment_area=self.fragment_area[order],
+            tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR],
+            compressive_strength=fr.compressive_strength[labels],
             **balance, **crack_fields(topo, m.n_elements),
             **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))

@@ -1,10 +1,19 @@
 """Fragments: connected components of elements through uncracked edges.
 
-Relabelled after each batch of crack insertions; fragment areas feed the size-dependent
-strength laws (``fragdem.fracture.size_laws``) and the final ``fragments.csv``.
+``fragment_labels`` labels a whole mesh (at the start, and canonically for output: by lowest
+element id). During a run the labels are kept up to date locally: after a crack insertion
+``split_bodies`` searches only from the elements beside the new cracks and gives each part
+that broke off a body a new label (cracks never join bodies), so the work depends on the
+parts that broke off, not on the model's size.
+
+Fragment areas feed the size-dependent strength laws (``fragdem.fracture.size_laws``). They
+are kept as integer multiples of an area quantum (``area_quanta``), so a part's area taken
+from its body's is exact: the same whichever way the body was split or summed.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -119,3 +128,188 @@ def fragment_properties(labels: np.ndarray, n_fragments: int, triangles: np.ndar
         "mass": frag_mass,
         "velocity": momentum / frag_mass[:, None],
     }
+
+
+AREA_BITS = 52
+"""The model's whole area is at most 2^AREA_BITS area quanta (``area_quanta``): every sum of
+element quanta stays below 2^53, so it converts to a float64 area exactly."""
+
+
+def area_quanta(area: np.ndarray) -> tuple[np.ndarray, float]:
+    """(quanta (m,) int64, quantum [m^2]): each element's area ``area`` (m,) [m^2] as a whole
+    number of quanta, the quantum a power of two with sum(area) <= 2^AREA_BITS quanta. A
+    fragment's area is quantum * (the sum of its elements' quanta): integer sums do not depend
+    on their order, and the product is exact. The rounding moves an element's area by at most
+    half a quantum, 2^-53 of the model's area (1e-11 of an element of a 38,400-element mesh)."""
+    area = np.asarray(area, dtype=np.float64)
+    total = float(np.sum(area))
+    if not (np.isfinite(total) and total > 0.0):
+        raise ValueError(f"area_quanta: the element areas must be finite and positive (sum {total})")
+    quantum = math.ldexp(1.0, math.frexp(total)[1] - AREA_BITS)
+    return np.rint(area / quantum).astype(np.int64), quantum
+
+
+def labelled_quanta(labels: np.ndarray, quanta: np.ndarray, capacity: int) -> np.ndarray:
+    """(capacity,) int64 the quanta of each label's elements (0 for unused labels)."""
+    out = np.zeros(capacity, np.int64)
+    np.add.at(out, labels, quanta)
+    return out
+
+
+@njit(**JIT_FLAGS)
+def _root(parent, r):
+    while parent[r] != r:
+        parent[r] = parent[parent[r]]
+        r = parent[r]
+    return r
+
+
+@njit(**JIT_FLAGS)
+def split_bodies(element_edges, edge_elements, edge_state, labels, quanta, label_quanta, n_labels, seeds, region,
+                 relabelled):
+    """Give each part that a crack insertion broke off a body a new label, in place.
+
+    element_edges (m, 3), edge_elements (E, 2), edge_state (E,) as in ``Topology`` after the
+    insertion; labels (m,) int64 the labels before it (each label a connected set of elements
+    before it); quanta (m,) int64 element areas and label_quanta (capacity,) int64 each label's
+    (``area_quanta``), updated; n_labels: labels in use; seeds (s,) int64 the elements beside
+    the new cracks, grouped by label (ascending label, then element); region (m,) int64
+    scratch, all -1, left all -1; relabelled (m,) int64 out: the elements given new labels.
+
+    Returns (n_labels after, number of relabelled elements).
+
+    Per body: a breadth-first search from each of its seeds, all one layer at a time through
+    intact edges; searches that meet merge (union-find). A search that runs out of elements
+    has found a whole part. The search stops when at most one search is still running: that
+    one (or, when all ran out, the part with the most elements, ties to the first seed's)
+    keeps the body's label, every other part takes a new one. The work is about the size of
+    the parts that broke off (and of what the running search saw meanwhile), not the body's.
+    """
+    n_seeds = seeds.shape[0]
+    parent = np.empty(max(n_seeds, 1), np.int64)
+    count = np.zeros(max(n_seeds, 1), np.int64)
+    frontier = np.empty(16, np.int64)
+    visited = np.empty(16, np.int64)
+    n_relabelled = 0
+    first = 0
+    while first < n_seeds:
+        body = labels[seeds[first]]
+        stop = first
+        while stop < n_seeds and labels[seeds[stop]] == body:
+            stop += 1
+        # searches: one per distinct seed (local ids j = 0 .. k-1)
+        k = 0
+        n_front = 0
+        n_visited = 0
+        for p in range(first, stop):
+            e = seeds[p]
+            if region[e] >= 0:
+                continue
+            region[e] = k
+            parent[k] = k
+            count[k] = 1
+            if n_front == frontier.shape[0]:
+                frontier = _grown(frontier)
+            frontier[n_front] = e
+            n_front += 1
+            if n_visited == visited.shape[0]:
+                visited = _grown(visited)
+            visited[n_visited] = e
+            n_visited += 1
+            k += 1
+        layer_start = 0
+        layer_stop = n_front
+        while True:
+            # running searches: the distinct roots on the current layer
+            running = -1
+            n_running = 0
+            for q in range(layer_start, layer_stop):
+                r = _root(parent, region[frontier[q]])
+                if r != running:
+                    if n_running == 0:
+                        running = r
+                        n_running = 1
+                    elif r != running:
+                        n_running = 2
+                        break
+            if n_running <= 1:
+                break
+            # the next layer is appended after this one
+            for q in range(layer_start, layer_stop):
+                e = frontier[q]
+                r = _root(parent, region[e])
+                for side in range(3):
+                    edge = element_edges[e, side]
+                    if edge_state[edge] != INTACT:
+                        continue
+                    f = edge_elements[edge, 1] if edge_elements[edge, 0] == e else edge_elements[edge, 0]
+                    if f < 0:
+                        continue
+                    if region[f] < 0:
+                        region[f] = r
+                        count[r] += 1
+                        if n_front == frontier.shape[0]:
+                            frontier = _grown(frontier)
+                        frontier[n_front] = f
+                        n_front += 1
+                        if n_visited == visited.shape[0]:
+                            visited = _grown(visited)
+                        visited[n_visited] = f
+                        n_visited += 1
+                    else:
+                        rf = _root(parent, region[f])
+                        if rf != r:
+                            low = min(r, rf)
+                            high = max(r, rf)
+                            parent[high] = low
+                            count[low] += count[high]
+                            r = low
+            layer_start = layer_stop
+            layer_stop = n_front
+        # the part that keeps the label
+        keep = running
+        if n_running == 0:
+            keep = -1
+            for j in range(k):
+                if _root(parent, j) == j and (keep < 0 or count[j] > count[keep]):
+                    keep = j
+        # every other part: a new label, its area taken from the body's
+        for j in range(k):
+            if _root(parent, j) != j or j == keep:
+                continue
+            new = n_labels
+            n_labels += 1
+            moved = 0
+            for q in range(n_visited):
+                e = visited[q]
+                if _root(parent, region[e]) == j:
+                    labels[e] = new
+                    moved += quanta[e]
+                    relabelled[n_relabelled] = e
+                    n_relabelled += 1
+            label_quanta[new] = moved
+            label_quanta[body] -= moved
+        for q in range(n_visited):
+            region[visited[q]] = -1
+        first = stop
+    return n_labels, n_relabelled
+
+
+@njit(**JIT_FLAGS)
+def _grown(array):
+    out = np.empty(2 * array.shape[0], array.dtype)
+    out[: array.shape[0]] = array
+    return out
+
+
+def canonical_labels(labels: np.ndarray, n_fragments: int) -> tuple[np.ndarray, np.ndarray]:
+    """(labels (m,), order (n_fragments,)): the fragments numbered as ``fragment_labels``
+    numbers them (by lowest element id), whatever labels ``labels`` gave them; order[k] is the
+    old label of new fragment k, so per-fragment arrays renumber as array[order]."""
+    m = labels.shape[0]
+    lowest = np.full(n_fragments, m, np.int64)
+    np.minimum.at(lowest, labels, np.arange(m, dtype=np.int64))
+    order = np.argsort(lowest, kind="stable")
+    rank = np.empty(n_fragments, np.int64)
+    rank[order] = np.arange(n_fragments, dtype=np.int64)
+    return rank[labels], order

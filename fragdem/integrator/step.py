@@ -72,9 +72,10 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         scalars[TRAVEL] = travel + speed * dt
         scalars[TIME] += dt
         if fracture.active:
-            failing = evaluate_criteria(elements.stress, fracture.tensile_strength, viscoplastic.tensile_factor,
-                                        fracture.compressive_strength, fracture.crack_after, scalars[TIME] - dt,
-                                        fracture.kp, fracture.shear_offset, True, True,
+            failing = evaluate_criteria(elements.stress, fracture.fragment, fracture.tensile_strength,
+                                        viscoplastic.tensile_factor, fracture.compressive_strength,
+                                        fracture.crack_after, scalars[TIME] - dt, fracture.kp, fracture.shear_offset,
+                                        True, True,
                                         fracture.tensile_states_only, fracture.seed, first_step + step,
                                         fracture.mode, fracture.ratio, fracture.plane_angle)
             if failing > 0:

@@ -137,15 +137,16 @@ class Loading(NamedTuple):
 
 
 class Fracture(NamedTuple):
-    """Fracture criteria: constants, per-element strengths and the criteria's outputs."""
+    """Fracture criteria: constants, the fragments' strengths and the criteria's outputs."""
 
     active: bool                     # fragmenting scheme
     kp: float                        # tan^2(pi/4 + phi/2)
     shear_offset: float              # pi/4 - phi/2 [rad]
     seed: int                        # the run's seed (random plane sign, fragdem.kernels.criteria)
     tensile_states_only: bool        # the tensile criterion in tensile states only (flowing schemes)
-    tensile_strength: np.ndarray     # (m,) sigma_T(A) [Pa]
-    compressive_strength: np.ndarray  # (m,) sigma_c(A) [Pa]
+    fragment: np.ndarray             # (m,) int64 label of each element's fragment
+    tensile_strength: np.ndarray     # (m,) sigma_T(A) of each fragment label [Pa] (capacity m)
+    compressive_strength: np.ndarray  # (m,) sigma_c(A) of each fragment label [Pa] (capacity m)
     crack_after: np.ndarray          # (m,) earliest time each element may crack [s]
     mode: np.ndarray                 # (m,) int8 out: failure mode of the last step
     ratio: np.ndarray                # (m,) out: overstress

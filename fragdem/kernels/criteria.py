@@ -48,13 +48,15 @@ def random_sign(seed, element, step):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def evaluate_criteria(stress, tensile_strength, tensile_factor, compressive_strength, crack_after, time, kp,
+def evaluate_criteria(stress, fragment, tensile_strength, tensile_factor, compressive_strength, crack_after, time, kp,
                       shear_offset, use_tension, use_shear, tensile_states_only, seed, step, mode, ratio,
                       plane_angle):
     """Evaluate the active criteria for every crackable element.
 
-    stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; tensile_strength, compressive_strength: (m,)
-    float64 sigma_T(A), sigma_c(A) of the element's fragment [Pa]; tensile_factor: (m,) float64
+    stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; fragment (m,) int64 each element's fragment
+    label; tensile_strength, compressive_strength: float64 sigma_T(A), sigma_c(A) of each
+    fragment label [Pa] (per fragment: a body that loses a part changes one value, not one per
+    element); tensile_factor: (m,) float64
     softening factor on sigma_T; crack_after: (m,) float64
     the earliest time [s] the element may crack (inf once it has no uncracked interior edge;
     later than now just after it or a neighbour cracked); time: [s] of the stress;
@@ -81,9 +83,10 @@ def evaluate_criteria(stress, tensile_strength, tensile_factor, compressive_stre
         s_min = centre - radius
         if tensile_states_only and not s_max > 0.0:
             continue
-        tension_ratio = s_max / (tensile_strength[e] * tensile_factor[e]) if use_tension else 0.0
+        body = fragment[e]
+        tension_ratio = s_max / (tensile_strength[body] * tensile_factor[e]) if use_tension else 0.0
         # paper sigma_1 = -s_min, sigma_3 = -s_max
-        shear_ratio = (-s_min + kp * s_max) / compressive_strength[e] if use_shear else 0.0
+        shear_ratio = (-s_min + kp * s_max) / compressive_strength[body] if use_shear else 0.0
         if tension_ratio < 1.0 and shear_ratio < 1.0:
             continue
         # direction of the most compressive principal stress (s_min)

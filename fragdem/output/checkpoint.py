@@ -38,7 +38,9 @@ LEGACY_CHECKPOINT_FILE = "checkpoint.pkl"
 """The pickled checkpoints of earlier versions: refused unread (a pickle can run code)."""
 STATUS_FILE = "status.json"
 CHECKPOINT_FORMAT = "fragdem-checkpoint"
-CHECKPOINT_FORMAT_VERSION = 1
+CHECKPOINT_FORMAT_VERSION = 2
+"""2: the fragment labels as the solver keeps them (``fracture.fragment``) and their areas in
+quanta (``fragdem.fracture.fragments.area_quanta``); version 1 relabelled on restore."""
 META_ENTRY = "meta"
 
 

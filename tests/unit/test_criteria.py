@@ -18,7 +18,7 @@ def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0, tensile_facto
     stress = np.atleast_2d(np.asarray(stress, dtype=float))
     m = stress.shape[0]
     mode, ratio, angle = np.zeros(m, np.int8), np.zeros(m), np.zeros(m)
-    n = evaluate_criteria(stress, np.full(m, sigma_t), np.full(m, tensile_factor), np.full(m, sigma_c),
+    n = evaluate_criteria(stress, np.arange(m), np.full(m, sigma_t), np.full(m, tensile_factor), np.full(m, sigma_c),
                           np.zeros(m), 0.0, KP, OFFSET, True, True, tensile_states_only, seed, step, mode, ratio,
                           angle)
     return n, mode, ratio, angle
@@ -102,7 +102,7 @@ def test_an_element_waits_until_its_crack_after_time():
     crack_after = np.array([0.0, 2e-3, np.inf])
     for time, expected in ((1e-3, [FAIL_TENSILE, NO_FAILURE, NO_FAILURE]),
                            (2e-3, [FAIL_TENSILE, FAIL_TENSILE, NO_FAILURE])):
-        n = evaluate_criteria(stress, np.full(3, 0.5e6), np.ones(3), np.full(3, 1.5e6), crack_after, time, KP,
+        n = evaluate_criteria(stress, np.arange(3), np.full(3, 0.5e6), np.ones(3), np.full(3, 1.5e6), crack_after, time, KP,
                               OFFSET, True, True, False, 1, 0, mode, ratio, angle)
         assert n == sum(1 for m in expected if m != NO_FAILURE)
         np.testing.assert_array_equal(mode, expected)
