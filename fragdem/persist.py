@@ -23,7 +23,7 @@ from fragdem.kernels.bundles import Fracture
 from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "state", "topology", "contact",
-                     "fracture", "area_quanta", "search_region", "search_relabelled"},
+                     "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
           "contact": {"law", "candidates", "lane_force"},
           "candidates": {"plan"}}
 """Attributes made again on restore (from the model or the saved state), per owner."""

@@ -18,7 +18,8 @@ import time
 import numpy as np
 
 from fragdem.contact.lists import ContactLists
-from fragdem.fracture.fragments import area_quanta, canonical_labels, fragment_labels, labelled_quanta, split_bodies
+from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
+                                        split_bodies)
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, crackable_elements
 from fragdem.integrator.step import advance
@@ -54,7 +55,8 @@ class Solver:
         # element areas in exact quanta (fragment areas are their sums) and the local search's scratch
         self.area_quanta, self.area_quantum = area_quanta(model.area)
         self.search_region = np.full(m, -1, np.int64)
-        self.search_relabelled = np.empty(m, np.int64)
+        self.search_edge_rank = np.full(self.topology.n_edges, -1, np.int64)
+        self.insertion_touched = np.zeros(m, bool)
         phi = model.friction_angle
         self.fracture = Fracture(
             active=bool(model.fragmenting), kp=math.tan(0.25 * math.pi + 0.5 * phi) ** 2 if model.fragmenting else 0.0,
@@ -109,6 +111,7 @@ class Solver:
         topo, fr = self.topology, self.fracture
         labels, self.n_fragments = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
         fr.fragment[:] = labels
+        self.crack_graph = crack_graph(topo.edges, topo.edge_elements, topo.edge_state, self.model.n_nodes)
         self.fragment_quanta = labelled_quanta(labels, self.area_quanta, labels.shape[0])
         self._update_strengths(np.arange(self.n_fragments))
         if self.model.fragmenting:
@@ -123,27 +126,25 @@ class Solver:
             fr.tensile_strength[labels] = model.tensile_strength(area)
             fr.compressive_strength[labels] = model.compressive_strength(area)
 
-    def _split_fragments(self, sides: np.ndarray, touched: np.ndarray) -> np.ndarray:
-        """After an insertion that cracked edges beside the elements ``sides``: new labels
-        for the parts that broke off a body, their strengths and the strengths of the bodies
-        they left, and whether the elements ``touched`` (sides and neighbours, whose crack
-        delay changed) can still crack. Returns the relabelled elements."""
+    def _split_fragments(self, new_edges: np.ndarray, sides: np.ndarray, touched: np.ndarray) -> np.ndarray:
+        """After an insertion that cracked ``new_edges`` (beside the elements ``sides``): new
+        labels for the parts that broke off a body, their strengths and the strengths of the
+        bodies they left, and whether the elements ``touched`` (sides and neighbours, whose
+        crack delay changed) can still crack. Returns the relabelled elements."""
         topo, fr = self.topology, self.fracture
-        seeds = np.unique(sides)
-        seeds = seeds[np.lexsort((seeds, fr.fragment[seeds]))]
-        bodies = np.unique(fr.fragment[seeds])
+        bodies = np.unique(fr.fragment[sides])
         first_new = self.n_fragments
-        self.n_fragments, n_moved = split_bodies(topo.element_edges, topo.edge_elements, topo.edge_state,
-                                                 fr.fragment, self.area_quanta, self.fragment_quanta,
-                                                 self.n_fragments, seeds, self.search_region,
-                                                 self.search_relabelled)
+        self.n_fragments, moved = split_bodies(topo.edges, topo.element_edges, topo.edge_elements, topo.edge_state,
+                                               new_edges, self.crack_graph, fr.fragment, self.area_quanta,
+                                               self.fragment_quanta, self.n_fragments, self.search_edge_rank,
+                                               self.search_region)
         if self.n_fragments > first_new:
             self._update_strengths(np.concatenate([bodies, np.arange(first_new, self.n_fragments)]))
         if self.model.fragmenting:
             own = topo.element_edges[touched]
             crackable = np.any((topo.edge_elements[own, 1] >= 0) & (topo.edge_state[own] == INTACT), axis=1)
             fr.crack_after[touched] = np.where(crackable, self.locked_until[touched], np.inf)
-        return self.search_relabelled[:n_moved].copy()
+        return moved
 
     def rebuild_lists(self, split_parents: np.ndarray | None = None,
                       changed: np.ndarray | None = None) -> np.ndarray | None:
@@ -184,26 +185,24 @@ class Solver:
         order = failing[processing_order(failing, fr.ratio[failing])]
         s, model, topo = self.state, self.model, self.topology
         old_n = s.n_nodes
-        was_intact = topo.edge_state == INTACT
         now = float(s.scalars[TIME])
         old_contact = self.contact.bundle()
-        inserted = insert_cracks_into(
+        new_edges = insert_cracks_into(
             topo, order.astype(np.int64), fr.mode[order], fr.plane_angle[order],
-            now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density)
-        if not inserted:
+            now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density, self.insertion_touched)
+        if new_edges.size == 0:
             self.stage_time["insertion"] += time.perf_counter() - started
             return
         self.insertions += 1
         # the elements on both sides of each new crack and their neighbours wait until a
         # crack running at max_crack_speed could have crossed them (fracture.max_crack_speed)
-        new_edges = np.flatnonzero(was_intact & (topo.edge_state != INTACT))
         sides = topo.edge_elements[new_edges].ravel()
         sides = sides[sides >= 0]
         around = topo.edge_elements[topo.element_edges[sides].ravel()].ravel()
         touched = np.unique(np.concatenate([sides, around[around >= 0]]))
         self.locked_until[touched] = np.maximum(self.locked_until[touched], now + model.crack_delay[touched])
         s.n_nodes = topo.n_nodes
-        moved = self._split_fragments(sides, touched)
+        moved = self._split_fragments(new_edges, sides, touched)
         parents = self.split_parents(old_n)
         changed = self._changed_nodes(sides, old_n, parents, moved)
         listed = time.perf_counter()

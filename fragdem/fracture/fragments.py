@@ -2,9 +2,9 @@
 
 ``fragment_labels`` labels a whole mesh (at the start, and canonically for output: by lowest
 element id). During a run the labels are kept up to date locally: after a crack insertion
-``split_bodies`` searches only from the elements beside the new cracks and gives each part
-that broke off a body a new label (cracks never join bodies), so the work depends on the
-parts that broke off, not on the model's size.
+``split_bodies`` finds the new cracks that close a loop and gives the part each of them cut
+off a new label (cracks never join bodies), so the work depends on the parts that broke off,
+not on the model's size.
 
 Fragment areas feed the size-dependent strength laws (``fragdem.fracture.size_laws``). They
 are kept as integer multiples of an area quantum (``area_quanta``), so a part's area taken
@@ -165,134 +165,113 @@ def _root(parent, r):
 
 
 @njit(**JIT_FLAGS)
-def split_bodies(element_edges, edge_elements, edge_state, labels, quanta, label_quanta, n_labels, seeds, region,
-                 relabelled):
+def crack_graph(edges, edge_elements, edge_state, n_vertices):
+    """(V,) int64 union-find parents over the mesh vertices, joining the ends of every outer
+    boundary edge and every cracked edge: the crack graph that ``split_bodies`` grows."""
+    parent = np.arange(n_vertices)
+    for edge in range(edges.shape[0]):
+        if edge_elements[edge, 1] < 0 or edge_state[edge] != INTACT:
+            a = _root(parent, edges[edge, 0])
+            b = _root(parent, edges[edge, 1])
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    return parent
+
+
+@njit(**JIT_FLAGS)
+def split_bodies(edges, element_edges, edge_elements, edge_state, new_edges, graph, labels, quanta, label_quanta,
+                 n_labels, edge_rank, region):
     """Give each part that a crack insertion broke off a body a new label, in place.
 
-    element_edges (m, 3), edge_elements (E, 2), edge_state (E,) as in ``Topology`` after the
-    insertion; labels (m,) int64 the labels before it (each label a connected set of elements
-    before it); quanta (m,) int64 element areas and label_quanta (capacity,) int64 each label's
-    (``area_quanta``), updated; n_labels: labels in use; seeds (s,) int64 the elements beside
-    the new cracks, grouped by label (ascending label, then element); region (m,) int64
-    scratch, all -1, left all -1; relabelled (m,) int64 out: the elements given new labels.
+    edges (E, 2) vertex ids, element_edges (m, 3), edge_elements (E, 2), edge_state (E,) as in
+    ``Topology`` after the insertion; new_edges (k,) int64 the edges it cracked, in order;
+    graph (V,) int64 the crack graph before it (``crack_graph``), updated; labels (m,) int64
+    the labels before it (each a connected set of elements), updated; quanta (m,) int64 the
+    element areas and label_quanta (capacity,) int64 each label's (``area_quanta``), updated;
+    n_labels: labels in use; edge_rank (E,) and region (m,) int64 scratch, all -1, left so.
 
-    Returns (n_labels after, number of relabelled elements).
+    Returns (n_labels after, the elements given new labels (an element may appear twice when
+    a part that broke off broke again)).
 
-    Per body: a breadth-first search from each of its seeds, all one layer at a time through
-    intact edges; searches that meet merge (union-find). A search that runs out of elements
-    has found a whole part. The search stops when at most one search is still running: that
-    one (or, when all ran out, the part with the most elements, ties to the first seed's)
-    keeps the body's label, every other part takes a new one. The work is about the size of
-    the parts that broke off (and of what the running search saw meanwhile), not the body's.
+    Why it is local: the cracks and the outer boundary form a planar graph on the vertices,
+    and the bodies are its faces. A new crack edge splits a body exactly when it closes a cycle
+    of that graph, i.e. when its ends are already joined (one union-find query); the edge then
+    has one of the two new parts on each side. Edges are taken in order, each on the topology
+    as it was when it cracked (the later new edges still intact), so each closing edge splits
+    one body in two; a search from each of its sides, one element at a time in turn, through
+    the edges intact at that moment, runs out on the smaller part (they cannot meet) after
+    about twice that part's size, and the part it ran out on takes a new label. An edge that
+    closes no cycle costs one query.
     """
-    n_seeds = seeds.shape[0]
-    parent = np.empty(max(n_seeds, 1), np.int64)
-    count = np.zeros(max(n_seeds, 1), np.int64)
-    frontier = np.empty(16, np.int64)
-    visited = np.empty(16, np.int64)
+    k = new_edges.shape[0]
+    for j in range(k):
+        edge_rank[new_edges[j]] = j
+    queue = np.empty(16, np.int64)
+    relabelled = np.empty(16, np.int64)
     n_relabelled = 0
-    first = 0
-    while first < n_seeds:
-        body = labels[seeds[first]]
-        stop = first
-        while stop < n_seeds and labels[seeds[stop]] == body:
-            stop += 1
-        # searches: one per distinct seed (local ids j = 0 .. k-1)
-        k = 0
-        n_front = 0
-        n_visited = 0
-        for p in range(first, stop):
-            e = seeds[p]
-            if region[e] >= 0:
-                continue
-            region[e] = k
-            parent[k] = k
-            count[k] = 1
-            if n_front == frontier.shape[0]:
-                frontier = _grown(frontier)
-            frontier[n_front] = e
-            n_front += 1
-            if n_visited == visited.shape[0]:
-                visited = _grown(visited)
-            visited[n_visited] = e
-            n_visited += 1
-            k += 1
-        layer_start = 0
-        layer_stop = n_front
-        while True:
-            # running searches: the distinct roots on the current layer
-            running = -1
-            n_running = 0
-            for q in range(layer_start, layer_stop):
-                r = _root(parent, region[frontier[q]])
-                if r != running:
-                    if n_running == 0:
-                        running = r
-                        n_running = 1
-                    elif r != running:
-                        n_running = 2
+    for j in range(k):
+        edge = new_edges[j]
+        a = _root(graph, edges[edge, 0])
+        b = _root(graph, edges[edge, 1])
+        if a != b:
+            graph[max(a, b)] = min(a, b)
+            continue
+        sides = edge_elements[edge]
+        # two searches in one queue array: side s keeps its elements in its own slots 2 i + s
+        heads = np.zeros(2, np.int64)
+        tails = np.ones(2, np.int64)
+        if queue.shape[0] < 2:
+            queue = _grown(queue)
+        queue[0] = sides[0]
+        queue[1] = sides[1]
+        region[sides[0]] = 0
+        region[sides[1]] = 1
+        done = -1
+        while done < 0:
+            for s in range(2):
+                if heads[s] == tails[s]:
+                    done = s
+                    break
+                e = queue[2 * heads[s] + s]
+                heads[s] += 1
+                for corner in range(3):
+                    through = element_edges[e, corner]
+                    if edge_state[through] != INTACT and not edge_rank[through] > j:
+                        continue
+                    f = edge_elements[through, 1] if edge_elements[through, 0] == e else edge_elements[through, 0]
+                    if f < 0 or region[f] == s:
+                        continue
+                    if region[f] >= 0:          # the other side: not split (the graph says it is)
+                        done = 2
                         break
-            if n_running <= 1:
-                break
-            # the next layer is appended after this one
-            for q in range(layer_start, layer_stop):
-                e = frontier[q]
-                r = _root(parent, region[e])
-                for side in range(3):
-                    edge = element_edges[e, side]
-                    if edge_state[edge] != INTACT:
-                        continue
-                    f = edge_elements[edge, 1] if edge_elements[edge, 0] == e else edge_elements[edge, 0]
-                    if f < 0:
-                        continue
-                    if region[f] < 0:
-                        region[f] = r
-                        count[r] += 1
-                        if n_front == frontier.shape[0]:
-                            frontier = _grown(frontier)
-                        frontier[n_front] = f
-                        n_front += 1
-                        if n_visited == visited.shape[0]:
-                            visited = _grown(visited)
-                        visited[n_visited] = f
-                        n_visited += 1
-                    else:
-                        rf = _root(parent, region[f])
-                        if rf != r:
-                            low = min(r, rf)
-                            high = max(r, rf)
-                            parent[high] = low
-                            count[low] += count[high]
-                            r = low
-            layer_start = layer_stop
-            layer_stop = n_front
-        # the part that keeps the label
-        keep = running
-        if n_running == 0:
-            keep = -1
-            for j in range(k):
-                if _root(parent, j) == j and (keep < 0 or count[j] > count[keep]):
-                    keep = j
-        # every other part: a new label, its area taken from the body's
-        for j in range(k):
-            if _root(parent, j) != j or j == keep:
-                continue
+                    region[f] = s
+                    while 2 * tails[s] + s >= queue.shape[0]:
+                        queue = _grown(queue)
+                    queue[2 * tails[s] + s] = f
+                    tails[s] += 1
+                if done >= 0:
+                    break
+        if done < 2:
+            body = labels[sides[done]]
             new = n_labels
             n_labels += 1
             moved = 0
-            for q in range(n_visited):
-                e = visited[q]
-                if _root(parent, region[e]) == j:
-                    labels[e] = new
-                    moved += quanta[e]
-                    relabelled[n_relabelled] = e
-                    n_relabelled += 1
+            for i in range(tails[done]):
+                e = queue[2 * i + done]
+                labels[e] = new
+                moved += quanta[e]
+                if n_relabelled == relabelled.shape[0]:
+                    relabelled = _grown(relabelled)
+                relabelled[n_relabelled] = e
+                n_relabelled += 1
             label_quanta[new] = moved
             label_quanta[body] -= moved
-        for q in range(n_visited):
-            region[visited[q]] = -1
-        first = stop
-    return n_labels, n_relabelled
+        for s in range(2):
+            for i in range(tails[s]):
+                region[queue[2 * i + s]] = -1
+    for j in range(k):
+        edge_rank[new_edges[j]] = -1
+    return n_labels, relabelled[:n_relabelled]
 
 
 @njit(**JIT_FLAGS)

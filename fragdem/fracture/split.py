@@ -173,7 +173,7 @@ def _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density, t
 def insert_cracks(candidates, modes, plane_angles, time, x, v, reference_x, mass, dof_kind,
                   area, density, triangles, vertex_of_corner, edges, element_edges,
                   edge_elements, edge_state, edge_time, edge_misfit, vertex_elem_ptr,
-                  vertex_elem_id, vertex_elem_corner, node_origin, node_parent, n_nodes, touched):
+                  vertex_elem_id, vertex_elem_corner, node_origin, node_parent, n_nodes, touched, cracked):
     """Crack one edge per candidate element and split the nodes; return (n_nodes, n_inserted).
 
     candidates: (k,) int64 element ids in processing order (see ``processing_order``);
@@ -183,13 +183,14 @@ def insert_cracks(candidates, modes, plane_angles, time, x, v, reference_x, mass
     reference_x (cap, 2) float64 [m, m/s, m]; mass (cap,) float64 [kg/m]; dof_kind (cap, 2) int8.
     area: (m,) float64 reference element areas [m^2]; density [kg/m^3].
     Topology arrays: as ``Topology`` fields (``edges`` is unused, kept so the argument list is
-    the field list). touched: (m,) bool scratch, cleared here.
+    the field list). touched: (m,) bool scratch, all False (and left so: only the entries this
+    call sets are cleared, so the work is local to the cracks); cracked: (k,) int64 out, the
+    edges cracked, in order (the first n_inserted entries).
 
     A candidate is skipped when it, or an element sharing an edge with it, was touched earlier
     in this call (the crack's two elements are touched), or when it has no uncracked interior
     edge; stress then redistributes before the next call.
     """
-    touched[:] = False
     n_inserted = 0
     for i in range(candidates.shape[0]):
         e = candidates[i]
@@ -204,21 +205,27 @@ def insert_cracks(candidates, modes, plane_angles, time, x, v, reference_x, mass
         edge_misfit[edge] = misfit
         touched[edge_elements[edge, 0]] = True
         touched[edge_elements[edge, 1]] = True
+        cracked[n_inserted] = edge
         for corner in (k, (k + 1) % 3):
             n_nodes = _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density,
                                     triangles, vertex_of_corner, element_edges, edge_elements,
                                     edge_state, vertex_elem_ptr, vertex_elem_id,
                                     vertex_elem_corner, node_origin, node_parent, n_nodes)
         n_inserted += 1
+    for i in range(n_inserted):
+        touched[edge_elements[cracked[i], 0]] = False
+        touched[edge_elements[cracked[i], 1]] = False
     return n_nodes, n_inserted
 
 
 def insert_cracks_into(topo, candidates, modes, plane_angles, time, x, v, reference_x, mass,
-                       dof_kind, area, density) -> int:
+                       dof_kind, area, density, touched: np.ndarray | None = None) -> np.ndarray:
     """Python wrapper of ``insert_cracks`` for a ``Topology``; updates ``topo.n_nodes``.
 
     Arguments as in ``insert_cracks``; node arrays must already have ``topo.capacity`` rows
-    (``fragdem.fracture.topology.padded_nodes``). Returns the number of cracks inserted.
+    (``fragdem.fracture.topology.padded_nodes``); ``touched`` (m,) bool all False, kept by a
+    caller that inserts often (one is made otherwise). Returns the edges cracked, (n_inserted,)
+    int64 in order.
     """
     cap = topo.capacity
     for name, array, shape, dtype in (
@@ -233,9 +240,13 @@ def insert_cracks_into(topo, candidates, modes, plane_angles, time, x, v, refere
     plane_angles = np.ascontiguousarray(plane_angles, dtype=np.float64)
     if not candidates.shape == modes.shape == plane_angles.shape:
         raise ValueError("candidates, modes and plane_angles must have the same length")
-    touched = np.zeros(topo.n_elements, dtype=np.bool_)
+    if touched is None:
+        touched = np.zeros(topo.n_elements, dtype=np.bool_)
+    elif touched.shape != (topo.n_elements,) or touched.dtype != np.bool_:
+        raise ValueError(f"touched: expected shape ({topo.n_elements},) bool, got {touched.shape} {touched.dtype}")
+    cracked = np.empty(candidates.shape[0], np.int64)
     n_nodes, n_inserted = insert_cracks(
         candidates, modes, plane_angles, float(time), x, v, reference_x, mass, dof_kind, area,
-        float(density), *topo.kernel_arrays(), topo.n_nodes, touched)
+        float(density), *topo.kernel_arrays(), topo.n_nodes, touched, cracked)
     topo.n_nodes = int(n_nodes)
-    return int(n_inserted)
+    return cracked[:n_inserted]

@@ -43,7 +43,7 @@ def make_body(mesh, seed=0):
         x=padded_nodes(nodes.astype(np.float64), cap),
         v=padded_nodes(rng.normal(size=nodes.shape), cap),
         reference_x=padded_nodes(nodes.astype(np.float64), cap),
-        mass=padded_nodes(mass, cap), dof_kind=padded_nodes(dof, cap))
+        mass=padded_nodes(mass, cap), dof_kind=padded_nodes(dof, cap), touched=np.zeros(tri.shape[0], bool))
     body.total_mass = mass.sum()
     body.momentum = (mass[:, None] * body.v[: nodes.shape[0]]).sum(axis=0)
     return body
@@ -54,9 +54,12 @@ def insert(body, candidates, angles, modes=None, t=1.0):
     candidates = np.asarray(candidates, dtype=np.int64)
     if modes is None:
         modes = np.full(candidates.shape, CRACK_TENSILE, dtype=np.int8)
-    return insert_cracks_into(body.topo, candidates, modes, np.asarray(angles, dtype=np.float64), t,
-                              body.x, body.v, body.reference_x, body.mass, body.dof_kind,
-                              body.area, DENSITY)
+    cracked = insert_cracks_into(body.topo, candidates, modes, np.asarray(angles, dtype=np.float64), t,
+                                 body.x, body.v, body.reference_x, body.mass, body.dof_kind,
+                                 body.area, DENSITY, body.touched)
+    assert not body.touched.any()           # the scratch comes back clean
+    assert np.all(body.topo.edge_state[cracked] != INTACT)
+    return cracked.size
 
 
 def edge_angle(body, edge):

@@ -1,9 +1,9 @@
 """The local relabelling of fragments after crack insertion against labelling the whole mesh.
 
 Reference: ``fragment_labels`` (union-find over every intact interior edge). ``split_bodies``
-searches only from the elements beside the new cracks; after every batch of cracks its labels
-must give the same partition of the elements, and its areas (exact sums of area quanta) the
-same area for each part as summing the part's elements afresh.
+searches only where a new crack closes a loop of the crack graph; after every batch of cracks
+its labels must give the same partition of the elements, and its areas (exact sums of area
+quanta) the same area for each part as summing the part's elements afresh.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fragdem.fracture.fragments import (area_quanta, canonical_labels, fragment_labels, labelled_quanta,
-                                        split_bodies)
+from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels,
+                                        labelled_quanta, split_bodies)
 from fragdem.fracture.topology import build_topology
 from fragdem.kernels.enumerations import CRACK_TENSILE
 from fragdem.mesh import element_areas, layer_mesh
@@ -23,19 +23,28 @@ def _partition(labels):
     return canonical_labels(labels, int(labels.max()) + 1)[0]
 
 
-def _topology(nx=12, pattern="crossed"):
-    mesh = layer_mesh(2.0, 1.0, 2.0 / nx, pattern=pattern)
-    return build_topology(mesh.triangles, mesh.nodes.shape[0]), element_areas(mesh.nodes, mesh.triangles)
+class _Body:
+    """A mesh's topology, its labels and areas, and the local search's state and scratch."""
 
+    def __init__(self, nx=12, pattern="crossed"):
+        mesh = layer_mesh(2.0, 1.0, 2.0 / nx, pattern=pattern)
+        self.topo = build_topology(mesh.triangles, mesh.nodes.shape[0])
+        self.quanta, self.quantum = area_quanta(element_areas(mesh.nodes, mesh.triangles))
+        t = self.topo
+        self.labels, self.n = fragment_labels(t.element_edges, t.edge_elements, t.edge_state)
+        self.label_quanta = labelled_quanta(self.labels, self.quanta, self.labels.shape[0])
+        self.graph = crack_graph(t.edges, t.edge_elements, t.edge_state, mesh.nodes.shape[0])
+        self.edge_rank = np.full(t.n_edges, -1, np.int64)
+        self.region = np.full(t.n_elements, -1, np.int64)
 
-def _split(topo, labels, quanta, label_quanta, n, new_edges, region):
-    sides = topo.edge_elements[new_edges].ravel()
-    seeds = np.unique(sides[sides >= 0])
-    seeds = seeds[np.lexsort((seeds, labels[seeds]))]
-    relabelled = np.empty(labels.shape[0], np.int64)
-    n, moved = split_bodies(topo.element_edges, topo.edge_elements, topo.edge_state, labels, quanta, label_quanta,
-                            n, seeds, region, relabelled)
-    return n, relabelled[:moved]
+    def crack(self, new_edges):
+        """Crack ``new_edges`` (in order) and relabel locally; return the relabelled elements."""
+        t = self.topo
+        t.edge_state[new_edges] = CRACK_TENSILE
+        self.n, moved = split_bodies(t.edges, t.element_edges, t.edge_elements, t.edge_state,
+                                     np.asarray(new_edges, np.int64), self.graph, self.labels, self.quanta,
+                                     self.label_quanta, self.n, self.edge_rank, self.region)
+        return moved
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -45,11 +54,8 @@ def test_split_bodies_matches_labelling_the_whole_mesh(seed):
     is one connected part, the areas are the exact sums of the parts' quanta, and the scratch is
     left clean."""
     rng = np.random.default_rng(seed)
-    topo, area = _topology(pattern="crossed" if seed % 2 else "right")
-    quanta, quantum = area_quanta(area)
-    labels, n = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
-    label_quanta = labelled_quanta(labels, quanta, labels.shape[0])
-    region = np.full(labels.shape[0], -1, np.int64)
+    body = _Body(pattern="crossed" if seed % 2 else "right")
+    topo = body.topo
     interior = np.flatnonzero(topo.edge_elements[:, 1] >= 0)
     order = rng.permutation(interior)
     position = 0
@@ -57,37 +63,46 @@ def test_split_bodies_matches_labelling_the_whole_mesh(seed):
     while position < order.size:
         batch = order[position: position + int(rng.integers(1, 41))]
         position += batch.size
-        topo.edge_state[batch] = CRACK_TENSILE
-        before = n
-        n, moved = _split(topo, labels, quanta, label_quanta, n, batch, region)
-        splits += n - before
+        before = body.n
+        moved = body.crack(batch)
+        splits += body.n - before
+        labels, n = body.labels, body.n
         reference, n_reference = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
         assert n == n_reference
         np.testing.assert_array_equal(_partition(labels), reference)
         np.testing.assert_array_equal(np.sort(np.unique(labels)), np.arange(n))
-        np.testing.assert_array_equal(label_quanta[:n], labelled_quanta(labels, quanta, n))
-        assert np.all(label_quanta[n:] == 0)
-        assert np.all(region == -1)
+        np.testing.assert_array_equal(body.label_quanta[:n], labelled_quanta(labels, body.quanta, n))
+        assert np.all(body.label_quanta[n:] == 0)
+        assert np.all(body.region == -1) and np.all(body.edge_rank == -1)
         assert np.all(labels[moved] >= before)
     assert n == labels.shape[0] and splits == n - 1       # every element its own fragment at the end
 
 
 def test_a_crack_that_splits_nothing_moves_nothing():
     """A single interior crack (no part breaks off): no new label, nothing relabelled."""
-    topo, area = _topology()
-    quanta, _ = area_quanta(area)
-    labels, n = fragment_labels(topo.element_edges, topo.edge_elements, topo.edge_state)
-    label_quanta = labelled_quanta(labels, quanta, labels.shape[0])
-    edge = int(np.flatnonzero(topo.edge_elements[:, 1] >= 0)[10])
-    topo.edge_state[edge] = CRACK_TENSILE
-    n, moved = _split(topo, labels, quanta, label_quanta, n, np.array([edge]), np.full(labels.size, -1, np.int64))
-    assert n == 1 and moved.size == 0 and np.all(labels == 0)
+    body = _Body()
+    edge = int(np.flatnonzero(body.topo.edge_elements[:, 1] >= 0)[10])
+    moved = body.crack([edge])
+    assert body.n == 1 and moved.size == 0 and np.all(body.labels == 0)
+
+
+def test_a_small_piece_is_cut_off_without_searching_the_body():
+    """The three edges of one interior element of a 1,600-element layer, cracked in one batch:
+    the last closes the loop and the element alone, the smaller side, takes the new label."""
+    body = _Body(nx=40, pattern="right")
+    t = body.topo
+    element = int(np.flatnonzero(np.all(t.edge_elements[t.element_edges].min(axis=2) >= 0, axis=1))[len(t.triangles) // 2])
+    moved = body.crack(t.element_edges[element])
+    assert body.n == 2
+    np.testing.assert_array_equal(moved, [element])
+    assert body.labels[element] == 1 and np.count_nonzero(body.labels == 1) == 1
 
 
 def test_area_quanta_are_exact_and_close():
     """The quanta of every element sum to the model's area within one quantum per element, and
     the quantum is a power of two with the whole area below 2^52 quanta."""
-    _, area = _topology()
+    mesh = layer_mesh(2.0, 1.0, 0.2, pattern="crossed")
+    area = element_areas(mesh.nodes, mesh.triangles)
     quanta, quantum = area_quanta(area)
     assert np.frexp(quantum)[0] == 0.5
     assert quanta.sum() <= 2 ** 52
