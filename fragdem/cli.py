@@ -109,9 +109,10 @@ def run(
         if deck is None:
             _fail(["give the DECK to run, or --resume RUN to continue a run"], "Nothing to run:")
         deck_obj, model = _load_model(deck, set_ or [])
-        run_dir = out if out is not None else Path("runs") / deck.stem
+        from fragdem.api import default_run_dir
         from fragdem.run import execute
 
+        run_dir = out if out is not None else default_run_dir(deck)
         action = partial(execute, deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet,
                          deck_path=deck)
     try:
