@@ -15,15 +15,72 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from typer.core import TyperCommand, TyperGroup
+
+
+def _bare_flags(params):
+    """Boolean flags take no value, so their help shows no type (typer would print <bool>)."""
+    for param in params:
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+    return params
+
+
+class _Command(TyperCommand):
+    def get_params(self, ctx):
+        return _bare_flags(super().get_params(ctx))
+
+
+class _Group(TyperGroup):
+    def get_params(self, ctx):
+        return _bare_flags(super().get_params(ctx))
+
+
+EXIT_CODES = "Exit codes: 0 success, 1 user error ({}), 2 usage error"
+
+
+def _epilog(examples: list[str], errors: str, interrupted: bool = False) -> str:
+    """The end of a command's --help: examples, one a line, and the exit codes."""
+    codes = EXIT_CODES.format(errors)
+    if interrupted:
+        codes += ", 3 interrupted by Ctrl-C or SIGTERM after writing a checkpoint"
+    lines = "\n".join(f"  $ {example}" for example in examples)
+    return f"Examples:\n\n{lines}\n\n{codes}."
+
 
 app = typer.Typer(
+    cls=_Group,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
     help="fragdem: 2-D deformable discrete elements for fragmenting geomaterials.",
+    epilog=_epilog(["fragdem validate cases/indentation.toml", "fragdem run cases/indentation.toml",
+                    "fragdem render runs/indentation --field fragment", "fragdem run -h"],
+                   "invalid deck, failed run, unreadable run directory", interrupted=True),
 )
 console = Console()
 err_console = Console(stderr=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            number = version("fragdem")
+        except PackageNotFoundError:        # a source tree that was never installed
+            from fragdem import __version__ as number
+        typer.echo(f"fragdem {number}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the fragdem version and exit."),
+) -> None:
+    """fragdem: 2-D deformable discrete elements for fragmenting geomaterials."""
 
 
 def _fail(messages: list[str], header: str) -> None:
@@ -54,7 +111,9 @@ SetOption = typer.Option(
 )
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem validate cases/indentation.toml",
+                         'fragdem validate cases/indentation.toml --set mesh.size=0.1 --set solver.end_time="0.05 s"'],
+                        "invalid deck, or one that cannot be built into a model"))
 def validate(
     deck: Path = typer.Argument(..., help="TOML deck to check."),
     set_: Optional[List[str]] = SetOption,
@@ -67,7 +126,8 @@ def validate(
     console.print("[green]Deck is valid.[/green]")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem schema", "fragdem schema --out schemas/deck.schema.json"],
+                        "the file cannot be written"))
 def schema(
     out: Optional[Path] = typer.Option(None, "--out", help="Write the schema here instead of stdout."),
 ) -> None:
@@ -82,7 +142,8 @@ def schema(
         console.print(f"Schema written to {out}")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem run cases/indentation.toml", "fragdem run cases/indentation.toml --out runs/fine --set mesh.size=0.025", "fragdem run --resume runs/fine"],
+                        "invalid deck, run directory refused, failed run", interrupted=True))
 def run(
     deck: Optional[Path] = typer.Argument(None, help="TOML deck to run (not with --resume)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
@@ -129,7 +190,7 @@ def run(
     )
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem info runs/indentation"], "not a run directory, or a damaged one"))
 def info(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
 ) -> None:
@@ -144,7 +205,9 @@ def info(
     console.print(text, markup=False, highlight=False, soft_wrap=True)
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem sweep cases/indentation.toml --seeds 1-8 --out sweeps/fig3",
+                         "fragdem sweep cases/indentation.toml --seeds 1,2 --grid interface.friction=0.3,0.577"],
+                        "invalid sweep or deck, a member failed"))
 def sweep(
     deck: Path = typer.Argument(..., help="TOML deck every member runs."),
     seeds: str = typer.Option("1", "--seeds", help="Seeds: a range first-last and/or a list, e.g. 1-32 or 1,5,9."),
@@ -202,7 +265,9 @@ def sweep(
         raise typer.Exit(code=1)
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem render runs/indentation --field fragment",
+                         "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png"],
+                        "not a run directory, unknown field, frame out of range"))
 def render(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
     field: str = typer.Option("von_mises", "--field", help="Field to colour by."),
@@ -219,7 +284,8 @@ def render(
     console.print(f"Wrote {path}")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_epilog(["fragdem plot runs/indentation", "fragdem plot runs/a runs/b --label A --label B --out figures",
+                         "fragdem plot sweeps/fig3"], "not a run or sweep directory, or a damaged one"))
 def plot(
     run_dirs: List[Path] = typer.Argument(..., help="Run directories written by 'fragdem run' (overlaid)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default RUN/plots)."),
