@@ -15,6 +15,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from typer.core import TyperCommand, TyperGroup
 
 
@@ -118,11 +119,15 @@ def validate(
     deck: Path = typer.Argument(..., help="TOML deck to check."),
     set_: Optional[List[str]] = SetOption,
 ) -> None:
-    """Check a deck and print a summary of the model; nothing is run."""
+    """Check a deck and print a summary of the model, the run's cost and any warning; nothing is run."""
     from fragdem.model import describe
+    from fragdem.preflight import validate_report
 
-    _, model = _load_model(deck, set_ or [])
-    console.print(describe(model), markup=False, highlight=False, soft_wrap=True)
+    deck_obj, model = _load_model(deck, set_ or [])
+    lines, warnings = validate_report(deck_obj, model)
+    console.print("\n".join([describe(model), *lines]), markup=False, highlight=False, soft_wrap=True)
+    for warning in warnings:
+        err_console.print(f"[bold yellow]Warning:[/bold yellow] {escape(warning)}", highlight=False, soft_wrap=True)
     console.print("[green]Deck is valid.[/green]")
 
 

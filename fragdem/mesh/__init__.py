@@ -6,6 +6,7 @@ Public API (docs/contracts.md, "Mesh")::
     layer_mesh(length, thickness, size, pattern, min_angle_deg=30.0) -> Mesh
     disc_mesh(diameter, size, min_angle_deg=30.0, arc_half_angle=0.0) -> Mesh
     read_mesh(path) -> Mesh
+    read_mesh_file(path) -> MeshFile(mesh, group_sources)   # where each node group came from
     mesh_quality(mesh) -> MeshQuality
 
 plus array helpers shared with the model build and the fracture code: ``element_areas``,
@@ -27,13 +28,14 @@ from .geometry import (
 )
 from .groups import STANDARD_GROUPS
 from .quality import MeshQuality, mesh_quality
-from .reader import read_mesh
+from .reader import MeshFile, read_mesh, read_mesh_file
 
 __all__ = [
     "PATTERNS",
     "STANDARD_GROUPS",
     "Mesh",
     "MeshError",
+    "MeshFile",
     "MeshQuality",
     "boundary_edges",
     "disc_mesh",
@@ -45,5 +47,6 @@ __all__ = [
     "layer_mesh",
     "mesh_quality",
     "read_mesh",
+    "read_mesh_file",
     "unique_edges",
 ]

@@ -8,6 +8,7 @@ import warnings
 from collections import defaultdict
 from os import PathLike
 from pathlib import Path
+from typing import NamedTuple
 
 import meshio
 import numpy as np
@@ -22,8 +23,17 @@ from .groups import BOX_TOLERANCE, STANDARD_GROUPS, bounding_box_groups, split_s
 _GROUP_CELL_DIMS = {"vertex": 0, "line": 1, "line3": 1}
 
 
+class MeshFile(NamedTuple):
+    """A mesh read from a file and where each of its node groups came from."""
+
+    mesh: Mesh
+    group_sources: dict[str, str]
+    """group name -> "file" (a named group of the file), "file sides" (split from the file's
+    "sides" group) or "bounding box" (a standard side the file does not define)."""
+
+
 def read_mesh(path: str | PathLike) -> Mesh:
-    """Read a 2-D linear triangle mesh from ``path``.
+    """Read a 2-D linear triangle mesh from ``path`` (``read_mesh_file(path).mesh``).
 
     * Only "triangle" cells become elements; line and vertex cells only supply node groups, other
       cell types are ignored. A file without triangle cells is rejected.
@@ -39,6 +49,11 @@ def read_mesh(path: str | PathLike) -> Mesh:
     Every problem (missing or unreadable file, no triangles, invalid elements) raises
     ``MeshError``. Element ids in its messages count the file's triangle cells from 0, in order.
     """
+    return read_mesh_file(path).mesh
+
+
+def read_mesh_file(path: str | PathLike) -> MeshFile:
+    """``read_mesh``, with the source of each node group (``MeshFile.group_sources``)."""
     path = Path(path)
     if not path.exists():
         raise MeshError(f"mesh file not found: {path}")
@@ -81,7 +96,7 @@ def _meshio_read(path: Path) -> meshio.Mesh:
     return data
 
 
-def _to_mesh(data: meshio.Mesh) -> Mesh:
+def _to_mesh(data: meshio.Mesh) -> MeshFile:
     blocks = [block.data for block in data.cells if block.type == "triangle"]
     if not blocks:
         found = ", ".join(sorted({block.type for block in data.cells})) or "none"
@@ -107,20 +122,24 @@ def _to_mesh(data: meshio.Mesh) -> Mesh:
     clockwise = element_areas(nodes, triangles) < 0.0
     triangles[clockwise] = triangles[clockwise][:, [0, 2, 1]]
 
-    groups = {}
+    groups, sources = {}, {}
     for name, old_ids in _named_node_groups(data).items():
         ids = new_id[old_ids]
         ids = ids[ids >= 0]  # group nodes that no triangle uses are gone
         key = name.lower() if name.lower() in (*STANDARD_GROUPS, "sides") else name
         groups[key] = np.union1d(groups.get(key, np.empty(0, np.int64)), ids)
+        sources[key] = "file"
     if "sides" in groups:
         left, right = split_sides(nodes, groups["sides"])
         for key, ids in (("left", left), ("right", right)):
             groups[key] = np.union1d(groups.get(key, np.empty(0, np.int64)), ids)
+            sources.setdefault(key, "file sides")
     from_box = bounding_box_groups(nodes)
     for name in STANDARD_GROUPS:
-        groups.setdefault(name, from_box[name])
-    return Mesh(nodes, triangles, groups)
+        if name not in groups:
+            groups[name] = from_box[name]
+            sources[name] = "bounding box"
+    return MeshFile(Mesh(nodes, triangles, groups), sources)
 
 
 def _check_planar(points: np.ndarray) -> None:

@@ -1,0 +1,120 @@
+"""What ``fragdem validate`` reports beyond the model summary: the cost of the run, the node
+groups of a file mesh, and warnings about a deck that is valid but probably not meant.
+
+- Cost: element-steps = elements x steps, and the wall time at a stated rate (RATES), one
+  measured on a 2-core machine (docs/performance.md), so the estimate is of the order of
+  the run, not a promise: a loaded machine or a run that fragments early and much is slower.
+- Loads: a model with no indenter and no gravity has nothing that moves it; it runs to the
+  end at rest.
+- A file mesh: its groups (from the file or from its bounding box, fragdem.mesh.read_mesh_file),
+  and its extent against ``[geometry]`` (if given there) and against millimetres, the unit
+  CAD and Gmsh files often use: fragdem reads mesh coordinates as metres.
+
+Only numpy and the mesh reader are used, so validate stays fast.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RATES = {"fragmenting": 5e6, "elastic": 20e6}
+"""Element-steps per second on 2 threads, measured on a 2-core machine (docs/performance.md):
+the Fig. 3 case (brittle, 38,400 elements) runs at 3.6-5.9 M, the elastic step at 16-30 M;
+these are round figures at the slow end of both."""
+RATE_BASIS = "2 threads, measured on a 2-core machine"
+EXTENT_TOLERANCE = 1e-3
+"""Relative difference between a file mesh's extent and [geometry] that is reported."""
+MILLIMETRE_SPAN = 1000.0
+"""A file mesh spanning this many metres or more with no [geometry] to compare is likely in mm."""
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 1.0:
+        return "under a second"
+    if seconds < 120.0:
+        return f"about {seconds:.0f} s"
+    if seconds < 7200.0:
+        return f"about {seconds / 60.0:.0f} min"
+    return f"about {seconds / 3600.0:.1f} h"
+
+
+def cost_line(model) -> str:
+    """Element-steps of the run and its time at the rate of its kind (RATES)."""
+    element_steps = model.n_elements * model.n_steps
+    kind = "fragmenting" if model.fragmenting else "elastic"
+    rate = RATES[kind]
+    what = "a fragmenting run" if model.fragmenting else "a run that does not fragment"
+    return (f"Cost:       {model.n_elements} elements x {model.n_steps} steps = {element_steps:.3g} element-steps; "
+            f"{_duration(element_steps / rate)} at {rate / 1e6:g} M element-steps/s ({what}, {RATE_BASIS}; "
+            f"more on a loaded machine, plus about a minute the first time, to compile the kernels)"
+            + ("; each crack insertion adds milliseconds whatever the mesh, so a small mesh that breaks "
+               "much takes longer" if model.fragmenting else ""))
+
+
+def load_warnings(model) -> list[str]:
+    """Why nothing would move the model, if nothing does."""
+    if model.indenter is None and not any(model.gravity):
+        return ["nothing loads the model: there is no [indenter] and solver.gravity is 0, so the body stays "
+                "at rest for the whole run; add an [indenter] (width, velocity) or set solver.gravity"]
+    return []
+
+
+def _group_text(name: str, ids: np.ndarray, source: str) -> str:
+    where = {"file": "from the file", "file sides": "from the file's 'sides'",
+             "bounding box": "from the bounding box"}.get(source, source)
+    return f"{name} {ids.size} nodes ({where})"
+
+
+def mesh_file_report(deck, model) -> tuple[list[str], list[str]]:
+    """(lines, warnings) about a file mesh: its groups and its extent; ([], []) for a generated one."""
+    if deck.mesh.kind != "file":
+        return [], []
+    from fragdem.mesh import MeshError, STANDARD_GROUPS, read_mesh_file
+
+    try:
+        sources = read_mesh_file(deck.mesh.file).group_sources
+    except MeshError:          # the model was built from this file a moment ago
+        sources = {}
+    groups = model.mesh.groups
+    standard = [_group_text(name, groups[name], sources.get(name, "?")) for name in STANDARD_GROUPS]
+    # "sides" is used, split into left and right; other names are the file's own
+    others = [f"{name} {groups[name].size} nodes" for name in groups if name not in (*STANDARD_GROUPS, "sides")]
+    lines = [f"Groups:     {', '.join(standard)}"
+             + (f"; also in the file, not used by the boundary conditions: {', '.join(others)}" if others else "")]
+    warnings = []
+    boxed = [name for name in STANDARD_GROUPS if sources.get(name) == "bounding box"]
+    if boxed:
+        warnings.append(f"the mesh file defines no physical line {', '.join(repr(n) for n in boxed)}: those sides "
+                        f"were taken from the mesh's bounding box (nodes on its lines x = xmin, x = xmax, y = ymin, "
+                        f"y = ymax); name the lines in the file if the body's sides are not straight")
+    nodes = model.reference_nodes
+    width, height = (float(v) for v in np.ptp(nodes, axis=0))
+    lines.append(f"Extent:     {width:g} m x {height:g} m (x from {nodes[:, 0].min():g} to {nodes[:, 0].max():g} m, "
+                 f"y from {nodes[:, 1].min():g} to {nodes[:, 1].max():g} m)")
+    warnings += extent_warnings(width, height, deck.geometry.length, deck.geometry.thickness)
+    return lines, warnings
+
+
+def extent_warnings(width: float, height: float, length: float | None, thickness: float | None) -> list[str]:
+    """A file mesh of ``width`` x ``height`` m against [geometry] length and thickness (None:
+    not given): a mismatch, or a size that looks like millimetres read as metres."""
+    warnings = []
+    millimetres = ("; the file looks like it is in millimetres: fragdem reads mesh coordinates as metres, so "
+                   "scale the mesh by 0.001 (in Gmsh: Mesh.ScalingFactor = 0.001, or gmsh -scale 0.001)")
+    for key, given, found in (("geometry.length", length, width), ("geometry.thickness", thickness, height)):
+        if given is None or abs(found - given) <= EXTENT_TOLERANCE * given:
+            continue
+        ratio = found / given
+        hint = millimetres if abs(ratio / 1000.0 - 1.0) < 0.02 else (
+            f"; the mesh sets the body, so correct {key} or the mesh file")
+        warnings.append(f"{key} = {given:g} m but the mesh file spans {found:g} m ({ratio:.4g} times){hint}")
+    if length is None and thickness is None and max(width, height) >= MILLIMETRE_SPAN:
+        warnings.append(f"the mesh file spans {width:g} m x {height:g} m{millimetres}; ignore this if the body "
+                        f"really is {max(width, height) / 1000.0:g} km across")
+    return warnings
+
+
+def validate_report(deck, model) -> tuple[list[str], list[str]]:
+    """(lines, warnings) that ``fragdem validate`` prints after the model summary."""
+    lines, warnings = mesh_file_report(deck, model)
+    return [cost_line(model), *lines], [*warnings, *load_warnings(model)]
