@@ -5,11 +5,16 @@ and writes, overlaying the runs in each figure so two schemes or seeds can be co
 
 - ``force_displacement.png``: indenter force against indenter displacement;
 - ``energies.png``: external work and where it went (kinetic, strain, contact energy;
-  damping, friction and viscoplastic dissipation), with the energy-balance error;
+  damping, friction and viscoplastic dissipation; the energy crack insertions took from the
+  contacts), their sum, which meets the work up to the balance error, and that error;
 - ``cracks_fragments.png``: cracked edges by mode (tension, shear) and fragment count;
 - ``fragment_sizes.png``: the fragment size distribution of the last frame, as the
-  cumulative area fraction of fragments finer than d = sqrt(4 A / pi) and the number of
-  fragments per size class (logarithmic classes).
+  cumulative area fraction of fragments finer than d = sqrt(4 A / pi) (the measure of
+  ``fragdem plot SWEEP`` too, fragdem.plot_sweep) and the number of fragments per size
+  class (logarithmic classes).
+
+A figure with nothing to draw (no fragments written yet, an indenter that never moved) says
+so inside its axes.
 
 Every figure carries the parameters that made it: each run's title, scheme, seed, mesh and
 fragdem version in the legend and footer. The figures only read what the run wrote.
@@ -38,7 +43,31 @@ ENERGY_TERMS = (
     ("damping_energy", "damping (dissipated)", "--"),
     ("friction_energy", "friction (dissipated)", "--"),
     ("viscoplastic_energy", "viscoplastic (dissipated)", "--"),
+    ("insertion_energy", "crack insertion (taken from contacts)", "-."),
 )
+"""The terms of the energy balance in history.csv (fragdem.snapshot.energy_balance): their sum
+is the external work up to energy_error."""
+SIZE_LABEL = "equivalent fragment size d = sqrt(4 A / pi) [m]"
+AREA_FRACTION_LABEL = "area fraction of fragments finer than d"
+"""The size distribution's measure, in the figures of a run and of a sweep alike."""
+
+
+def area_fraction_finer(area: np.ndarray, size: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """The fraction of the total fragment area in fragments of size at most each ``d``."""
+    order = np.argsort(size)
+    cumulative = np.concatenate([[0.0], np.cumsum(area[order])])
+    return cumulative[np.searchsorted(size[order], d, side="right")] / cumulative[-1]
+
+
+def say_empty(ax, reason: str) -> None:
+    """Write why the axes hold no data in the middle of them."""
+    ax.text(0.5, 0.5, reason, transform=ax.transAxes, ha="center", va="center", wrap=True, color="0.3",
+            fontsize=9)
+
+
+def _legend(ax, **options) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**options)
 
 
 class PlotError(Exception):
@@ -104,7 +133,7 @@ def _finish(fig, runs: list[RunData], path: Path) -> Path:
     return path
 
 
-def _force_displacement(plt, runs, out: Path) -> Path:
+def force_displacement_figure(plt, runs):
     fig, ax = plt.subplots(figsize=(7, 4.6), layout="constrained")
     for run in runs:
         h = run.history
@@ -113,12 +142,15 @@ def _force_displacement(plt, runs, out: Path) -> Path:
     ax.set_ylabel("indenter force [MN per m thickness]")
     ax.set_title("Indenter force against displacement")
     ax.grid(alpha=0.3)
-    ax.legend()
+    _legend(ax)
+    if all(not np.any(run.history["indenter_displacement"]) for run in runs):
+        say_empty(ax, "the indenter did not move: the deck has no [indenter], or the run stopped at t = 0")
     fig.get_layout_engine().set(rect=(0, 0.06 + 0.02 * len(runs), 1, 0.94 - 0.02 * len(runs)))
-    return _finish(fig, runs, out / "force_displacement.png")
+    return fig
 
 
-def _energies(plt, runs, out: Path) -> Path:
+def energy_figure(plt, runs):
+    """External work, each term of the balance, their sum and the balance error against time."""
     fig, (ax, err) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, height_ratios=(3, 1), layout="constrained")
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, run in enumerate(runs):
@@ -127,23 +159,29 @@ def _energies(plt, runs, out: Path) -> Path:
         suffix = f" - {run.label}" if len(runs) > 1 else ""
         width = 1.6 if k == 0 else 1.0
         ax.plot(t, h["external_work"], color="k", lw=width, ls=("-", ":", "-.")[k % 3], label="external work" + suffix)
+        total = np.zeros_like(t)
         for j, (key, name, style) in enumerate(ENERGY_TERMS):
-            if key in h and np.any(h[key] != 0):
+            if key not in h:          # a run written before the term was recorded
+                continue
+            total = total + h[key]
+            if np.any(h[key] != 0):
                 ax.plot(t, h[key], color=colours[j % len(colours)], ls=style if k == 0 else ":", lw=width,
                         label=name + suffix)
+        ax.plot(t, total, color="0.55", lw=3.0 if k == 0 else 2.0, alpha=0.5, zorder=1,
+                label="sum of the terms" + suffix)
         err.plot(t, 100 * h["relative_energy_error"], lw=1.0, label=run.label)
     ax.set_ylabel("energy [J per m thickness]")
-    ax.set_title("Energy balance")
+    ax.set_title("Energy balance: the terms add up to the external work")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    _legend(ax, fontsize=7, ncol=2)
     err.set_xlabel("time [ms]")
     err.set_ylabel("balance error [%]")
     err.grid(alpha=0.3)
     fig.get_layout_engine().set(rect=(0, 0.04 + 0.02 * len(runs), 1, 0.96 - 0.02 * len(runs)))
-    return _finish(fig, runs, out / "energies.png")
+    return fig
 
 
-def _cracks_fragments(plt, runs, out: Path) -> Path:
+def cracks_fragments_figure(plt, runs):
     fig, (ax, frag) = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
     for run in runs:
         h = run.history
@@ -159,15 +197,20 @@ def _cracks_fragments(plt, runs, out: Path) -> Path:
     frag.set_title("Fragment count")
     for axis in (ax, frag):
         axis.grid(alpha=0.3)
-        axis.legend(fontsize=7)
+        _legend(axis, fontsize=7)
+    if all(not np.any(run.history["cracks_tensile"]) and not np.any(run.history["cracks_shear"]) for run in runs):
+        schemes = ", ".join(sorted({str(run.summary.get("scheme", "?")) for run in runs}))
+        say_empty(ax, f"no edge cracked (scheme {schemes})")
     fig.get_layout_engine().set(rect=(0, 0.06 + 0.025 * len(runs), 1, 0.94 - 0.025 * len(runs)))
-    return _finish(fig, runs, out / "cracks_fragments.png")
+    return fig
 
 
-def _fragment_sizes(plt, runs, out: Path) -> Path:
+def fragment_size_figure(plt, runs):
+    """The area fraction finer than d (steps at each fragment's size) and the count per size class."""
     fig, (cumulative, counts) = plt.subplots(1, 2, figsize=(10, 4.4), layout="constrained")
     sizes = [run.last_fragments() for run in runs]
     every = np.concatenate([d for _, _, d in sizes]) if sizes else np.zeros(0)
+    every = every[every > 0]
     if every.size:
         low = np.floor(np.log10(every.min()) * SIZE_CLASSES_PER_DECADE) / SIZE_CLASSES_PER_DECADE
         high = np.ceil(np.log10(every.max()) * SIZE_CLASSES_PER_DECADE) / SIZE_CLASSES_PER_DECADE + 1e-9
@@ -175,23 +218,32 @@ def _fragment_sizes(plt, runs, out: Path) -> Path:
     for run, (time, area, d) in zip(runs, sizes):
         if d.size == 0:
             continue
-        order = np.argsort(d)
-        fraction = np.cumsum(area[order]) / area.sum()
+        steps = np.sort(d)
         label = f"{run.label}, t = {time:.3g} s, {d.size} fragments"
-        cumulative.step(d[order], fraction, where="post", lw=1.4, label=label)
+        cumulative.step(steps, area_fraction_finer(area, d, steps), where="post", lw=1.4, label=label)
         counts.hist(d, bins=edges, histtype="step", lw=1.4, label=label)
     for axis in (cumulative, counts):
         axis.set_xscale("log")
-        axis.set_xlabel("equivalent fragment size d = sqrt(4 A / pi) [m]")
+        axis.set_xlabel(SIZE_LABEL)
         axis.grid(alpha=0.3, which="both")
-        axis.legend(fontsize=7)
-    cumulative.set_ylabel("area fraction of fragments finer than d")
+        _legend(axis, fontsize=7)
+    cumulative.set_ylabel(AREA_FRACTION_LABEL)
     cumulative.set_title("Cumulative size distribution")
     counts.set_ylabel(f"fragments per size class ({SIZE_CLASSES_PER_DECADE} per decade)")
     counts.set_yscale("log")
     counts.set_title("Fragments by size")
+    if not every.size:
+        missing = [str(run.run_dir) for run, (_, _, d) in zip(runs, sizes) if d.size == 0]
+        reason = f"no fragments written yet in {', '.join(missing)} (fragments.csv has no frame)"
+        for axis in (cumulative, counts):
+            say_empty(axis, reason)
     fig.get_layout_engine().set(rect=(0, 0.06 + 0.025 * len(runs), 1, 0.94 - 0.025 * len(runs)))
-    return _finish(fig, runs, out / "fragment_sizes.png")
+    return fig
+
+
+FIGURE_BUILDERS = {"force_displacement": force_displacement_figure, "energies": energy_figure,
+                   "cracks_fragments": cracks_fragments_figure, "fragment_sizes": fragment_size_figure}
+"""File stem -> function(plt, runs) returning the matplotlib figure."""
 
 
 def plot_runs(run_dirs: Sequence[Path], out: Path | None = None, labels: Sequence[str] = ()) -> list[Path]:
@@ -221,7 +273,7 @@ def plot_runs(run_dirs: Sequence[Path], out: Path | None = None, labels: Sequenc
     import matplotlib.pyplot as plt
 
     paths = []
-    for draw in (_force_displacement, _energies, _cracks_fragments, _fragment_sizes):
-        paths.append(draw(plt, runs, out))
+    for name in FIGURES:
+        paths.append(_finish(FIGURE_BUILDERS[name](plt, runs), runs, out / f"{name}.png"))
         plt.close("all")
     return paths

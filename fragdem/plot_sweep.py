@@ -3,8 +3,9 @@
 Members are grouped by their grid values; within a group the seeds give the spread:
 
 - ``sweep_fragment_sizes.png``: the fragment size distribution of the last frame, as the
-  fraction of fragments finer than d = sqrt(4 A / pi), on common logarithmic d points: the
-  median over seeds and the band between the lowest and highest member;
+  area fraction of fragments finer than d = sqrt(4 A / pi) (the measure of a single run's
+  figure, fragdem.plot), on common logarithmic d points: the median over seeds and the band
+  between the lowest and highest member;
 - ``sweep_force_displacement.png``: indenter force against displacement on common
   displacement points (each member's history interpolated): median and lowest-highest band.
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from fragdem.output.files import replacing
 
-from fragdem.plot import PlotError, RunData
+from fragdem.plot import AREA_FRACTION_LABEL, SIZE_LABEL, PlotError, RunData, area_fraction_finer, say_empty
 from fragdem.sweep import RESULT_COLUMNS, SWEEP_FILE
 
 SIZE_POINTS = 60
@@ -49,7 +50,8 @@ def _groups(sweep_dir: Path) -> tuple[dict[str, list[Path]], list[int]]:
 
 
 def _save(plt, fig, ax, footer: str, path: Path) -> Path:
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     fig.text(0.01, 0.005, footer, fontsize=6)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     with replacing(path, suffix=".tmp.png") as tmp:     # never through a link at path
@@ -62,6 +64,41 @@ def _band(ax, x, curves, label, colour):
     curves = np.asarray(curves)
     ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=colour, alpha=0.25, linewidth=0)
     ax.plot(x, np.median(curves, axis=0), color=colour, label=f"{label} (median of {len(curves)}, band: range)")
+
+
+def size_figure(plt, runs: dict[str, list[RunData]], where: str):
+    """The area fraction finer than d of each group's members: median and band over seeds."""
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fragments = {label: [run.last_fragments()[1:] for run in group] for label, group in runs.items()}
+    every = np.concatenate([size for group in fragments.values() for _, size in group])
+    every = every[every > 0]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    if every.size:
+        d = np.logspace(np.log10(every.min()), np.log10(every.max()), SIZE_POINTS)
+        for k, (label, group) in enumerate(fragments.items()):
+            curves = [area_fraction_finer(area, size, d) for area, size in group if size.size]
+            if curves:
+                _band(ax, d, curves, label, colours[k % len(colours)])
+    else:
+        say_empty(ax, f"no finished member of {where} wrote any fragment (fragments.csv has no frame)")
+    ax.set_xscale("log")
+    ax.set(xlabel=SIZE_LABEL, ylabel=AREA_FRACTION_LABEL, title="Fragment size distribution at the last frame")
+    return fig, ax
+
+
+def force_figure(plt, runs: dict[str, list[RunData]]):
+    """Each group's force on common displacement points: median and band over seeds."""
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for k, (label, group) in enumerate(runs.items()):
+        histories = [(run.history["indenter_displacement"], run.history["indenter_force"]) for run in group]
+        reach = min(u.max() for u, _ in histories)
+        u = np.linspace(0.0, reach, DISPLACEMENT_POINTS)
+        curves = [np.interp(u, ud, f) / 1e6 for ud, f in histories]
+        _band(ax, u * 1e3, curves, label, colours[k % len(colours)])
+    ax.set(xlabel="indenter displacement [mm]", ylabel="indenter force [MN/m]",
+           title="Force against displacement")
+    return fig, ax
 
 
 def plot_sweep(sweep_dir: Path, out: Path | None = None) -> list[Path]:
@@ -79,31 +116,8 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None) -> list[Path]:
     footer = (f"{first.get('title', '')} - sweep {sweep_dir.name}: seeds {seeds[0]}-{seeds[-1]} "
               f"({len(seeds)}), scheme {first.get('scheme')}, mesh {first.get('mesh')}; "
               f"fragdem {first.get('fragdem_version')}")
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    paths = []
-
-    sizes = {label: [run.last_fragments()[2] for run in group] for label, group in runs.items()}
-    every = np.concatenate([s for group in sizes.values() for s in group])
-    every = every[every > 0]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    if every.size:
-        d = np.logspace(np.log10(every.min()), np.log10(every.max()), SIZE_POINTS)
-        for k, (label, group) in enumerate(sizes.items()):
-            curves = [np.searchsorted(np.sort(s), d, side="right") / max(s.size, 1) for s in group]
-            _band(ax, d, curves, label, colours[k % len(colours)])
-    ax.set_xscale("log")
-    ax.set(xlabel="fragment size d = sqrt(4A/pi) [m]", ylabel="fraction of fragments finer than d",
-           title="Fragment size distribution at the last frame")
-    paths.append(_save(plt, fig, ax, footer, out / "sweep_fragment_sizes.png"))
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for k, (label, group) in enumerate(runs.items()):
-        histories = [(run.history["indenter_displacement"], run.history["indenter_force"]) for run in group]
-        reach = min(u.max() for u, _ in histories)
-        u = np.linspace(0.0, reach, DISPLACEMENT_POINTS)
-        curves = [np.interp(u, ud, f) / 1e6 for ud, f in histories]
-        _band(ax, u * 1e3, curves, label, colours[k % len(colours)])
-    ax.set(xlabel="indenter displacement [mm]", ylabel="indenter force [MN/m]",
-           title="Force against displacement")
+    fig, ax = size_figure(plt, runs, str(sweep_dir))
+    paths = [_save(plt, fig, ax, footer, out / "sweep_fragment_sizes.png")]
+    fig, ax = force_figure(plt, runs)
     paths.append(_save(plt, fig, ax, footer, out / "sweep_force_displacement.png"))
     return paths
