@@ -271,19 +271,39 @@ def sweep(
 
 
 @app.command(cls=_Command, epilog=_epilog(["fragdem render runs/indentation --field fragment",
-                         "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png"],
-                        "not a run directory, unknown field, frame out of range"))
+                                            "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png",
+                                            "fragdem render runs/indentation --field state --bounds 4,8,1,2 --size 1200x500",
+                                            "fragdem render runs/indentation --field s_max --clim -2,2 --animate s_max.gif",
+                                            "fragdem render runs/indentation --field fragment --animate fragments.mp4"],
+                                           "not a run directory, unknown field, frame out of range, bad option value"))
 def render(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
-    field: str = typer.Option("von_mises", "--field", help="Field to colour by."),
-    frame: str = typer.Option("last", "--frame", help="Frame index or 'last'."),
+    field: str = typer.Option("von_mises", "--field", help="Field to colour by (an unknown one lists those of the "
+                              "run); state, yielding and crack_mode get a legend of their classes."),
+    frame: str = typer.Option("last", "--frame", help="Frame index (negative from the end) or 'last'."),
     out: Optional[Path] = typer.Option(None, "--out", help="PNG file (default RUN/<field>_<frame>.png)."),
+    animate: Optional[Path] = typer.Option(None, "--animate", help="Draw every frame into this .gif or .mp4 "
+                                           "instead (one colour range for all; MP4 needs fragdem[video])."),
+    bounds: Optional[str] = typer.Option(None, "--bounds", metavar="XMIN,XMAX,YMIN,YMAX",
+                                         help="Zoom on this box [m]; the colour range is that of the box."),
+    clim: Optional[str] = typer.Option(None, "--clim", metavar="LO,HI",
+                                       help="Colour range in the field's unit (MPa for stresses)."),
+    log: bool = typer.Option(False, "--log", help="Log colour scale (positive fields only)."),
+    size: Optional[str] = typer.Option(None, "--size", metavar="WxH", help="Image size in pixels (default: 1600 "
+                                       "wide, as high as the view needs)."),
 ) -> None:
-    """Render one frame to PNG off-screen (no display needed)."""
-    from fragdem.render import RenderError, render_frame
+    """Render one frame to PNG off-screen (no display needed), or every frame to a GIF or MP4."""
+    from fragdem.render import RenderError, animate_run, parse_bounds, parse_clim, parse_size, render_frame
 
     try:
-        path = render_frame(run_dir, field=field, frame=frame, out=out)
+        options = dict(field=field, bounds=parse_bounds(bounds), clim=parse_clim(clim), log=log,
+                       window_size=parse_size(size))
+        if animate is not None:
+            if out is not None or frame != "last":
+                raise RenderError(["--animate FILE draws every frame into FILE: give no --out or --frame with it"])
+            path = animate_run(run_dir, animate, **options)
+        else:
+            path = render_frame(run_dir, frame=frame, out=out, **options)
     except RenderError as error:
         _fail(error.errors, "Cannot render:")
     console.print(f"Wrote {path}")

@@ -48,8 +48,10 @@ def _pvd(path: Path, files: list[str]) -> None:
     )
 
 
-def write_run_dir(run_dir: Path, indenter: bool = True) -> Path:
-    """A run directory as `fragdem run` writes it (docs/contracts.md, "Output")."""
+def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False) -> Path:
+    """A run directory as `fragdem run` writes it (docs/contracts.md, "Output"); ``cracks``:
+    with a cracks series (edges along the top row, alternately in tension and in shear) and
+    element states."""
     (run_dir / "frames").mkdir(parents=True)
     points, triangles = _layer()
     centroids = points[triangles].mean(axis=1)
@@ -75,6 +77,7 @@ def write_run_dir(run_dir: Path, indenter: bool = True) -> Path:
             "s_max": centre + radius,
             "s_min": centre - radius,
             "von_mises": np.sqrt(3.0) * radius + np.abs(centre) * 0.1,
+            "state": (np.arange(len(triangles)) % 4).astype(np.int8),
         }
         frame_file = f"frames/frame_{index:04d}.vtu"
         meshio.write(
@@ -89,6 +92,17 @@ def write_run_dir(run_dir: Path, indenter: bool = True) -> Path:
         )
         frame_files.append(frame_file)
     _pvd(run_dir / "series.pvd", frame_files)
+    if cracks:
+        (run_dir / "cracks").mkdir()
+        top = np.flatnonzero(np.isclose(points[:, 1], THICKNESS))
+        lines = np.column_stack([top[:-1], top[1:]])
+        crack_files = []
+        for index in range(N_FRAMES):
+            crack_file = f"cracks/cracks_{index:04d}.vtu"
+            meshio.write(run_dir / crack_file, meshio.Mesh(points, [("line", lines)],
+                                                           cell_data={"mode": [1 + np.arange(len(lines)) % 2]}))
+            crack_files.append(crack_file)
+        _pvd(run_dir / "cracks.pvd", crack_files)
 
     if indenter:
         (run_dir / "indenter").mkdir()
@@ -122,13 +136,25 @@ def _distinct_colours(image: np.ndarray) -> int:
     return len(np.unique(rgb, axis=0))
 
 
+def _content_box(image: np.ndarray) -> tuple[int, int, int, int]:
+    """First and last row and column holding anything but the white background."""
+    drawn = np.any(image[..., :3] < 0.98, axis=2)
+    rows, columns = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+    return rows[0], rows[-1], columns[0], columns[-1]
+
+
 def test_render_von_mises_last_frame(run_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "fig.png"
     code, output = _invoke("render", str(run_dir), "--field", "von_mises", "--frame", "last", "--out", str(out))
     assert code == 0, output
     assert out.is_file() and "fig.png" in output
     image = _read_png(out)[..., :3]
-    assert image.shape == (600, 1600, 3)
+    # 1600 wide and as high as the 10 m x 2.5 m view (layer and indenter) needs: no empty band
+    height, width = image.shape[:2]
+    assert width == 1600 and 560 <= height <= 640 and height % 16 == 0
+    top, bottom, left, right = _content_box(image)
+    assert top < 0.03 * height and bottom > 0.85 * height
+    assert left < 0.04 * width and right > 0.96 * width
     assert _distinct_colours(image) > 50
     assert np.allclose(image[5, 5], 1.0)  # white background
     # The layer (5:1) spans nearly the full width through the middle of the picture.
@@ -204,3 +230,148 @@ def test_frame_index_and_time_format() -> None:
     assert format_time(0.06, [0.0, 0.003, 0.06]) == "0.0600"
     assert format_time(0.0, [0.0]) == "0.0000"
     assert format_time(2e-5, [0.0, 1e-5, 2e-5]) == "0.000020"
+
+
+# --- view options, legends and animations ---------------------------------------------------
+
+
+def _colour_pixels(image: np.ndarray, hex_colour: str) -> int:
+    target = np.array([int(hex_colour[k:k + 2], 16) for k in (1, 3, 5)])
+    rgb = (image[..., :3] * 255).round()
+    return int(np.count_nonzero(np.all(np.abs(rgb - target) <= 2, axis=2)))
+
+
+def test_size_sets_the_image_size(run_dir: Path, tmp_path: Path) -> None:
+    code, output = _invoke("render", str(run_dir), "--size", "900x500", "--out", str(tmp_path / "s.png"))
+    assert code == 0, output
+    assert _read_png(tmp_path / "s.png").shape[:2] == (500, 900)
+    for bad in ("900", "900x0", "axb", "100000x500"):
+        code, output = _invoke("render", str(run_dir), "--size", bad, "--out", str(tmp_path / "bad.png"))
+        assert code == 1 and "--size" in output and "WIDTHxHEIGHT" in output, output
+    assert not (tmp_path / "bad.png").exists()
+
+
+def test_a_zoomed_render_differs_from_the_full_one(run_dir: Path, tmp_path: Path) -> None:
+    full, zoom = tmp_path / "full.png", tmp_path / "zoom.png"
+    assert _invoke("render", str(run_dir), "--size", "1200x600", "--out", str(full))[0] == 0
+    code, output = _invoke("render", str(run_dir), "--size", "1200x600", "--bounds", "3,7,1,2", "--out", str(zoom))
+    assert code == 0, output
+    whole, part = _read_png(full)[..., :3], _read_png(zoom)[..., :3]
+    assert whole.shape == part.shape and not np.array_equal(whole, part)
+    # a 4 m wide box fills the width as the 10 m layer does: its cells (40 per 10 m) are drawn
+    # 2.5 times wider, so a row through the layer crosses fewer dark element edges
+    def edges_across(image):
+        row = image[int(0.45 * image.shape[0])]
+        dark = np.all(row < 0.25, axis=1)
+        return int(np.count_nonzero(dark[1:] & ~dark[:-1]))
+    assert edges_across(part) < 0.6 * edges_across(whole)
+    code, output = _invoke("render", str(run_dir), "--bounds", "20,30,0,1", "--out", str(tmp_path / "none.png"))
+    assert code == 1 and "no part of the mesh lies there" in output and "x 0..10 m" in output
+    code, output = _invoke("render", str(run_dir), "--bounds", "3,1,0,1", "--out", str(tmp_path / "none.png"))
+    assert code == 1 and "xmin < xmax" in output
+
+
+def test_clim_sets_the_colour_range(run_dir: Path, tmp_path: Path) -> None:
+    default, wide = tmp_path / "default.png", tmp_path / "wide.png"
+    assert _invoke("render", str(run_dir), "--out", str(default))[0] == 0
+    assert _invoke("render", str(run_dir), "--clim", "0,1000", "--out", str(wide))[0] == 0
+    # 31 MPa at most on a 0..1000 MPa range: every element in the first colours of the map
+    assert _distinct_colours(_read_png(wide)) < _distinct_colours(_read_png(default))
+    code, output = _invoke("render", str(run_dir), "--clim", "5,1", "--out", str(tmp_path / "x.png"))
+    assert code == 1 and "lo < hi" in output
+
+
+def test_log_scale_refuses_non_positive_data(run_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "log.png"
+    code, output = _invoke("render", str(run_dir), "--field", "von_mises", "--log", "--out", str(out))
+    assert code == 0, output
+    code, output = _invoke("render", str(run_dir), "--field", "s_max", "--log", "--out", str(tmp_path / "bad.png"))
+    assert code == 1
+    assert "--log: field 's_max' has values <= 0 (from -12.65 to 4.391 MPa)" in output
+    assert not (tmp_path / "bad.png").exists()
+    code, output = _invoke("render", str(run_dir), "--log", "--clim", "0,10", "--out", str(tmp_path / "bad.png"))
+    assert code == 1 and "positive lower limit" in output
+    code, output = _invoke("render", str(run_dir), "--field", "state", "--log", "--out", str(tmp_path / "bad.png"))
+    assert code == 1 and "class codes" in output
+
+
+def test_element_state_has_a_legend_of_named_classes(tmp_path: Path) -> None:
+    from fragdem.render.fields import STATE_CLASSES
+
+    run = write_run_dir(tmp_path / "run", cracks=True)
+    out = tmp_path / "state.png"
+    code, output = _invoke("render", str(run), "--field", "state", "--out", str(out))
+    assert code == 0, output
+    image = _read_png(out)
+    assert [name for name, _ in STATE_CLASSES.values()] == ["intact", "cracked in tension", "cracked in shear",
+                                                            "cracked in both"]
+    for name, colour in STATE_CLASSES.values():
+        assert _colour_pixels(image, colour) > 1000, name
+    legend_band = image[int(0.8 * image.shape[0]):]
+    for _, colour in STATE_CLASSES.values():        # each class's swatch and name in the legend
+        assert _colour_pixels(legend_band, colour) > 20
+
+
+def test_crack_mode_colours_the_cracks(tmp_path: Path) -> None:
+    from fragdem.render.fields import CRACK_MODE_CLASSES
+
+    run = write_run_dir(tmp_path / "run", cracks=True)
+    out = tmp_path / "modes.png"
+    code, output = _invoke("render", str(run), "--field", "crack_mode", "--out", str(out))
+    assert code == 0, output
+    image = _read_png(out)
+    for _, colour in CRACK_MODE_CLASSES.values():
+        assert _colour_pixels(image[: int(0.7 * image.shape[0])], colour) > 100
+    code, output = _invoke("render", str(write_run_dir(tmp_path / "plain")), "--field", "crack_mode")
+    assert code == 1 and "the run has no cracks.pvd" in output
+
+
+def test_gif_has_one_frame_per_output_frame(run_dir: Path, tmp_path: Path) -> None:
+    import imageio.v3 as iio
+
+    out = tmp_path / "movie.gif"
+    code, output = _invoke("render", str(run_dir), "--field", "s_max", "--animate", str(out))
+    assert code == 0, output
+    frames = iio.imread(out, index=None)
+    assert frames.shape[0] == N_FRAMES
+    assert frames.shape[2] == 1600
+    # the load grows from frame to frame on one colour range: the frames differ
+    assert not np.array_equal(frames[0], frames[-1])
+    code, output = _invoke("render", str(run_dir), "--animate", str(out), "--out", str(tmp_path / "x.png"))
+    assert code == 1 and "give no --out or --frame" in output
+    code, output = _invoke("render", str(run_dir), "--animate", str(tmp_path / "movie.avi"))
+    assert code == 1 and "must end in .gif or .mp4" in output
+
+
+def test_mp4_animation(run_dir: Path, tmp_path: Path) -> None:
+    import imageio.v2 as imageio
+
+    pytest.importorskip("imageio_ffmpeg")
+    out = tmp_path / "movie.mp4"
+    code, output = _invoke("render", str(run_dir), "--animate", str(out), "--size", "801x401")
+    assert code == 0, output
+    reader = imageio.get_reader(out)
+    assert reader.count_frames() == N_FRAMES
+    assert tuple(reader.get_meta_data()["size"]) == (800, 400)     # even sides for H.264
+    reader.close()
+
+
+def test_mp4_without_its_extra_names_it(run_dir: Path, tmp_path: Path, monkeypatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)      # as if not installed
+    code, output = _invoke("render", str(run_dir), "--animate", str(tmp_path / "movie.mp4"))
+    assert code == 1
+    assert "MP4 needs imageio-ffmpeg; install the extra: pip install 'fragdem[video]'" in output
+    assert not (tmp_path / "movie.mp4").exists()
+
+
+def test_the_window_takes_the_view_aspect() -> None:
+    from fragdem.render import window_for
+
+    wide = window_for((0.0, 12.0, 0.0, 2.0), None)
+    assert wide[0] == 1600 and wide[1] < 600
+    square = window_for((0.0, 1.0, 0.0, 1.0), None)       # a disc: as high as allowed, narrower
+    assert square[1] == 1200 and 640 <= square[0] < 1200
+    assert all(side % 16 == 0 for side in wide + square)
+    assert window_for((0.0, 1.0, 0.0, 1.0), (700, 300)) == (700, 300)
