@@ -375,3 +375,14 @@ def test_the_window_takes_the_view_aspect() -> None:
     assert square[1] == 1200 and 640 <= square[0] < 1200
     assert all(side % 16 == 0 for side in wide + square)
     assert window_for((0.0, 1.0, 0.0, 1.0), (700, 300)) == (700, 300)
+
+
+def test_gif_without_imageio_names_the_extra(run_dir: Path, tmp_path: Path, monkeypatch) -> None:
+    import sys
+
+    for name in [name for name in sys.modules if name == "imageio" or name.startswith("imageio.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "imageio", None)             # as if not installed
+    code, output = _invoke("render", str(run_dir), "--animate", str(tmp_path / "movie.gif"))
+    assert code == 1
+    assert "writing animations needs imageio; install the extra: pip install 'fragdem[video]'" in output
