@@ -84,6 +84,35 @@ def main(
     """fragdem: 2-D deformable discrete elements for fragmenting geomaterials."""
 
 
+HELP_ENDS = {
+    "validate": (["fragdem validate cases/indentation.toml",
+                  'fragdem validate cases/indentation.toml --set mesh.size=0.1 --set solver.end_time="0.05 s"'],
+                 "invalid deck, or one that cannot be built into a model"),
+    "schema": (["fragdem schema", "fragdem schema --out schemas/deck.schema.json"], "the file cannot be written"),
+    "run": (["fragdem run cases/indentation.toml",
+             "fragdem run cases/indentation.toml --out runs/fine --set mesh.size=0.025",
+             "fragdem run --resume runs/fine"], "invalid deck, run directory refused, failed run"),
+    "info": (["fragdem info runs/indentation"], "not a run directory, or a damaged one"),
+    "sweep": (["fragdem sweep cases/indentation.toml --seeds 1-8 --out sweeps/fig3",
+               "fragdem sweep cases/indentation.toml --seeds 1,2 --grid interface.friction=0.3,0.577"],
+              "invalid sweep or deck, a member failed"),
+    "render": (["fragdem render runs/indentation --field fragment",
+                "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png",
+                "fragdem render runs/indentation --field state --bounds 4,8,1,2 --size 1200x500",
+                "fragdem render runs/indentation --field s_max --clim -2,2 --animate s_max.gif",
+                "fragdem render runs/indentation --field fragment --animate fragments.mp4"],
+               "not a run directory, unknown field, frame out of range, bad option value"),
+    "plot": (["fragdem plot runs/indentation", "fragdem plot runs/a runs/b --label A --label B --out figures",
+              "fragdem plot sweeps/fig3"], "not a run or sweep directory, or a damaged one"),
+}
+"""Per command: the examples and the user errors (exit code 1) its --help ends with."""
+
+
+def _help_end(command: str) -> str:
+    examples, errors = HELP_ENDS[command]
+    return _epilog(examples, errors, interrupted=command == "run")
+
+
 def _fail(messages: list[str], header: str) -> None:
     err_console.print(f"[bold red]{header}[/bold red]")
     for message in messages:
@@ -112,9 +141,7 @@ SetOption = typer.Option(
 )
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem validate cases/indentation.toml",
-                         'fragdem validate cases/indentation.toml --set mesh.size=0.1 --set solver.end_time="0.05 s"'],
-                        "invalid deck, or one that cannot be built into a model"))
+@app.command(cls=_Command, epilog=_help_end("validate"))
 def validate(
     deck: Path = typer.Argument(..., help="TOML deck to check."),
     set_: Optional[List[str]] = SetOption,
@@ -131,8 +158,7 @@ def validate(
     console.print("[green]Deck is valid.[/green]")
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem schema", "fragdem schema --out schemas/deck.schema.json"],
-                        "the file cannot be written"))
+@app.command(cls=_Command, epilog=_help_end("schema"))
 def schema(
     out: Optional[Path] = typer.Option(None, "--out", help="Write the schema here instead of stdout."),
 ) -> None:
@@ -147,8 +173,7 @@ def schema(
         console.print(f"Schema written to {out}")
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem run cases/indentation.toml", "fragdem run cases/indentation.toml --out runs/fine --set mesh.size=0.025", "fragdem run --resume runs/fine"],
-                        "invalid deck, run directory refused, failed run", interrupted=True))
+@app.command(cls=_Command, epilog=_help_end("run"))
 def run(
     deck: Optional[Path] = typer.Argument(None, help="TOML deck to run (not with --resume)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
@@ -195,7 +220,7 @@ def run(
     )
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem info runs/indentation"], "not a run directory, or a damaged one"))
+@app.command(cls=_Command, epilog=_help_end("info"))
 def info(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
 ) -> None:
@@ -210,9 +235,7 @@ def info(
     console.print(text, markup=False, highlight=False, soft_wrap=True)
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem sweep cases/indentation.toml --seeds 1-8 --out sweeps/fig3",
-                         "fragdem sweep cases/indentation.toml --seeds 1,2 --grid interface.friction=0.3,0.577"],
-                        "invalid sweep or deck, a member failed"))
+@app.command(cls=_Command, epilog=_help_end("sweep"))
 def sweep(
     deck: Path = typer.Argument(..., help="TOML deck every member runs."),
     seeds: str = typer.Option("1", "--seeds", help="Seeds: a range first-last and/or a list, e.g. 1-32 or 1,5,9."),
@@ -270,12 +293,7 @@ def sweep(
         raise typer.Exit(code=1)
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem render runs/indentation --field fragment",
-                                            "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png",
-                                            "fragdem render runs/indentation --field state --bounds 4,8,1,2 --size 1200x500",
-                                            "fragdem render runs/indentation --field s_max --clim -2,2 --animate s_max.gif",
-                                            "fragdem render runs/indentation --field fragment --animate fragments.mp4"],
-                                           "not a run directory, unknown field, frame out of range, bad option value"))
+@app.command(cls=_Command, epilog=_help_end("render"))
 def render(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
     field: str = typer.Option("von_mises", "--field", help="Field to colour by (an unknown one lists those of the "
@@ -309,8 +327,7 @@ def render(
     console.print(f"Wrote {path}")
 
 
-@app.command(cls=_Command, epilog=_epilog(["fragdem plot runs/indentation", "fragdem plot runs/a runs/b --label A --label B --out figures",
-                         "fragdem plot sweeps/fig3"], "not a run or sweep directory, or a damaged one"))
+@app.command(cls=_Command, epilog=_help_end("plot"))
 def plot(
     run_dirs: List[Path] = typer.Argument(..., help="Run directories written by 'fragdem run' (overlaid)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default RUN/plots)."),
