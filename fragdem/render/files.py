@@ -114,7 +114,8 @@ def animate_run(run_dir: str | Path, out: str | Path, field: str = "von_mises", 
     style = scene.style
     shared_clim = None
     if clim is None and not style.categorical and field != CRACK_MODE_FIELD and low < high:
-        shared_clim = (low, high) if (log or not style.signed) else (-max(abs(low), abs(high)), max(abs(low), abs(high)))
+        bound = max(abs(low), abs(high))
+        shared_clim = (low, high) if (log or not style.signed) else (-bound, bound)
     extent = tuple(bounds) if bounds is not None else scenes_extent
     window = window_for(extent, view.size)
     if out_path.suffix.lower() == ".mp4":

@@ -92,9 +92,8 @@ def test_single_run_and_sweep_sizes_use_the_same_measure(tmp_path):
     assert ax.get_ylabel() == AREA_FRACTION_LABEL and ax.get_xlabel() == SIZE_LABEL
     median = ax.get_lines()[0]
     d = median.get_xdata()
-    expected = np.median([area_fraction_finer(np.array([1.0, 2.0, 0.5]), np.sqrt(4 * np.array([1.0, 2.0, 0.5]) / np.pi), d),
-                          area_fraction_finer(np.array([3.0, 0.25]), np.sqrt(4 * np.array([3.0, 0.25]) / np.pi), d)],
-                         axis=0)
+    areas = [np.array([1.0, 2.0, 0.5]), np.array([3.0, 0.25])]
+    expected = np.median([area_fraction_finer(area, np.sqrt(4 * area / np.pi), d) for area in areas], axis=0)
     np.testing.assert_allclose(median.get_ydata(), expected)
     assert median.get_ydata()[-1] == 1.0 and median.get_ydata()[0] == pytest.approx(0.5 * (0.0 + 0.25 / 3.25))
 
