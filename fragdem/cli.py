@@ -15,15 +15,102 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
+from typer.core import TyperCommand, TyperGroup
+
+
+def _bare_flags(params):
+    """Boolean flags take no value, so their help shows no type (typer would print <bool>)."""
+    for param in params:
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+    return params
+
+
+class _Command(TyperCommand):
+    def get_params(self, ctx):
+        return _bare_flags(super().get_params(ctx))
+
+
+class _Group(TyperGroup):
+    def get_params(self, ctx):
+        return _bare_flags(super().get_params(ctx))
+
+
+EXIT_CODES = "Exit codes: 0 success, 1 user error ({}), 2 usage error"
+
+
+def _epilog(examples: list[str], errors: str, interrupted: bool = False) -> str:
+    """The end of a command's --help: examples, one a line, and the exit codes."""
+    codes = EXIT_CODES.format(errors)
+    if interrupted:
+        codes += ", 3 interrupted by Ctrl-C or SIGTERM after writing a checkpoint"
+    lines = "\n".join(f"  $ {example}" for example in examples)
+    return f"Examples:\n\n{lines}\n\n{codes}."
+
 
 app = typer.Typer(
+    cls=_Group,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
     help="fragdem: 2-D deformable discrete elements for fragmenting geomaterials.",
+    epilog=_epilog(["fragdem validate cases/indentation.toml", "fragdem run cases/indentation.toml",
+                    "fragdem render runs/indentation --field fragment", "fragdem run -h"],
+                   "invalid deck, failed run, unreadable run directory", interrupted=True),
 )
 console = Console()
 err_console = Console(stderr=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            number = version("fragdem")
+        except PackageNotFoundError:        # a source tree that was never installed
+            from fragdem import __version__ as number
+        typer.echo(f"fragdem {number}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the fragdem version and exit."),
+) -> None:
+    """fragdem: 2-D deformable discrete elements for fragmenting geomaterials."""
+
+
+HELP_ENDS = {
+    "validate": (["fragdem validate cases/indentation.toml",
+                  'fragdem validate cases/indentation.toml --set mesh.size=0.1 --set solver.end_time="0.05 s"'],
+                 "invalid deck, or one that cannot be built into a model"),
+    "schema": (["fragdem schema", "fragdem schema --out schemas/deck.schema.json"], "the file cannot be written"),
+    "run": (["fragdem run cases/indentation.toml",
+             "fragdem run cases/indentation.toml --out runs/fine --set mesh.size=0.025",
+             "fragdem run --resume runs/fine"], "invalid deck, run directory refused, failed run"),
+    "info": (["fragdem info runs/indentation"], "not a run directory, or a damaged one"),
+    "sweep": (["fragdem sweep cases/indentation.toml --seeds 1-8 --out sweeps/fig3",
+               "fragdem sweep cases/indentation.toml --seeds 1,2 --grid interface.friction=0.3,0.577"],
+              "invalid sweep or deck, a member failed"),
+    "render": (["fragdem render runs/indentation --field fragment",
+                "fragdem render runs/indentation --field von_mises --frame 10 --out fig.png",
+                "fragdem render runs/indentation --field state --bounds 4,8,1,2 --size 1200x500",
+                "fragdem render runs/indentation --field s_max --clim -2,2 --animate s_max.gif",
+                "fragdem render runs/indentation --field fragment --animate fragments.mp4"],
+               "not a run directory, unknown field, frame out of range, bad option value"),
+    "plot": (["fragdem plot runs/indentation", "fragdem plot runs/a runs/b --label A --label B --out figures",
+              "fragdem plot sweeps/fig3"], "not a run or sweep directory, or a damaged one"),
+}
+"""Per command: the examples and the user errors (exit code 1) its --help ends with."""
+
+
+def _help_end(command: str) -> str:
+    examples, errors = HELP_ENDS[command]
+    return _epilog(examples, errors, interrupted=command == "run")
 
 
 def _fail(messages: list[str], header: str) -> None:
@@ -54,20 +141,24 @@ SetOption = typer.Option(
 )
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("validate"))
 def validate(
     deck: Path = typer.Argument(..., help="TOML deck to check."),
     set_: Optional[List[str]] = SetOption,
 ) -> None:
-    """Check a deck and print a summary of the model; nothing is run."""
+    """Check a deck and print a summary of the model, the run's cost and any warning; nothing is run."""
     from fragdem.model import describe
+    from fragdem.preflight import validate_report
 
-    _, model = _load_model(deck, set_ or [])
-    console.print(describe(model), markup=False, highlight=False, soft_wrap=True)
+    deck_obj, model = _load_model(deck, set_ or [])
+    lines, warnings = validate_report(deck_obj, model)
+    console.print("\n".join([describe(model), *lines]), markup=False, highlight=False, soft_wrap=True)
+    for warning in warnings:
+        err_console.print(f"[bold yellow]Warning:[/bold yellow] {escape(warning)}", highlight=False, soft_wrap=True)
     console.print("[green]Deck is valid.[/green]")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("schema"))
 def schema(
     out: Optional[Path] = typer.Option(None, "--out", help="Write the schema here instead of stdout."),
 ) -> None:
@@ -82,7 +173,7 @@ def schema(
         console.print(f"Schema written to {out}")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("run"))
 def run(
     deck: Optional[Path] = typer.Argument(None, help="TOML deck to run (not with --resume)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Run directory (default runs/<deck name>)."),
@@ -109,9 +200,10 @@ def run(
         if deck is None:
             _fail(["give the DECK to run, or --resume RUN to continue a run"], "Nothing to run:")
         deck_obj, model = _load_model(deck, set_ or [])
-        run_dir = out if out is not None else Path("runs") / deck.stem
+        from fragdem.api import default_run_dir
         from fragdem.run import execute
 
+        run_dir = out if out is not None else default_run_dir(deck)
         action = partial(execute, deck_obj, model, run_dir, threads=threads, overwrite=overwrite, quiet=quiet,
                          deck_path=deck)
     try:
@@ -128,7 +220,7 @@ def run(
     )
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("info"))
 def info(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
 ) -> None:
@@ -143,7 +235,7 @@ def info(
     console.print(text, markup=False, highlight=False, soft_wrap=True)
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("sweep"))
 def sweep(
     deck: Path = typer.Argument(..., help="TOML deck every member runs."),
     seeds: str = typer.Option("1", "--seeds", help="Seeds: a range first-last and/or a list, e.g. 1-32 or 1,5,9."),
@@ -201,24 +293,41 @@ def sweep(
         raise typer.Exit(code=1)
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("render"))
 def render(
     run_dir: Path = typer.Argument(..., help="Run directory written by 'fragdem run'."),
-    field: str = typer.Option("von_mises", "--field", help="Field to colour by."),
-    frame: str = typer.Option("last", "--frame", help="Frame index or 'last'."),
+    field: str = typer.Option("von_mises", "--field", help="Field to colour by (an unknown one lists those of the "
+                              "run); state, yielding and crack_mode get a legend of their classes."),
+    frame: str = typer.Option("last", "--frame", help="Frame index (negative from the end) or 'last'."),
     out: Optional[Path] = typer.Option(None, "--out", help="PNG file (default RUN/<field>_<frame>.png)."),
+    animate: Optional[Path] = typer.Option(None, "--animate", help="Draw every frame into this .gif or .mp4 "
+                                           "instead (one colour range for all; MP4 needs fragdem[video])."),
+    bounds: Optional[str] = typer.Option(None, "--bounds", metavar="XMIN,XMAX,YMIN,YMAX",
+                                         help="Zoom on this box [m]; the colour range is that of the box."),
+    clim: Optional[str] = typer.Option(None, "--clim", metavar="LO,HI",
+                                       help="Colour range in the field's unit (MPa for stresses)."),
+    log: bool = typer.Option(False, "--log", help="Log colour scale (positive fields only)."),
+    size: Optional[str] = typer.Option(None, "--size", metavar="WxH", help="Image size in pixels (default: 1600 "
+                                       "wide, as high as the view needs)."),
 ) -> None:
-    """Render one frame to PNG off-screen (no display needed)."""
-    from fragdem.render import RenderError, render_frame
+    """Render one frame to PNG off-screen (no display needed), or every frame to a GIF or MP4."""
+    from fragdem.render import RenderError, animate_run, parse_bounds, parse_clim, parse_size, render_frame
 
     try:
-        path = render_frame(run_dir, field=field, frame=frame, out=out)
+        options = dict(field=field, bounds=parse_bounds(bounds), clim=parse_clim(clim), log=log,
+                       window_size=parse_size(size))
+        if animate is not None:
+            if out is not None or frame != "last":
+                raise RenderError(["--animate FILE draws every frame into FILE: give no --out or --frame with it"])
+            path = animate_run(run_dir, animate, **options)
+        else:
+            path = render_frame(run_dir, frame=frame, out=out, **options)
     except RenderError as error:
         _fail(error.errors, "Cannot render:")
     console.print(f"Wrote {path}")
 
 
-@app.command()
+@app.command(cls=_Command, epilog=_help_end("plot"))
 def plot(
     run_dirs: List[Path] = typer.Argument(..., help="Run directories written by 'fragdem run' (overlaid)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default RUN/plots)."),
