@@ -31,7 +31,7 @@ def contact_forces(x, travel, contact, law, loading, contact_force, scalars, box
         box[2] = loading.bottom - travel
         box[3] = box[2] + loading.height
         fx, fy, stored_indenter, dissipated = indenter_contact(
-            x, contact.boundary_nodes, contact.node_face_ptr, contact.node_face_ids, contact.faces,
+            x, contact.boundary_nodes, contact.node_face_range, contact.node_face_ids, contact.faces,
             contact.indenter_face_length, box, law.normal_stiffness, law.shear_stiffness, law.friction,
             law.adhesion, contact.indenter_shear, contact_force)
         stored += stored_indenter
@@ -39,8 +39,8 @@ def contact_forces(x, travel, contact, law, loading, contact_force, scalars, box
     if contact.bodies_touch:
         plan = contact.plan
         stored_faces, dissipated = face_contact(
-            x, contact.faces, contact.face_body, contact.boundary_nodes, contact.node_face_ptr,
-            contact.node_face_ids, contact.face_length, contact.candidate_ptr, plan.face_ids, plan.group_end,
+            x, contact.faces, contact.face_body, contact.boundary_nodes, contact.node_face_range,
+            contact.node_face_ids, contact.face_length, contact.candidate_range, plan.face_ids, plan.group_end,
             plan.group_start, plan.group_stop, plan.entry_corner, plan.entry_mask, law.normal_stiffness,
             law.shear_stiffness, law.friction, law.adhesion, law.depth_limit, contact.slot_face,
             contact.slot_spring, contact_force, contact.lane_force, contact.quantum)

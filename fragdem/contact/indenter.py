@@ -42,7 +42,7 @@ each at 1, where the shallowest face switches, along a smoothstep (``blend_ramp`
 
 # inline="always" on helpers that take arrays: a real call would incref/decref every array.
 @njit(inline="always", **JIT_FLAGS)
-def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny):
+def contact_length(x, faces, node_face_range, node_face_ids, face_length, k, i, depth, nx, ny):
     """Tributary length of boundary node k (node id i) pressed ``depth`` [m] into a surface
     of outward normal (nx, ny): returns (l, l_energy) [m] with
 
@@ -64,7 +64,7 @@ def contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, de
     total = 0.0
     energy = 0.0
     p = depth
-    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+    for q in range(node_face_range[k, 0], node_face_range[k, 1]):
         g = node_face_ids[q]
         j = faces[g, 1] if faces[g, 0] == i else faces[g, 0]
         dx = x[faces[g, 1], 0] - x[faces[g, 0], 0]
@@ -120,7 +120,7 @@ def blend_tributary(p1, p2, length1, energy_length1, length2, energy_length2, st
 
 
 @njit(inline="always", **JIT_FLAGS)
-def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, depth, nx, ny, scale,
+def contact_length_gradient(x, faces, node_face_range, node_face_ids, face_length, k, i, depth, nx, ny, scale,
                             contact_force):
     """The parts of -dU/dx that ``contact_length`` hides, U = scale sum_g (L_g / 2) c_g Phi_g(p)
     (scale = the pass stiffness times the blend weights): at fixed depth p and normal n, U moves with the
@@ -131,7 +131,7 @@ def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length,
     p = depth
     gx = 0.0
     gy = 0.0
-    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+    for q in range(node_face_range[k, 0], node_face_range[k, 1]):
         g = node_face_ids[q]
         g0 = faces[g, 0]
         g1 = faces[g, 1]
@@ -184,13 +184,13 @@ def contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length,
 
 
 @njit(**JIT_FLAGS)
-def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face_length, box,
+def indenter_contact(x, contact_nodes, node_face_range, node_face_ids, faces, face_length, box,
                      normal_stiffness, shear_stiffness, friction, adhesion, shear_traction, contact_force):
     """Contact forces of the rigid indenter on the candidate boundary nodes.
 
     x: (n, 2) float64 positions [m] at t_n
-    contact_nodes: (k,) int64 candidate (boundary) node ids; node_face_ptr (k + 1,),
-    node_face_ids: int64 CSR of each node's boundary faces; faces (F, 2) int64; face_length
+    contact_nodes: (k,) int64 candidate (boundary) node ids; node_face_range (k, 2),
+    node_face_ids: int64, node k's boundary faces node_face_ids[node_face_range[k, 0]:node_face_range[k, 1]]; faces (F, 2) int64; face_length
     (F,) float64 reference lengths [m] (zero for crack faces: only the outer surface counts
     in a node's tributary length, contact_length)
     box: (4,) float64 indenter rectangle (xmin, xmax, ymin, ymax) at t_n [m]
@@ -238,12 +238,12 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
         nx = side_nx[first]
         ny = side_ny[first]
         tx, ty = -ny, nx
-        length, energy_length = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, nx, ny)
+        length, energy_length = contact_length(x, faces, node_face_range, node_face_ids, face_length, k, i, p, nx, ny)
         w2 = 0.0
         blend_force = 0.0
         if p2 > 0.0 and p > BLEND_FROM * p2:
             # near a corner: blend with the other side as body-to-body contact does at a vertex
-            length2, energy_length2 = contact_length(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
+            length2, energy_length2 = contact_length(x, faces, node_face_range, node_face_ids, face_length, k, i, p,
                                                      side_nx[second], side_ny[second])
             length, energy_length, w2, blend_force = blend_tributary(
                 p, p2, length, energy_length, length2, energy_length2, normal_stiffness)
@@ -281,10 +281,10 @@ def indenter_contact(x, contact_nodes, node_face_ptr, node_face_ids, faces, face
         fy_total += fy
         # the tributary length's own dependence on the node's faces (pairs of forces on the
         # layer, which cancel in the indenter's reaction)
-        contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p, nx, ny,
+        contact_length_gradient(x, faces, node_face_range, node_face_ids, face_length, k, i, p, nx, ny,
                                 normal_stiffness * (1.0 - w2), contact_force)
         if w2 > 0.0:
-            contact_length_gradient(x, faces, node_face_ptr, node_face_ids, face_length, k, i, p,
+            contact_length_gradient(x, faces, node_face_range, node_face_ids, face_length, k, i, p,
                                     side_nx[second], side_ny[second], normal_stiffness * w2, contact_force)
         stored += 0.5 * energy_length * normal_stiffness * p * p
         if shear_stiffness > 0.0:

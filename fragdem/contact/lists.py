@@ -17,7 +17,7 @@ import numpy as np
 
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.carry import carry_histories, dense_face_map
-from fragdem.contact.faces import csr_rows, node_face_incidence, nodes_on_faces, plan_rows, rows_near
+from fragdem.contact.faces import csr_rows, node_face_incidence, nodes_on_faces, rows_near
 from fragdem.contact.grid import CandidateList
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import force_quantum
@@ -69,9 +69,9 @@ class ContactLists:
         Crack insertion replaces these arrays rather than writing into them (and moves no
         node), so a bundle taken before an insertion still describes the contact before it."""
         c = self.candidates
-        return Contact(self.bodies_touch, self.boundary_nodes, self.node_face_ptr, self.node_face_ids, self.faces,
-                       self.face_body, self.face_length, self.indenter_face_length, self.indenter_shear,
-                       self.slot_face, self.slot_spring, c.ptr, EntryPlan(*c.plan), self.lane_force,
+        return Contact(self.bodies_touch, self.boundary_nodes, _ranges(self.node_face_ptr), self.node_face_ids,
+                       self.faces, self.face_body, self.face_length, self.indenter_face_length, self.indenter_shear,
+                       self.slot_face, self.slot_spring, _ranges(c.ptr), EntryPlan(*c.plan), self.lane_force,
                        self.quantum, c.watched_nodes, c.reference_x)
 
     def rebuild(self, topo, fragment, n_fragments: int, x, reference_x, node_elem_ptr, node_elem_id,
@@ -166,17 +166,19 @@ class ContactLists:
         out: a split arc node's copies keep their own elements' shares of its stiffness and
         stand where it stood, so an insertion does not change their energy."""
         n = x.shape[0]
-        if rows is not None:        # the rows alone: their nodes' faces, candidates and histories
-            face_ptr, where = csr_rows(rows, contact.node_face_ptr)
-            contact = contact._replace(boundary_nodes=contact.boundary_nodes[rows], node_face_ptr=face_ptr,
-                                       node_face_ids=contact.node_face_ids[where],
+        if rows is not None:        # the rows alone (their ranges point into the whole lists)
+            contact = contact._replace(boundary_nodes=contact.boundary_nodes[rows],
+                                       node_face_range=contact.node_face_range[rows],
                                        indenter_shear=contact.indenter_shear[rows],
-                                       slot_face=contact.slot_face[rows], slot_spring=contact.slot_spring[rows])
-            if contact.bodies_touch:
-                ptr, plan = plan_rows(rows, contact.candidate_ptr, contact.plan)
-                contact = contact._replace(candidate_ptr=ptr, plan=EntryPlan(*plan))
+                                       slot_face=contact.slot_face[rows], slot_spring=contact.slot_spring[rows],
+                                       candidate_range=contact.candidate_range[rows])
         contact = contact._replace(indenter_shear=contact.indenter_shear.copy(), slot_face=contact.slot_face.copy(),
                                    slot_spring=contact.slot_spring.copy(), lane_force=self.lane_force)
         no_cushion = loading._replace(cushion_nodes=loading.cushion_nodes[:0], cushion=loading.cushion[:0])
         return float(contact_forces(x, travel, contact, self.law, no_cushion, np.zeros((n, 2)),
                                     np.zeros(N_SCALARS), np.empty(4))[2])
+
+
+def _ranges(ptr: np.ndarray) -> np.ndarray:
+    """(B, 2) int64 [start, stop) of each row of CSR offsets ``ptr`` (B + 1,)."""
+    return np.stack([ptr[:-1], ptr[1:]], axis=1)

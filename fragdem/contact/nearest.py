@@ -107,8 +107,8 @@ j, j + T, j + 2T, ...: contacts cluster in space, and the split nodes, numbered 
 where the body breaks, so equal blocks of rows per thread would load one of them."""
 
 @njit(**JIT_FLAGS)
-def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length,
-                  ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
+def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_range, node_face_ids, face_length,
+                  candidate_range, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, kn, ks, cf, friction,
                   limit_sq, most, most_own,
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
                   contact_dissipated):
@@ -162,8 +162,8 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
         for k in range(first, min(n_rows, first + ROWS_PER_TASK)):
             bad = 0
             i = boundary_nodes[k]
-            start = ptr[k]
-            stop = ptr[k + 1]
+            start = candidate_range[k, 0]
+            stop = candidate_range[k, 1]
             n_bodies = 0
             # the bodies near the node, group by group (fragdem.contact.plan: each body's
             # candidates are contiguous): nearest candidate (ties to the lower face id) and bits
@@ -232,7 +232,7 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                 c_d2[c] = d2
             n_own = 0
             if n_contacts > 0:
-                n_own = own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
+                n_own = own_faces(geo, faces, node_face_range, node_face_ids, face_length, k, own, own_ends)
             # anchors of all contacts are read before any slot is rewritten
             for c in range(n_contacts):
                 f = face_ids[start + c_cand[c]]
@@ -347,16 +347,18 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids, face_length, ptr, face_ids,
-                 group_end, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
+def face_contact(x, faces, face_body, boundary_nodes, node_face_range, node_face_ids, face_length, candidate_range,
+                 face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
                  friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
     x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
     faces: (F, 2) int64 node ids a -> b (body on the left); face_body (F,) int64 the body each
-    face bounds; boundary_nodes (B,) int64; node_face_ptr (B + 1,), node_face_ids int64 CSR of
-    each boundary node's faces; face_length (F,) float64 reference lengths [m];
-    ptr (B + 1,) int64 the candidate lists' offsets (``build_candidates``, cutoff >= 2
+    face bounds; boundary_nodes (B,) int64; node_face_range (B, 2), node_face_ids int64: row k's
+    faces are node_face_ids[node_face_range[k, 0]:node_face_range[k, 1]] (ranges, not CSR
+    offsets, so one row's list can be replaced without moving the others);
+    face_length (F,) float64 reference lengths [m];
+    candidate_range (B, 2) int64 each row's candidates in face_ids (``build_candidates``, cutoff >= 2
         depth_limit + skin), then their entered-body plan (``fragdem.contact.plan.build_entry_plan``,
         built with them: it holds the elements' corners, so it is rebuilt whenever the
         triangles change): face_ids (the candidates grouped by body), group_end, group_start,
@@ -399,8 +401,8 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     most = 0                        # the longest row's candidates and own faces (scratch sizes)
     most_own = 0
     for k in range(n_rows):
-        most = max(most, ptr[k + 1] - ptr[k])
-        most_own = max(most_own, node_face_ptr[k + 1] - node_face_ptr[k])
+        most = max(most, candidate_range[k, 1] - candidate_range[k, 0])
+        most_own = max(most_own, node_face_range[k, 1] - node_face_range[k, 0])
     most = np.int64(most)
     most_own = np.int64(most_own)
     row_contacts = np.zeros(n_rows, np.int64)
@@ -412,8 +414,8 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_ptr, node_face_i
     geo = np.empty((faces.shape[0], N_GEO))
     face_geometry(x, faces, geo)
     for lane in prange(n_lanes):
-        _contact_rows(np.int64(lane), n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_ptr, node_face_ids,
-                      face_length, ptr, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask,
+        _contact_rows(np.int64(lane), n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_range,
+                      node_face_ids, face_length, candidate_range, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask,
                       kn, ks,
                       cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,
                       row_contacts, row_bad, contact_stored, contact_dissipated)

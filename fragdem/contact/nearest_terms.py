@@ -134,14 +134,14 @@ def emit(sink, bad, node, fx, fy):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends):
+def own_faces(geo, faces, node_face_range, node_face_ids, face_length, k, own, own_ends):
     """Fill own[m] (current length, reference length L_g, outward normal n_g, unit tangent u) and
     own_ends[m] (the ends) of boundary row k's faces g, m = 0, 1, ...; return their number.
     The lengths and normals come from the face table (``face_geometry``); a row's contacts
     face each of the body's near faces with the same own faces, so the table is read once
     per row."""
     m = 0
-    for q in range(node_face_ptr[k], node_face_ptr[k + 1]):
+    for q in range(node_face_range[k, 0], node_face_range[k, 1]):
         g = node_face_ids[q]
         g0 = faces[_u(g), 0]
         g1 = faces[_u(g), 1]
@@ -208,15 +208,15 @@ def add_facing_gradient(own, own_ends, n_own, nx, ny, scale, sink, bad):
 
 
 @njit(**JIT_FLAGS)
-def facing_length(x, faces, node_face_ptr, node_face_ids, face_length, k, nx, ny):
-    """``own_facing_length`` of boundary row k (its faces from node_face_ptr / node_face_ids)
+def facing_length(x, faces, node_face_range, node_face_ids, face_length, k, nx, ny):
+    """``own_facing_length`` of boundary row k (its faces node_face_ids[node_face_range[k, 0]:node_face_range[k, 1]])
     against a surface of outward normal n: (l_f [m], dl/dn_x, dl/dn_y)."""
-    n_faces = node_face_ptr[k + 1] - node_face_ptr[k]
+    n_faces = node_face_range[k, 1] - node_face_range[k, 0]
     own = np.empty((max(n_faces, 1), N_OWN))
     own_ends = np.empty((max(n_faces, 1), 2), np.int64)
     geo = np.empty((faces.shape[0], N_GEO))
     face_geometry(x, faces, geo)
-    n_own = own_faces(geo, faces, node_face_ptr, node_face_ids, face_length, k, own, own_ends)
+    n_own = own_faces(geo, faces, node_face_range, node_face_ids, face_length, k, own, own_ends)
     return own_facing_length(own, n_own, nx, ny)
 
 

@@ -93,7 +93,7 @@ class Contact(NamedTuple):
 
     bodies_touch: bool             # body-to-body contact is on (a crack or more than one body)
     boundary_nodes: np.ndarray     # (B,) int64 node of each row
-    node_face_ptr: np.ndarray      # (B + 1,) int64 CSR of each row's faces
+    node_face_range: np.ndarray    # (B, 2) int64 each row's faces in node_face_ids: [start, stop)
     node_face_ids: np.ndarray      # int64
     faces: np.ndarray              # (F, 2) int64 node ids a -> b, the body on the left
     face_body: np.ndarray          # (F,) int64 fragment each face bounds
@@ -102,7 +102,7 @@ class Contact(NamedTuple):
     indenter_shear: np.ndarray     # (B, 3) in/out indenter stick point [m], side, stretch [m]
     slot_face: np.ndarray          # (B, SHEAR_SLOTS) int64 in/out body-contact history: face,
     slot_spring: np.ndarray        # (B, SHEAR_SLOTS, 2) in/out (anchor, stretch [m])
-    candidate_ptr: np.ndarray      # (B + 1,) int64 candidate list offsets
+    candidate_range: np.ndarray    # (B, 2) int64 each row's candidates in plan.face_ids: [start, stop)
     plan: EntryPlan
     lane_force: np.ndarray         # (T, n, 2) int64 scratch fixed-point force sums
     quantum: float                 # their unit [N/m]

@@ -17,7 +17,8 @@ from fragdem.contact.faces import (boundary_nodes_and_tributary, face_lengths,
                                    faces_from_local_edges, node_face_incidence, remap_shear_history)
 from fragdem.contact.grid import CandidateList, brute_force_candidates, build_candidates
 from fragdem.contact.nearest import contact_lanes
-from fragdem.contact.nearest_terms import facing_length, force_quantum
+from fragdem.contact.nearest_terms import facing_length as facing_length_ranges
+from fragdem.contact.nearest_terms import force_quantum
 from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, inside_entries
@@ -89,6 +90,17 @@ def contact_nodes(faces, reference_length, n_nodes):
     return (nodes,) + node_face_incidence(faces, nodes)
 
 
+def ranges(ptr):
+    """(B, 2) [start, stop) of each row of CSR offsets ``ptr``: the kernels take row ranges."""
+    ptr = np.asarray(ptr, dtype=np.int64)
+    return np.stack([ptr[:-1], ptr[1:]], axis=1)
+
+
+def facing_length(x, faces, node_face_ptr, node_face_ids, *rest):
+    """``facing_length`` with the row's faces given as CSR offsets."""
+    return facing_length_ranges(x, faces, ranges(node_face_ptr), node_face_ids, *rest)
+
+
 def face_contact(*args, lanes=None, min_words=1):
     """``face_contact`` with what the solver adds, taking the element data (``elements``)
     after the faces: the entered-body plan of the candidates (``build_entry_plan``, with
@@ -109,7 +121,9 @@ def face_contact_plan(*args, plan, lanes=None, quantum=None):
     """``face_contact`` on the arguments of the wrapper above with a given plan (and quantum)."""
     lane_force = contact_lanes(args[-1].shape[0], lanes or numba.get_num_threads())
     quantum = quantum_of(*args) if quantum is None else quantum
-    return face_contact_lanes(*args[:2], *args[5:11], *plan, *args[12:], lane_force, quantum)
+    face_body, nodes, nf_ptr, nf_ids, lengths, ptr = args[5:11]
+    return face_contact_lanes(*args[:2], face_body, nodes, ranges(nf_ptr), nf_ids, lengths, ranges(ptr), *plan,
+                              *args[12:], lane_force, quantum)
 
 
 def quantum_of(*args):
@@ -1101,7 +1115,7 @@ def test_indenter_forces_are_the_gradient_of_its_contact_energy():
         force = np.zeros_like(x)
         history = np.zeros((n, 3))
         history[:, 1] = -1.0
-        _, fy, stored, _ = indenter_contact(x, nodes, nf_ptr, nf_ids, faces, reference, box, KN, 0.0, 0.0, 0.0,
+        _, fy, stored, _ = indenter_contact(x, nodes, ranges(nf_ptr), nf_ids, faces, reference, box, KN, 0.0, 0.0, 0.0,
                                             history, force)
         return stored, force, fy
 
@@ -1182,12 +1196,11 @@ def test_rows_near_takes_every_row_within_the_radius_and_none_beyond_the_cell_re
 
 
 def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():
-    """Reference: ``fragdem.contact.faces.plan_rows`` / ``csr_rows`` docstrings: the narrow
-    phase on a subset of the boundary rows gives those rows the energy and the new shear
-    histories of the full call (its rows are independent). Overlapping pieces, after a first
-    step that sets the histories, rows dealt at random into three subsets."""
-    from fragdem.contact.faces import csr_rows, plan_rows
-
+    """Reference: ``fragdem.contact.nearest.face_contact`` docstring (row ranges): the narrow
+    phase on a subset of the boundary rows (their ranges into the whole lists) gives those
+    rows the energy and the new shear histories of the full call (its rows are independent).
+    Overlapping pieces, after a first step that sets the histories, rows dealt at random into
+    three subsets."""
     args = pieces_patch()
     x, faces, _, _, _, face_body, nodes, nf_ptr, nf_ids, lengths, ptr, _ = args[:12]
     interface = args[12:]
@@ -1196,10 +1209,8 @@ def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():
     quantum = quantum_of(*args)
 
     def call(rows, slot_face, slot_spring):
-        face_ptr, where = csr_rows(rows, nf_ptr)
-        rows_ptr, rows_plan = plan_rows(rows, ptr, plan)
-        return face_contact_lanes(x, faces, face_body, nodes[rows], face_ptr, nf_ids[where], lengths, rows_ptr,
-                                  *rows_plan, *interface, slot_face, slot_spring, np.zeros_like(x), lanes, quantum)[0]
+        return face_contact_lanes(x, faces, face_body, nodes[rows], ranges(nf_ptr)[rows], nf_ids, lengths,
+                                  ranges(ptr)[rows], *plan, *interface, slot_face, slot_spring, np.zeros_like(x), lanes, quantum)[0]
 
     every = np.arange(nodes.size, dtype=np.int64)
     slot_face, slot_spring = empty_shear_history(nodes.size)
