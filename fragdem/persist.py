@@ -24,12 +24,10 @@ from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "state", "topology", "contact",
                      "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
-          "contact": {"law", "candidates", "lane_force"},
+          "contact": {"law", "candidates", "lane_force", "_undo"},
           "candidates": {"plan"}}
 """Attributes made again on restore (from the model or the saved state), per owner."""
-PLAN_GROUPS = 4
-"""The entered-body plan's group arrays (face ids, group end, start, stop); its last two
-arrays are views of the candidate list's entry buffers."""
+
 
 
 def _owners(solver) -> dict:
@@ -64,11 +62,7 @@ def solver_arrays(solver) -> tuple[dict[str, np.ndarray], dict]:
         value = getattr(solver.fracture, name)
         if isinstance(value, np.ndarray):
             arrays[f"fracture.{name}"] = value
-    plan = solver.contact.candidates.plan
-    if plan is not None:
-        for k in range(PLAN_GROUPS):
-            arrays[f"plan.{k}"] = plan[k]
-    values["plan"] = plan is not None
+    values["plan"] = solver.contact.candidates.plan is not None
     return arrays, values
 
 
@@ -90,12 +84,7 @@ def restore_solver(solver, arrays: dict[str, np.ndarray], values: dict) -> None:
         if isinstance(target, np.ndarray):
             target[...] = arrays[f"fracture.{name}"]
     candidates = solver.contact.candidates
-    if values.get("plan"):
-        n = candidates._n_entries
-        candidates.plan = (*(arrays[f"plan.{k}"] for k in range(PLAN_GROUPS)),
-                           candidates._corner_buffer[:n], candidates._mask_buffer[:n])
-    else:
-        candidates.plan = None
+    candidates.plan = candidates.views() if values.get("plan") else None
     state = solver.state
     solver.loading = solver._loading()
     solver.contact.lane_force = contact_lanes(state.n_nodes, numba.get_num_threads())

@@ -146,16 +146,21 @@ class Solver:
             fr.crack_after[touched] = np.where(crackable, self.locked_until[touched], np.inf)
         return moved
 
-    def rebuild_lists(self, split_parents: np.ndarray | None = None,
-                      changed: np.ndarray | None = None) -> np.ndarray | None:
-        """Node incidence, loading nodes and contact lists after a topology change; arguments
-        and result as ``ContactLists.rebuild``."""
+    def rebuild_lists(self, split_parents: np.ndarray | None = None) -> None:
+        """Node incidence, loading nodes and the whole contact lists after a topology change
+        (``ContactLists.rebuild``: at the start, or after cracks put in by hand); crack
+        insertion updates them where it cracked instead (``insert_pending``)."""
         s, topo = self.state, self.topology
         n = s.n_nodes
-        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
+        self._incidence()
+        self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n], s.node_elem_ptr,
+                             s.node_elem_id, split_parents)
+
+    def _incidence(self) -> None:
+        """The node -> element incidence and the loading nodes of the current topology."""
+        s = self.state
+        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(self.topology.triangles, s.n_nodes)
         self.loading = self._loading()
-        return self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n],
-                                    s.node_elem_ptr, s.node_elem_id, split_parents, changed)
 
     def _loading(self) -> Loading:
         s, ind = self.state, self.model.indenter
@@ -186,7 +191,6 @@ class Solver:
         s, model, topo = self.state, self.model, self.topology
         old_n = s.n_nodes
         now = float(s.scalars[TIME])
-        old_contact = self.contact.bundle()
         new_edges = insert_cracks_into(
             topo, order.astype(np.int64), fr.mode[order], fr.plane_angle[order],
             now, s.x, s.v, s.reference_x, s.mass, s.dof_kind, model.area, model.density, self.insertion_touched)
@@ -206,14 +210,17 @@ class Solver:
         parents = self.split_parents(old_n)
         changed = self._changed_nodes(sides, old_n, parents, moved)
         listed = time.perf_counter()
-        rows = self.rebuild_lists(split_parents=parents, changed=changed)
-        evaluated = time.perf_counter()
+        self._incidence()
         n = s.n_nodes
         x, travel = s.x[:n], float(s.scalars[TRAVEL])
         lists = self.contact
-        before_rows = lists.rows_near(x, changed, topo.triangles, s.node_elem_ptr, s.node_elem_id,
-                                      old_contact.boundary_nodes)
-        before = lists.energy(old_contact, x, travel, self.loading, before_rows)
+        rows_before = lists.n_rows
+        rows = lists.update(topo, self.fragment, x, s.reference_x[:n], s.node_elem_ptr, s.node_elem_id,
+                            s.node_elem_corner, new_edges, parents, moved, changed)
+        evaluated = time.perf_counter()
+        before_rows = lists.rows_near(x, changed, topo.triangles, s.node_elem_ptr, s.node_elem_id, rows_before)
+        with lists.state_before() as old_contact:
+            before = lists.energy(old_contact, x, travel, self.loading, before_rows)
         after = lists.energy(lists.bundle(), x, travel, self.loading, rows)
         s.scalars[INSERTION_ENERGY] += before - after
         done = time.perf_counter()

@@ -143,17 +143,17 @@ def node_face_incidence(faces, boundary_nodes):
     return ptr, (order // 2).astype(np.int64)
 
 
-def rows_near(x, nodes, centers, radius: float) -> np.ndarray:
-    """Indices (ascending, int64) into ``nodes`` (ascending node ids, e.g. the boundary nodes)
-    of the nodes within ``radius`` of any of ``centers`` (C, 2), at positions x (n, 2), and
-    possibly some up to 2 sqrt(2) radius away: a node is taken when a center lies in its own
-    or one of the 8 neighbouring cells of a grid of that spacing (a superset is all the
-    callers need; ``fragdem.solver`` evaluates the contact energy of these rows before and
-    after a crack insertion). The box round the centers is tested on x first, so only the
+def rows_near(x, node_row, centers, radius: float) -> np.ndarray:
+    """Rows (ascending, int64) of the nodes within ``radius`` of any of ``centers`` (C, 2), at
+    positions x (n, 2), and possibly some up to 2 sqrt(2) radius away: ``node_row`` (n,) int64
+    is the row of each node (-1: none, e.g. an interior node). A node is taken when a center
+    lies in its own or one of the 8 neighbouring cells of a grid of that spacing (a superset is
+    all the callers need; ``fragdem.solver`` evaluates the contact energy of these rows before
+    and after a crack insertion). The box round the centers is tested on x first, so only the
     nodes near them are gathered."""
-    nodes = np.asarray(nodes, dtype=np.int64)
+    node_row = np.asarray(node_row, dtype=np.int64)
     centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
-    if nodes.shape[0] == 0 or centers.shape[0] == 0:
+    if node_row.shape[0] == 0 or centers.shape[0] == 0:
         return np.zeros(0, np.int64)
     if not (np.isfinite(radius) and radius > 0.0):
         raise ValueError(f"rows_near: radius must be finite and > 0, got {radius}")
@@ -161,17 +161,15 @@ def rows_near(x, nodes, centers, radius: float) -> np.ndarray:
     high = centers.max(axis=0) + radius
     px, py = x[:, 0], x[:, 1]
     boxed = np.flatnonzero((px >= low[0]) & (px <= high[0]) & (py >= low[1]) & (py <= high[1]))
-    rows = np.searchsorted(nodes, boxed)
-    listed = rows < nodes.shape[0]
-    listed[listed] = nodes[rows[listed]] == boxed[listed]
-    rows = rows[listed]
+    boxed = boxed[node_row[boxed] >= 0]
     # cells from ``low``: the centers' are >= 1 and the boxed nodes' >= 0, so keys are unique
     center_cells = np.floor((centers - low) / radius).astype(np.int64)
-    row_cells = np.floor((x[nodes[rows]] - low) / radius).astype(np.int64)
+    row_cells = np.floor((x[boxed] - low) / radius).astype(np.int64)
     span = int(max(center_cells[:, 1].max(), row_cells[:, 1].max(initial=0))) + 2
     around = np.unique(np.concatenate([(center_cells[:, 0] + dx) * span + (center_cells[:, 1] + dy)
                                        for dx in (-1, 0, 1) for dy in (-1, 0, 1)]))
-    return rows[np.isin(row_cells[:, 0] * span + row_cells[:, 1], around)].astype(np.int64)
+    taken = boxed[np.isin(row_cells[:, 0] * span + row_cells[:, 1], around)]
+    return np.sort(node_row[taken]).astype(np.int64)
 
 
 def csr_rows(rows, row_ptr):

@@ -29,18 +29,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import njit, prange
 
 from fragdem.contact.geometry import segment_distance_sq
-from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, empty_entry_plan
-from fragdem.contact.refresh import refresh_rows
 from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
-
-ENTRY_GROWTH = 3
-"""Refreshed lists (``CandidateList.refresh``) append the rebuilt rows' plan entries; beyond
-this many times the entries of the last full build, the lists are built afresh instead."""
 
 # Upper bound on cells per boundary node; growing h beyond the face length only lengthens
 # the per-cell scans, never changes the result.
@@ -248,163 +241,6 @@ def moved_more_than(x, nodes, reference_x, distance):
         if not dx * dx + dy * dy <= limit_sq:
             return True
     return False
-
-
-class CandidateList:
-    """Verlet candidate list of boundary node -> faces, with automatic capacity growth.
-
-    ``cutoff`` [m] at least 2 depth_limit + skin (see module docstring); ``skin`` [m], if given,
-    lets the entered-body plan leave out the elements farther than the skin from a row's node
-    (``fragdem.contact.plan.ENTRY_MARGIN``), and then the rebuild rule watches every node
-    (the elements' corners too), not only the boundary nodes. Attributes after ``build``:
-    ``ptr`` (B + 1,) int64, ``face_ids`` (capacity,) int64, ``boundary_nodes`` (B,) int64,
-    ``watched_nodes`` (W,) int64 the nodes whose moves ask for a rebuild, ``reference_x`` (W,
-    2) float64 their positions at the build, ``capacity`` int, ``n_builds``, ``n_refreshes``
-    (``refresh``: the rows near a change rebuilt, the others kept) and ``n_overflows``
-    counters, and ``plan``: the entered-body plan of the narrow phase
-    (``fragdem.contact.plan.build_entry_plan``, a tuple of arrays to pass on to
-    ``face_contact`` after ``ptr``), built with the lists whenever the body and incidence
-    arrays are given, else None (the empty plan before the first build).
-    """
-
-    def __init__(self, cutoff: float, capacity: int = 0, skin: float | None = None):
-        self.cutoff = float(cutoff)
-        self.capacity = int(capacity)
-        self.skin = None if skin is None else float(skin)
-        self.entry_reach = np.inf if skin is None else (1.0 + ENTRY_MARGIN) * float(skin)
-        self.ptr = np.zeros(1, np.int64)
-        self.face_ids = np.empty(0, np.int64)
-        self.boundary_nodes = np.empty(0, np.int64)
-        self.watched_nodes = np.empty(0, np.int64)
-        self.reference_x = np.empty((0, 2))
-        self.n_builds = 0
-        self.n_refreshes = 0
-        self.n_overflows = 0
-        self.plan = empty_entry_plan()      # matches the empty lists
-        self._valid = False
-        # the plan's element corners and masks live in buffers that rows refreshed after an
-        # insertion append to (``refresh``); _built_entries counts those of the last build
-        self._corner_buffer, self._mask_buffer = self.plan[4], self.plan[5]
-        self._n_entries = self._built_entries = 0
-
-    @property
-    def n_candidates(self) -> int:
-        return int(self.ptr[-1])
-
-    def build(self, x, faces, face_element, triangles, boundary_nodes, face_body=None, node_elem_ptr=None,
-              node_elem_id=None) -> None:
-        """(Re)build the lists at positions x; on overflow double the capacity and rebuild.
-
-        The first build with capacity 0 starts at 8 candidates per boundary node. With
-        face_body (F,) and the node -> element incidence (node_elem_ptr, node_elem_id) the
-        narrow phase's entered-body plan is built too (the solver always passes them; the
-        broad phase alone needs none of them).
-        """
-        boundary_nodes = np.ascontiguousarray(boundary_nodes, dtype=np.int64)
-        if self.capacity <= 0:
-            self.capacity = 8 * max(1, boundary_nodes.shape[0])
-        faces = np.ascontiguousarray(faces, dtype=np.int64)
-        triangles = np.ascontiguousarray(triangles, dtype=np.int64)
-        ptr, face_ids, self.capacity = self._broad_phase(x, faces, face_element, triangles, boundary_nodes,
-                                                         self.cutoff, self.capacity)
-        self.ptr, self.face_ids = ptr, face_ids
-        self.plan = None
-        watched = boundary_nodes
-        if face_body is not None:
-            self.plan = build_entry_plan(x, faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
-                                         np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
-                                         np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes, ptr,
-                                         face_ids, self.entry_reach, numba.get_num_threads(), 1)
-            if np.isfinite(self.entry_reach):
-                watched = np.arange(x.shape[0], dtype=np.int64)
-        self.boundary_nodes = boundary_nodes.copy()
-        self.watched_nodes = watched.copy()
-        self.reference_x = np.array(x[watched], dtype=np.float64)
-        self.n_builds += 1
-        self._valid = True
-        if self.plan is not None:
-            self._corner_buffer, self._mask_buffer = self.plan[4], self.plan[5]
-            self._n_entries = self._built_entries = self.plan[4].shape[0]
-
-    def _broad_phase(self, x, faces, face_element, triangles, nodes, cutoff, capacity):
-        """(ptr, face_ids, capacity) of ``build_candidates`` from ``capacity`` on, doubled until
-        the lists fit (one more call on overflow)."""
-        args = (x, faces, np.ascontiguousarray(face_element, dtype=np.int64), triangles, nodes, cutoff)
-        ptr, face_ids, overflow = build_candidates(*args, capacity)
-        if overflow:
-            self.n_overflows += 1
-            while capacity < ptr[-1]:
-                capacity *= 2
-            ptr, face_ids, overflow = build_candidates(*args, capacity)
-            assert not overflow
-        return ptr, face_ids, capacity
-
-    def _rows_broad_phase(self, x, faces, face_element, triangles, nodes, cutoff):
-        """(ptr, face_ids) of the broad phase for the rows a refresh rebuilds."""
-        return self._broad_phase(x, faces, face_element, triangles, nodes, cutoff, 16 * max(1, nodes.shape[0]))[:2]
-
-    def refresh(self, x, faces, face_element, triangles, boundary_nodes, face_body, node_elem_ptr, node_elem_id,
-                rows, old_row, face_map) -> bool:
-        """After a change of the faces near the boundary rows ``rows`` (e.g. a crack insertion),
-        rebuild those rows' lists and plan and keep every other row's, its face ids moved by
-        ``face_map`` (old id -> new; old_row[k] the old row of new row k), instead of building
-        every list afresh (``fragdem.contact.refresh`` says why that is exact). Nodes added
-        since (ids from the last count on) are watched from where they are now.
-
-        Returns False, changing nothing, when the lists cannot be refreshed: no skin, no
-        valid lists, a node already beyond the rebuild rule, a kept row whose face is gone,
-        wider masks, or more entries than ENTRY_GROWTH times the last build's (the rebuilt
-        rows' entries are appended, the replaced ones left in place): the caller then builds
-        every list afresh with ``build``."""
-        if self.skin is None or self.plan is None or not self._valid:
-            return False
-        if self.watched_nodes.shape[0] > x.shape[0] or self.needs_rebuild(x, self.skin):
-            return False
-        faces = np.ascontiguousarray(faces, dtype=np.int64)
-        boundary_nodes = np.ascontiguousarray(boundary_nodes, dtype=np.int64)
-        result = refresh_rows(x, faces, np.ascontiguousarray(face_element, dtype=np.int64),
-                              np.ascontiguousarray(face_body, dtype=np.int64),
-                              np.ascontiguousarray(triangles, dtype=np.int64),
-                              np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
-                              np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes,
-                              np.asarray(rows, dtype=np.int64), np.asarray(old_row, dtype=np.int64),
-                              np.asarray(face_map, dtype=np.int64), self.ptr, self.face_ids, self.plan,
-                              self._n_entries, self.cutoff, self.skin, self._rows_broad_phase)
-        if result is None:
-            return False
-        ptr, face_ids, groups, corners, masks = result
-        need = self._n_entries + corners.shape[0]
-        if masks.shape[1] != self._mask_buffer.shape[1] or need > ENTRY_GROWTH * max(self._built_entries, 1):
-            return False
-        if need > self._corner_buffer.shape[0]:
-            # grow by doubling; views of the old buffers (an earlier plan) stay valid
-            room = max(need, 2 * self._corner_buffer.shape[0])
-            corner_buffer = np.empty((room, 3), self._corner_buffer.dtype)
-            mask_buffer = np.empty((room, self._mask_buffer.shape[1]), np.uint64)
-            corner_buffer[: self._n_entries] = self._corner_buffer[: self._n_entries]
-            mask_buffer[: self._n_entries] = self._mask_buffer[: self._n_entries]
-            self._corner_buffer, self._mask_buffer = corner_buffer, mask_buffer
-        self._corner_buffer[self._n_entries:need] = corners
-        self._mask_buffer[self._n_entries:need] = masks
-        self._n_entries = need
-        self.ptr, self.face_ids = ptr, face_ids
-        self.plan = (*groups, self._corner_buffer[:need], self._mask_buffer[:need])
-        old_watched = self.watched_nodes.shape[0]
-        self.boundary_nodes = boundary_nodes.copy()
-        self.watched_nodes = np.arange(x.shape[0], dtype=np.int64)
-        self.reference_x = np.concatenate([self.reference_x, np.array(x[old_watched:], dtype=np.float64)])
-        self.n_refreshes += 1
-        return True
-
-    def invalidate(self) -> None:
-        """Mark the lists stale (faces or boundary nodes changed, e.g. after crack insertion)."""
-        self._valid = False
-
-    def needs_rebuild(self, x, skin: float) -> bool:
-        """True if never built, invalidated, or a watched node moved more than skin / 2."""
-        if not self._valid:
-            return True
-        return bool(moved_more_than(x, self.watched_nodes, self.reference_x, 0.5 * skin))
 
 
 def brute_force_candidates(x, faces, face_element, triangles, boundary_nodes, cutoff):

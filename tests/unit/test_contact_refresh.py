@@ -21,11 +21,11 @@ def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh(coarse_fig3_r
     visited in another order, the sums then rounded otherwise)."""
     refreshed = coarse_fig3_run.solver
     afresh = coarse_fig3_solver()
-    afresh.contact.candidates.refresh = lambda *args: False
+    afresh.contact.candidates.refresh = lambda *args: None
     afresh.advance(afresh.model.n_steps)
     assert refreshed.contact.candidates.n_refreshes >= 100
     # the full builds left: the Verlet rule's, and those the entry growth limit forces while
-    # the coarse mesh fragments (``grid.ENTRY_GROWTH``; about one in six here)
+    # the coarse mesh fragments (``candidates.ENTRY_GROWTH``; about one in six here)
     assert refreshed.contact.candidates.n_refreshes > 3 * refreshed.contact.candidates.n_builds
     assert afresh.contact.candidates.n_refreshes == 0
     a, b = refreshed.state, afresh.state
