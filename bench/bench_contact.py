@@ -74,6 +74,7 @@ def main() -> None:
         nodes, _ = boundary_nodes_and_tributary(faces, lengths, x.shape[0])
         node_face_ptr, node_face_ids = node_face_incidence(faces, nodes)
         node_elem_ptr, node_elem_id, _ = node_element_incidence(tri, x.shape[0])
+        node_elem_range = np.stack([node_elem_ptr[:-1], node_elem_ptr[1:]], axis=1)     # as the kernels take it
         depth_limit = CONTACT_DEPTH_LIMIT * lengths.min()     # as the model sets them
         skin = CONTACT_SKIN * lengths.min()
         cutoff = 2.0 * depth_limit + skin
@@ -86,7 +87,7 @@ def main() -> None:
         ptr, face_ids, overflow = build()
         assert not overflow
         body = np.arange(len(faces)) // 3
-        plan_args = (x, faces, body, tri, node_elem_ptr, node_elem_id, nodes, ptr, face_ids,
+        plan_args = (x, faces, body, tri, node_elem_range, node_elem_id, nodes, ptr, face_ids,
                      (1.0 + ENTRY_MARGIN) * skin, all_threads, 1)
         t_plan = median_time(lambda: build_entry_plan(*plan_args), args.repeats)
         plan = build_entry_plan(*plan_args)

@@ -28,7 +28,7 @@ from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_REBUILD, CUSH
                                           ELEMENTS_FAILED, INDENTER_FX, INDENTER_FY, INDENTER_SPEED, INSERTION_ENERGY,
                                           INTACT, N_CUSHION, N_VP, NO_INDENTER, RIGID_INDENTER, TIME, TRAVEL,
                                           VH_TENSILE_FACTOR)
-from fragdem.kernels.incidence import node_element_csr
+from fragdem.kernels.incidence import node_element_csr, relist_node_elements
 from fragdem.snapshot import Snapshot, crack_fields, energy_balance, energy_floor, viscoplastic_fields
 from fragdem.state import State
 
@@ -153,13 +153,34 @@ class Solver:
         s, topo = self.state, self.topology
         n = s.n_nodes
         self._incidence()
-        self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n], s.node_elem_ptr,
+        self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n], s.node_elem_range,
                              s.node_elem_id, split_parents)
 
     def _incidence(self) -> None:
         """The node -> element incidence and the loading nodes of the current topology."""
-        s = self.state
-        s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(self.topology.triangles, s.n_nodes)
+        s, n = self.state, self.state.n_nodes
+        ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(self.topology.triangles, n)
+        s.node_elem_range = np.zeros((self.topology.capacity, 2), np.int64)
+        s.node_elem_range[:n, 0] = ptr[:-1]
+        s.node_elem_range[:n, 1] = ptr[1:]
+        s.node_elem_used = int(ptr[-1])
+        self.loading = self._loading()
+
+    def _incidence_after_split(self, old_n: int, parents: np.ndarray) -> None:
+        """The incidence after an insertion that made the nodes old_n .. n - 1 by splitting
+        ``parents``: those nodes listed again (``relist_node_elements``), nothing else."""
+        s, topo = self.state, self.topology
+        nodes = np.unique(np.concatenate([np.arange(old_n, s.n_nodes), parents[parents >= 0]]))
+        origin = topo.node_origin[nodes]
+        need = s.node_elem_used + int(np.sum(topo.vertex_elem_ptr[origin + 1] - topo.vertex_elem_ptr[origin]))
+        if need > s.node_elem_id.shape[0]:
+            room = max(need, 2 * s.node_elem_id.shape[0])
+            s.node_elem_id = np.concatenate([s.node_elem_id, np.empty(room - s.node_elem_id.shape[0], np.int64)])
+            s.node_elem_corner = np.concatenate([s.node_elem_corner,
+                                                 np.empty(room - s.node_elem_corner.shape[0], np.int64)])
+        s.node_elem_used = int(relist_node_elements(nodes, topo.node_origin, topo.triangles, topo.vertex_elem_ptr,
+                                                    topo.vertex_elem_id, topo.vertex_elem_corner, s.node_elem_range,
+                                                    s.node_elem_id, s.node_elem_corner, s.node_elem_used))
         self.loading = self._loading()
 
     def _loading(self) -> Loading:
@@ -210,15 +231,15 @@ class Solver:
         parents = self.split_parents(old_n)
         changed = self._changed_nodes(sides, old_n, parents, moved)
         listed = time.perf_counter()
-        self._incidence()
+        self._incidence_after_split(old_n, parents)
         n = s.n_nodes
         x, travel = s.x[:n], float(s.scalars[TRAVEL])
         lists = self.contact
         rows_before = lists.n_rows
-        rows = lists.update(topo, self.fragment, x, s.reference_x[:n], s.node_elem_ptr, s.node_elem_id,
+        rows = lists.update(topo, self.fragment, x, s.reference_x[:n], s.node_elem_range, s.node_elem_id,
                             s.node_elem_corner, new_edges, parents, moved, changed)
         evaluated = time.perf_counter()
-        before_rows = lists.rows_near(x, changed, topo.triangles, s.node_elem_ptr, s.node_elem_id, rows_before)
+        before_rows = lists.rows_near(x, changed, topo.triangles, s.node_elem_range, s.node_elem_id, rows_before)
         with lists.state_before() as old_contact:
             before = lists.energy(old_contact, x, travel, self.loading, before_rows)
         after = lists.energy(lists.bundle(), x, travel, self.loading, rows)
@@ -270,7 +291,7 @@ class Solver:
             elif reason == CONTACT_REBUILD:
                 s = self.state
                 started = time.perf_counter()
-                self.contact.rebuild_candidates(s.x[: s.n_nodes], self.topology.triangles, s.node_elem_ptr,
+                self.contact.rebuild_candidates(s.x[: s.n_nodes], self.topology.triangles, s.node_elem_range,
                                                 s.node_elem_id)
                 self.stage_time["rebuild"] += time.perf_counter() - started
 
@@ -280,7 +301,7 @@ class Solver:
         n = s.n_nodes
         nodes = Nodes(s.x[:n], s.v[:n], s.mass[:n], s.dof_kind[:n], s.node_force[:n], s.contact_force[:n],
                       s.reaction[:n], s.node_damping[:n])
-        elements = Elements(self.topology.triangles, self.model.grad_n, self.model.area, s.node_elem_ptr,
+        elements = Elements(self.topology.triangles, self.model.grad_n, self.model.area, s.node_elem_range[:n],
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),

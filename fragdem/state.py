@@ -44,10 +44,13 @@ class State:
     vp_rate: np.ndarray         # (m, 4) its rate at the last stress [1/s]
     vp_work: np.ndarray         # (m, N_WORK) scratch of the Omega > 0 update (0 rows without flow)
     vp_history: np.ndarray      # (m, N_VH) effective vp strain, vp dissipation [J/m^3], sigma_T factor (VH_*)
-    # node -> (element, corner) incidence, rebuilt after every batch of crack insertions
-    node_elem_ptr: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    # node -> (element, corner) incidence: node i's pairs are node_elem_id / node_elem_corner
+    # [node_elem_range[i, 0]:node_elem_range[i, 1]] (ascending element), the first
+    # node_elem_used entries in use (crack insertion appends the split nodes' new lists)
+    node_elem_range: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
     node_elem_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     node_elem_corner: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    node_elem_used: int = 0
     step: int = 0
 
     @classmethod

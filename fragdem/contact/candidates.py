@@ -95,12 +95,12 @@ class CandidateList:
     def _group_buffers(self) -> tuple:
         return self.group_faces_buffer, self.group_end_buffer, self.group_start_buffer, self.group_stop_buffer
 
-    def build(self, x, faces, face_element, triangles, boundary_nodes, face_body=None, node_elem_ptr=None,
+    def build(self, x, faces, face_element, triangles, boundary_nodes, face_body=None, node_elem_range=None,
               node_elem_id=None) -> None:
         """(Re)build every row's list at positions x; on overflow double the capacity and rebuild.
 
         The first build with capacity 0 starts at 8 candidates per boundary node. With
-        face_body (F,) and the node -> element incidence (node_elem_ptr, node_elem_id) the
+        face_body (F,) and the node -> element incidence (node_elem_range, node_elem_id) the
         entered-body plan is built too (the solver always passes them; the broad phase alone
         needs none of them)."""
         boundary_nodes = np.ascontiguousarray(boundary_nodes, dtype=np.int64)
@@ -117,7 +117,7 @@ class CandidateList:
         watched = boundary_nodes
         if face_body is not None:
             plan = build_entry_plan(x, faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
-                                    np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
+                                    np.ascontiguousarray(node_elem_range, dtype=np.int64),
                                     np.ascontiguousarray(node_elem_id, dtype=np.int64), boundary_nodes, ptr,
                                     face_ids, self.entry_reach, numba.get_num_threads(), 1)
             (self.group_faces_buffer, self.group_end_buffer, self.group_start_buffer,
@@ -148,7 +148,7 @@ class CandidateList:
             assert not overflow
         return ptr, face_ids, capacity
 
-    def refresh(self, x, faces, face_element, face_body, triangles, node_elem_ptr, node_elem_id, boundary_nodes,
+    def refresh(self, x, faces, face_element, face_body, triangles, node_elem_range, node_elem_id, boundary_nodes,
                 rows) -> np.ndarray | None:
         """After a change of the faces near the boundary rows ``rows`` (e.g. a crack insertion),
         rebuild those rows' lists and plan at x, with cutoff + skin and entry reach 2 skin
@@ -181,7 +181,7 @@ class CandidateList:
                                              16 * max(1, nodes.shape[0]))[:2]
         sub_ids = near[sub_ids[: sub_ptr[-1]]]
         sub = build_entry_plan(x, faces, np.ascontiguousarray(face_body, dtype=np.int64), triangles,
-                               np.ascontiguousarray(node_elem_ptr, dtype=np.int64),
+                               np.ascontiguousarray(node_elem_range, dtype=np.int64),
                                np.ascontiguousarray(node_elem_id, dtype=np.int64), nodes, sub_ptr, sub_ids,
                                (1.0 + ENTRY_MARGIN) * 2.0 * self.skin, numba.get_num_threads(),
                                self.mask_buffer.shape[1])

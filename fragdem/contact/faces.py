@@ -172,26 +172,13 @@ def rows_near(x, node_row, centers, radius: float) -> np.ndarray:
     return np.sort(node_row[taken]).astype(np.int64)
 
 
-def csr_rows(rows, row_ptr):
-    """The CSR offsets (len(rows) + 1,) int64 of the rows ``rows`` (int64) of a CSR array with
-    offsets ``row_ptr``, and the position in the full array of each of their entries."""
+def range_rows(rows, row_range):
+    """The CSR offsets (len(rows) + 1,) int64 of the rows ``rows`` (int64) of an array whose row
+    k is entries row_range[k, 0] .. row_range[k, 1] - 1, and the position of each of their
+    entries in it."""
     rows = np.asarray(rows, dtype=np.int64)
-    row_ptr = np.asarray(row_ptr, dtype=np.int64)
-    counts = row_ptr[rows + 1] - row_ptr[rows]
+    start = row_range[rows, 0]
+    counts = row_range[rows, 1] - start
     sub_ptr = np.zeros(rows.shape[0] + 1, np.int64)
     sub_ptr[1:] = np.cumsum(counts)
-    return sub_ptr, np.arange(sub_ptr[-1], dtype=np.int64) + np.repeat(row_ptr[rows] - sub_ptr[:-1], counts)
-
-
-def plan_rows(rows, ptr, plan):
-    """The candidate offsets and entered-body plan (``fragdem.contact.plan.build_entry_plan``)
-    of the boundary rows ``rows`` alone, for ``fragdem.contact.nearest.face_contact``: each
-    row's grouped candidates and group ends (positions in them, moved with the row; the
-    unused tail of a row's group ends is unspecified and stays unused), its groups' entry
-    ranges and the entry arrays as they are. A row's contacts depend on its own data alone,
-    so the rows' energies are those of the full call."""
-    sub_ptr, where = csr_rows(rows, ptr)
-    shift = where - np.arange(where.shape[0], dtype=np.int64)     # old position - new
-    group_faces, group_end, group_start, group_stop, entry_corner, entry_mask = plan
-    return sub_ptr, (group_faces[where], group_end[where] - shift, group_start[where], group_stop[where],
-                     entry_corner, entry_mask)
+    return sub_ptr, np.arange(sub_ptr[-1], dtype=np.int64) + np.repeat(start - sub_ptr[:-1], counts)

@@ -27,7 +27,7 @@ import numpy as np
 from fragdem.contact.carry import carry_histories, dense_face_map
 from fragdem.contact.candidates import CandidateList, _grown
 from fragdem.contact.dispatch import contact_forces
-from fragdem.contact.faces import csr_rows, node_face_incidence, nodes_on_faces, rows_near
+from fragdem.contact.faces import node_face_incidence, nodes_on_faces, range_rows, rows_near
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import force_quantum
 from fragdem.fracture.topology import contact_faces
@@ -108,7 +108,7 @@ class ContactLists:
                        watched, watched_x)
 
     # ------------------------------------------------------------------ the whole lists
-    def rebuild(self, topo, fragment, n_fragments: int, x, reference_x, node_elem_ptr, node_elem_id,
+    def rebuild(self, topo, fragment, n_fragments: int, x, reference_x, node_elem_range, node_elem_id,
                 split_parents: np.ndarray | None = None) -> None:
         """Faces, rows, histories and candidate lists worked out from the whole topology (at the
         start, or after cracks put in by hand). Histories carry over by node id and by face
@@ -156,17 +156,17 @@ class ContactLists:
         # and must not interpenetrate) or more than one body
         self.bodies_touch = bool(n_fragments > 1 or np.any(topo.edge_state != INTACT))
         self._undo = None
-        self.rebuild_candidates(x, topo.triangles, node_elem_ptr, node_elem_id)
+        self.rebuild_candidates(x, topo.triangles, node_elem_range, node_elem_id)
 
-    def rebuild_candidates(self, x, triangles, node_elem_ptr, node_elem_id) -> None:
+    def rebuild_candidates(self, x, triangles, node_elem_range, node_elem_id) -> None:
         """Build the candidate lists afresh at positions x (nothing to do without body contact)."""
         if not self.bodies_touch:
             return
         self.candidates.build(x, self.faces, self.face_element, triangles, self.boundary_nodes, self.face_body,
-                              node_elem_ptr, node_elem_id)
+                              node_elem_range, node_elem_id)
 
     # ------------------------------------------------------------------ a crack insertion
-    def update(self, topo, fragment, x, reference_x, node_elem_ptr, node_elem_id, node_elem_corner, new_edges,
+    def update(self, topo, fragment, x, reference_x, node_elem_range, node_elem_id, node_elem_corner, new_edges,
                parents, moved, changed) -> np.ndarray:
         """The lists after a crack insertion, changed where it cracked (module docstring).
 
@@ -188,7 +188,7 @@ class ContactLists:
         self.face_local_edge_buffer[new_faces] = local
         self.face_of[side_element, local] = new_faces
         # faces whose ends changed: the new ones, and those of the elements now at a new node
-        fans = node_elem_id[csr_rows(np.arange(old_n, n), node_elem_ptr)[1]]
+        fans = node_elem_id[range_rows(np.arange(old_n, n), node_elem_range)[1]]
         touched_faces = self.face_of[fans].ravel()
         dirty = np.unique(np.concatenate([touched_faces[touched_faces >= 0], new_faces]))
         old_dirty = dirty[dirty < first_face]
@@ -228,7 +228,7 @@ class ContactLists:
         affected = np.unique(self.node_row[np.concatenate([old_ends, new_ends])])
         undo["node_face_range"] = (affected[affected < first_row],
                                    self.node_face_range_buffer[affected[affected < first_row]].copy())
-        self._list_faces(affected, node_elem_ptr, node_elem_id, node_elem_corner)
+        self._list_faces(affected, node_elem_range, node_elem_id, node_elem_corner)
         if self.lane_force.shape[1] != n:
             self.lane_force = contact_lanes(n, numba.get_num_threads())
         undo["bodies_touch"] = self.bodies_touch
@@ -236,23 +236,23 @@ class ContactLists:
         undo["sizes"] = (first_face, first_row)
         # the candidate lists: the rows near the change refreshed, or all built afresh
         c = self.candidates
-        near = self.rows_near(x, changed, tri, node_elem_ptr, node_elem_id)
+        near = self.rows_near(x, changed, tri, node_elem_range, node_elem_id)
         undo["plan"] = (c.ranges, c.plan)       # the lists before (kept as they are by a full build)
-        before = c.refresh(x, self.faces, self.face_element, self.face_body, tri, node_elem_ptr, node_elem_id,
+        before = c.refresh(x, self.faces, self.face_element, self.face_body, tri, node_elem_range, node_elem_id,
                            self.boundary_nodes, near)
         undo["candidates"] = None
         if before is None:
-            self.rebuild_candidates(x, tri, node_elem_ptr, node_elem_id)
+            self.rebuild_candidates(x, tri, node_elem_range, node_elem_id)
         else:
             undo["candidates"] = (near[near < first_row], before[near < first_row])
         self._undo = undo
         return near
 
-    def _list_faces(self, rows, node_elem_ptr, node_elem_id, node_elem_corner) -> None:
+    def _list_faces(self, rows, node_elem_range, node_elem_id, node_elem_corner) -> None:
         """Append the face lists of ``rows`` (ascending face ids: the faces of the elements at
         the row's node that start or end at the node) to the pool and point the rows at them."""
         nodes = self.row_node_buffer[rows]
-        owner, where = csr_rows(nodes, node_elem_ptr)
+        owner, where = range_rows(nodes, node_elem_range)
         owner = np.repeat(np.arange(rows.shape[0]), np.diff(owner))
         e, corner = node_elem_id[where], node_elem_corner[where]
         both = np.concatenate([self.face_of[e, corner], self.face_of[e, (corner + 2) % 3]])
@@ -302,7 +302,7 @@ class ContactLists:
                 buffer[index] = values
 
     # ------------------------------------------------------------------ rows and energies
-    def rows_near(self, x, changed, triangles, node_elem_ptr, node_elem_id, n_rows: int | None = None) -> np.ndarray:
+    def rows_near(self, x, changed, triangles, node_elem_range, node_elem_id, n_rows: int | None = None) -> np.ndarray:
         """The rows (ascending; of the first ``n_rows``, all by default) whose contact lists
         and energy an insertion that changed the nodes ``changed`` can have changed: rows
         within cutoff + skin + L of a changed node, L the longest current edge of the elements
@@ -317,7 +317,7 @@ class ContactLists:
         n_rows = self.n_rows if n_rows is None else n_rows
         if changed.size == 0 or n_rows == 0:
             return np.zeros(0, np.int64)
-        fans = node_elem_id[csr_rows(changed, node_elem_ptr)[1]]
+        fans = node_elem_id[range_rows(changed, node_elem_range)[1]]
         corners = x[triangles[fans]]
         longest = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
         reach = self.candidates.cutoff + self.law.skin + longest

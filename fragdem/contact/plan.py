@@ -77,7 +77,7 @@ def _beyond(x, i, t0, t1, t2, reach, reach_sq):
 
 
 @njit(**JIT_FLAGS)
-def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, node_elem_id, face_ids, reach,
+def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_range, node_elem_id, face_ids, reach,
                  reach_sq, row_body, row_group, vertex, vertex_mask, owner, slot, out, group_faces, group_end,
                  entry_corner, entry_mask, group_stop):
     """Groups and entries of one row (node i, candidates start .. stop - 1), written from
@@ -144,7 +144,7 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
             dx = x[v, 0] - x[i, 0]
             dy = x[v, 1] - x[i, 1]
             vertex_near = dx * dx + dy * dy <= reach_sq
-            for r in range(node_elem_ptr[v], node_elem_ptr[v + 1]):
+            for r in range(node_elem_range[v, 0], node_elem_range[v, 1]):
                 e = node_elem_id[r]
                 t0 = triangles[e, 0]
                 t1 = triangles[e, 1]
@@ -176,12 +176,12 @@ def _row_entries(x, i, start, stop, faces, face_body, triangles, node_elem_ptr, 
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id, boundary_nodes, ptr, face_ids,
+def build_entry_plan(x, faces, face_body, triangles, node_elem_range, node_elem_id, boundary_nodes, ptr, face_ids,
                      entry_reach, n_lanes, min_words):
     """The entered-body plan of the candidate lists (ptr, face_ids) (module docstring).
 
     x (n, 2) float64 positions at the build [m]; faces (F, 2), face_body (F,), triangles (m, 3),
-    node_elem_ptr (n + 1,), node_elem_id, boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as
+    node_elem_range (n, 2), node_elem_id, boundary_nodes (B,), ptr (B + 1,), face_ids: int64, as
     ``fragdem.contact.nearest.face_contact`` takes them; entry_reach [m] (>= 0, inf for all):
     elements farther than that from the row's node at x are left out (``ENTRY_MARGIN``);
     n_lanes >= 1 the parallel lanes (the result does not depend on it); min_words >= 1 the least
@@ -217,7 +217,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
     for f in prange(faces.shape[0]):
         a = faces[f, 0]
         b = faces[f, 1]
-        face_fans[f] = node_elem_ptr[a + 1] - node_elem_ptr[a] + node_elem_ptr[b + 1] - node_elem_ptr[b]
+        face_fans[f] = node_elem_range[a, 1] - node_elem_range[a, 0] + node_elem_range[b, 1] - node_elem_range[b, 0]
     room = np.zeros(n_rows + 1, np.int64)
     for k in prange(n_rows):
         total = 0
@@ -245,7 +245,7 @@ def build_entry_plan(x, faces, face_body, triangles, node_elem_ptr, node_elem_id
                 start = ptr[k]
                 stop = ptr[k + 1]
                 n_groups = _row_entries(x, boundary_nodes[k], start, stop, faces, face_body, triangles,
-                                        node_elem_ptr, node_elem_id, face_ids, entry_reach, reach_sq, row_body,
+                                        node_elem_range, node_elem_id, face_ids, entry_reach, reach_sq, row_body,
                                         row_group, vertex, vertex_mask, owner, slot, room[k], group_faces,
                                         group_end, entry_corner, entry_mask, group_stop[start:stop])
                 for g in range(n_groups):

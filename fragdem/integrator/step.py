@@ -103,4 +103,4 @@ def element_step(params, nodes, elements, viscoplastic):
     else:
         element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu, params.beta,
                        params.dt, e.stress, e.elem_force, e.elem_damping, e.damping_stress)
-    gather_node_forces(e.node_elem_ptr, e.node_elem_id, e.node_elem_corner, e.elem_force, nodes.node_force)
+    gather_node_forces(e.node_elem_range, e.node_elem_id, e.node_elem_corner, e.elem_force, nodes.node_force)

@@ -38,7 +38,7 @@ class Elements(NamedTuple):
     triangles: np.ndarray        # (m, 3) int64 current node ids
     grad_n: np.ndarray           # (m, 3, 2) reference shape-function gradients [1/m]
     area0: np.ndarray            # (m,) reference areas [m^2]
-    node_elem_ptr: np.ndarray    # (n + 1,) int64 CSR node -> (element, corner)
+    node_elem_range: np.ndarray  # (n, 2) int64 each node's incidences [start, stop) (element, corner)
     node_elem_id: np.ndarray     # int64
     node_elem_corner: np.ndarray  # int64
     stress: np.ndarray           # (m, 4) out: (xx, yy, zz, xy) [Pa]

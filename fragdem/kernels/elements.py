@@ -170,18 +170,18 @@ def viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, d
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def gather_node_forces(node_elem_ptr, node_elem_id, node_elem_corner, elem_force, node_force):
+def gather_node_forces(node_elem_range, node_elem_id, node_elem_corner, elem_force, node_force):
     """Sum element corner forces into nodes, one node per iteration (no write races).
 
-    node_elem_ptr: (n + 1,) int64 CSR offsets; node_elem_id, node_elem_corner: (k,) int64
-    element id and local corner (0..2) of each incidence, in ascending element order
+    node_elem_range: (n, 2) int64 each node's incidences [start, stop) in node_elem_id,
+    node_elem_corner (int64: element id and local corner 0..2, in ascending element order)
     elem_force: (m, 3, 2) float64 [N/m]; node_force: (n, 2) float64 out [N/m]
     """
-    n_nodes = node_elem_ptr.shape[0] - 1
+    n_nodes = node_elem_range.shape[0]
     for i in prange(n_nodes):
         fx = 0.0
         fy = 0.0
-        for k in range(node_elem_ptr[i], node_elem_ptr[i + 1]):
+        for k in range(node_elem_range[i, 0], node_elem_range[i, 1]):
             e = node_elem_id[k]
             a = node_elem_corner[k]
             fx += elem_force[e, a, 0]

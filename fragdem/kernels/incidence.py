@@ -1,7 +1,10 @@
-"""Incidence by counting sort (O(m)), for the rebuilds after crack insertion.
+"""Node -> element incidence: built by counting sort (O(m)), and listed again locally after
+a crack insertion.
 
 ``node_element_csr`` gives exactly the CSR of ``fragdem.mesh.node_element_incidence``
 (elements ascending within each node), which stays numpy-only for the model build;
+``relist_node_elements`` lists again the nodes a crack insertion split or made (the solver
+keeps each node's incidences as a range [start, stop), so one node's can be replaced);
 ``counting_order`` is the stable sort of small non-negative keys that
 ``fragdem.contact.faces.node_face_incidence`` takes.
 """
@@ -49,3 +52,28 @@ def counting_order(keys, n_keys):
         order[start[keys[j]]] = j
         start[keys[j]] += 1
     return order
+
+
+@njit(**JIT_FLAGS)
+def relist_node_elements(nodes, node_origin, triangles, vertex_elem_ptr, vertex_elem_id, vertex_elem_corner,
+                         node_elem_range, node_elem_id, node_elem_corner, used):
+    """List again the incidences of ``nodes`` (int64) after their fans changed (a crack
+    insertion split them or made them): each node's (element, corner) pairs are those of its
+    vertex's fan (``Topology.vertex_elem_*``, elements ascending) whose corner is now that
+    node, so they come in ascending element order, as ``node_element_csr`` lists them. They
+    are written from position ``used`` of node_elem_id / node_elem_corner (which must have
+    room for the nodes' vertex fans) and node_elem_range[i] points at them; the entries they
+    replace stay unused. Returns the new ``used``."""
+    for k in range(nodes.shape[0]):
+        i = nodes[k]
+        v = node_origin[i]
+        node_elem_range[i, 0] = used
+        for r in range(vertex_elem_ptr[v], vertex_elem_ptr[v + 1]):
+            e = vertex_elem_id[r]
+            c = vertex_elem_corner[r]
+            if triangles[e, c] == i:
+                node_elem_id[used] = e
+                node_elem_corner[used] = c
+                used += 1
+        node_elem_range[i, 1] = used
+    return used

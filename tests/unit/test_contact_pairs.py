@@ -136,9 +136,10 @@ def quantum_of(*args):
 
 def elements(triangles, n_nodes):
     """Element data face_contact takes to test that a node is inside the target: the current
-    triangles (m, 3) and the node -> elements CSR (node_elem_ptr, node_elem_id)."""
+    triangles (m, 3) and the node -> elements incidence as the kernels take it (each node's
+    range of node_elem_id, node_elem_id)."""
     node_elem_ptr, node_elem_id, _ = node_element_incidence(triangles, n_nodes)
-    return triangles, node_elem_ptr, node_elem_id
+    return triangles, ranges(node_elem_ptr), node_elem_id
 
 
 def shear_traction(x, faces, boundary_nodes, slot_face, slot_spring, k, shear_stiffness):
@@ -698,7 +699,7 @@ def fan_by_fan_inside(x, faces, triangles, node_elem_ptr, node_elem_id, i, near_
     one of ``near_faces``, other than i's own elements (the same cross products, >= 0)."""
     for f in near_faces:
         for v in faces[f]:
-            for e in node_elem_id[node_elem_ptr[v]:node_elem_ptr[v + 1]]:
+            for e in node_elem_id[node_elem_ptr[v, 0]:node_elem_ptr[v, 1]]:
                 t = triangles[e]
                 if i in t:
                     continue

@@ -38,7 +38,7 @@ def evaluate(mesh, positions):
                    stress, elem_force, np.zeros(m), np.zeros((m, 5)))
     ptr, eid, corner = node_element_incidence(mesh.triangles, mesh.nodes.shape[0])
     node_force = np.zeros_like(positions)
-    gather_node_forces(ptr, eid, corner, elem_force, node_force)
+    gather_node_forces(np.stack([ptr[:-1], ptr[1:]], axis=1), eid, corner, elem_force, node_force)
     return stress, node_force
 
 
