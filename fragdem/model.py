@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fragdem.conditions import BoundaryConditions, build_conditions, describe_conditions, shorthand_dof_kinds
 from fragdem.fracture.size_laws import StrengthLaw
 from fragdem.disc import Cushion, disc_cushion, disc_dof_kinds, disc_jaw_nodes, jaw_half_angle
 from fragdem.kernels.enumerations import (DRIVEN, FIXED, FLOW_EXPONENTIAL, FLOW_POWER, FREE, N_VP,
@@ -122,7 +123,7 @@ class Model:
     area: np.ndarray                # (m,) float64 reference areas [m^2]
     grad_n: np.ndarray              # (m, 3, 2) float64 reference shape-function gradients [1/m]
     mass: np.ndarray                # (n,) float64 lumped mass [kg per m thickness]
-    dof_kind: np.ndarray            # (n, 2) int8 FREE / FIXED / DRIVEN
+    dof_kind: np.ndarray            # (n, 2) int8 FREE / FIXED / DRIVEN / PRESCRIBED
     quality: MeshQuality            # element shape measures of the mesh
     density: float
     youngs_modulus: float
@@ -158,6 +159,7 @@ class Model:
     viscoplastic_parameters: np.ndarray | None = None  # (N_VP,) fragdem.kernels.enumerations VP_* slots
     softening: tuple[np.ndarray, ...] | None = None    # (k,) x 4: eps_eff, c [Pa], phi [rad], sigma_T factor
     cushion: "Cushion | None" = None                   # springs of a disc's cushioned jaws
+    conditions: BoundaryConditions | None = None       # [[boundary.condition]] (fragdem.conditions)
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -202,7 +204,8 @@ def _generated_elements(deck) -> float:
     if deck.geometry.kind == "disc":
         return math.pi * deck.geometry.diameter ** 2 / 4.0 / (math.sqrt(3.0) / 4.0 * size ** 2)
     per_cell = {"right": 2.0, "crossed": 4.0}.get(deck.mesh.kind, 2.0 / math.sqrt(3.0))
-    return per_cell * max(1.0, deck.geometry.length / size) * max(1.0, deck.geometry.thickness / size)
+    along_x, along_y = deck.geometry.extent()
+    return per_cell * max(1.0, along_x / size) * max(1.0, along_y / size)
 
 
 def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
@@ -211,8 +214,8 @@ def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
         return read_mesh(spec.file), f"file {spec.file}"
     expected = _generated_elements(deck)
     if expected > MAX_ELEMENTS:
-        dims = (f"geometry.diameter = {deck.geometry.diameter:g} m" if deck.geometry.kind == "disc"
-                else f"geometry.length = {deck.geometry.length:g} m, geometry.thickness = {deck.geometry.thickness:g} m")
+        keys = {"disc": ("diameter",), "block": ("width", "height")}.get(deck.geometry.kind, ("length", "thickness"))
+        dims = ", ".join(f"geometry.{key} = {getattr(deck.geometry, key):g} m" for key in keys)
         raise MeshError([f"size = {spec.size:g} m on {dims} gives about {expected:.3g} "
                          f"elements (more than {MAX_ELEMENTS:.0e}); check the units of mesh.size and of the "
                          f"geometry, or coarsen the mesh"])
@@ -222,23 +225,10 @@ def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
         half_angle = jaw_half_angle(diameter, deck.indenter.width) if deck.indenter is not None else 0.0
         return (disc_mesh(diameter, spec.size, min_angle_deg=math.degrees(spec.min_angle), arc_half_angle=half_angle),
                 f"disc of diameter {diameter:g} m, unstructured, size {spec.size:g} m")
-    return (layer_mesh(deck.geometry.length, deck.geometry.thickness, spec.size, spec.kind,
-                       min_angle_deg=math.degrees(spec.min_angle)),
-            f"{spec.kind}, size {spec.size:g} m")
-
-
-def _dof_kinds(mesh: Mesh, base: str, sides: str) -> np.ndarray:
-    kind = np.full((mesh.nodes.shape[0], 2), FREE, dtype=np.int8)
-    sides_nodes = np.concatenate([mesh.groups["left"], mesh.groups["right"]])
-    if sides == "roller":
-        kind[sides_nodes, 0] = FIXED
-    elif sides == "fixed":
-        kind[sides_nodes, :] = FIXED
-    if base == "bonded":
-        kind[mesh.groups["base"], :] = FIXED
-    elif base == "roller":
-        kind[mesh.groups["base"], 1] = FIXED
-    return kind
+    along_x, along_y = deck.geometry.extent()
+    block = f"block {along_x:g} m x {along_y:g} m, " if deck.geometry.kind == "block" else ""
+    return (layer_mesh(along_x, along_y, spec.size, spec.kind, min_angle_deg=math.degrees(spec.min_angle)),
+            f"{block}{spec.kind}, size {spec.size:g} m")
 
 
 def _outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -372,7 +362,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     if disc:
         dof_kind = disc_dof_kinds(mesh, deck.boundary.base, deck.indenter.width if deck.indenter else None)
     else:
-        dof_kind = _dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
+        dof_kind = shorthand_dof_kinds(mesh, deck.boundary.base, deck.boundary.sides)
     xmin = nodes[:, 0].min()
     xmax, ymax = nodes.max(axis=0)
     errors: list[str] = []
@@ -407,6 +397,9 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         elif not indenter.cushioned:
             contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
+
+    conditions, condition_errors = build_conditions(deck, mesh, dof_kind, density, lam, mu)
+    errors += condition_errors
 
     cushion = None
     if disc and spec is not None and (spec.contact == "cushioned" or deck.boundary.base == "cushioned"):
@@ -503,7 +496,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
-        cushion=cushion, **fracture, **_viscoplastic_settings(deck))
+        cushion=cushion, conditions=conditions, **fracture, **_viscoplastic_settings(deck))
 
 
 def describe(model: Model) -> str:
@@ -565,5 +558,6 @@ def describe(model: Model) -> str:
                      else "no softening")
         lines.append(f"Viscoplasticity: Perzyna, gamma = {p[VP_FLUIDITY]:g} 1/s, {flow} = {p[VP_EXPONENT]:g}, "
                      f"F0 = {p[VP_F0]:.4g} Pa, Omega = {p[VP_OMEGA]:g}; {cutoff}; {softening}{where}")
+    lines += describe_conditions(model.conditions)
     lines += [f"Note:       {note}" for note in model.notes]
     return "\n".join(lines)

@@ -5,8 +5,8 @@ What is saved: every array and plain value (bool, int, float, str, None, a dict 
 the solver and of the objects it owns: the State, the fracture Topology, the fracture bundle,
 the contact lists and their candidate lists (with the entered-body plan's buffers). What is
 not: what the model determines (the model itself, the step parameters, the contact law, the
-viscoplastic parameters) and what follows from the saved state (the loading arrays, the
-contact force lanes, the plan's views of its buffers), which are made again. An attribute of
+viscoplastic parameters) and what follows from the saved state (the loading and condition
+arrays, the contact force lanes, the plan's views of its buffers), which are made again. An attribute of
 any other type makes ``solver_arrays`` raise, so a new kind of state cannot be dropped from
 checkpoints unnoticed.
 """
@@ -18,12 +18,13 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from fragdem.conditions import condition_bundle
 from fragdem.contact.nearest import contact_lanes
 from fragdem.kernels.bundles import Fracture
 from fragdem.output.checkpoint import CheckpointError
 
-REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "state", "topology", "contact",
-                     "fracture"},
+REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
+                     "contact", "fracture"},
           "contact": {"law", "candidates", "lane_force"},
           "candidates": {"plan"}}
 """Attributes made again on restore (from the model or the saved state), per owner."""
@@ -98,6 +99,9 @@ def restore_solver(solver, arrays: dict[str, np.ndarray], values: dict) -> None:
         candidates.plan = None
     state = solver.state
     solver.loading = solver._loading()
+    topology, n = solver.topology, state.n_nodes
+    solver.conditions = condition_bundle(solver.model.conditions, topology.triangles, topology.node_origin[:n],
+                                         state.dof_kind[:n])
     solver.contact.lane_force = contact_lanes(state.n_nodes, numba.get_num_threads())
 
 

@@ -32,7 +32,7 @@ from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
 from fragdem.output.fragments import FragmentWriter
-from fragdem.output.history import HistoryWriter
+from fragdem.output.history import CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
 from fragdem.output.vtu import PvdSeries, write_vtu
 from fragdem.rundir import RunDirError, prepare_run_directory
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
@@ -70,6 +70,7 @@ def _history_row(snap) -> dict:
         "energy_error": snap.energy_error, "relative_energy_error": snap.relative_energy_error,
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
+        "load_work": snap.load_work, "velocity_work": snap.velocity_work, "absorbed_energy": snap.absorbed_energy,
     }
 
 
@@ -305,7 +306,8 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     events = sorted(frame_steps | history_steps)
     resuming = progress["history"] is not None
     frames = _Frames(run_dir, model, progress["frames"])
-    history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"])
+    columns = HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+    history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"], columns=columns)
     status, message = "finished", ""
     max_error, final, checkpoint = progress["max_error"], progress["final"], progress["checkpoint"]
     loop_start = time.perf_counter()

@@ -3,11 +3,15 @@
 A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
-    W_ext = W_indenter + W_gravity + E_kinetic(t = 0)
-    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion)
+    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities]
+    error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion
+                     [+ D_absorbed])
 
 (E_contact includes the springs of a disc's cushioned jaws, W_indenter their work on the
-upper jaw's travel), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
+upper jaw's travel; the bracketed terms are those of the boundary conditions, fragdem.conditions:
+the work of the tractions and pressures, of the prescribed velocities, and the energy the
+absorbing dashpots took out, formed only for a model with conditions so that the balance of
+one without is summed exactly as before), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
 the form for which central differences conserve the energy of a linear system exactly (it
 differs from |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near
 the limit). Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver
@@ -23,8 +27,10 @@ import numpy as np
 
 from fragdem.fracture.topology import elements_with_edge
 from fragdem.kernels.elements import strain_energy
-from fragdem.kernels.enumerations import (CONTACT_ENERGY, CRACK_SHEAR, CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY,
-                                          INSERTION_ENERGY, INTACT, POWER_PLUS, VH_DISSIPATION, VH_EFFECTIVE)
+from fragdem.kernels.enumerations import (ABSORBED_ENERGY, ABSORBED_POWER_PLUS, CONTACT_ENERGY, CRACK_SHEAR,
+                                          CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY, INSERTION_ENERGY, INTACT,
+                                          LOAD_POWER_PLUS, LOAD_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
+                                          VH_DISSIPATION, VH_EFFECTIVE)
 from fragdem.kernels.stress import element_rotations
 from fragdem.kernels.viscoplastic import yield_values
 
@@ -71,6 +77,9 @@ class Snapshot:
     vp_effective_strain: np.ndarray  # (m,) effective viscoplastic strain
     vp_strain: np.ndarray         # (m, 4) viscoplastic strain (xx, yy, zz, xy), global frame
     yielding: np.ndarray          # (m,) int8 1 where the material flows (rate not zero)
+    load_work: float = 0.0        # work of the tractions and pressures (part of external_work)
+    velocity_work: float = 0.0    # work of the prescribed velocities (part of external_work)
+    absorbed_energy: float = 0.0  # taken out by the absorbing dashpots
 
 
 def energy_floor(model) -> float:
@@ -104,6 +113,15 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
     external = indenter_work + gravity_work + initial_energy
     insertion = float(sc[INSERTION_ENERGY])
     held = kinetic + strain + contact + damping + friction + viscoplastic + insertion
+    ledger = {}
+    if m.conditions is not None:
+        half = 0.5 * m.dt
+        book = s.ledger
+        ledger = {"load_work": float(book[LOAD_WORK] - half * book[LOAD_POWER_PLUS]),
+                  "velocity_work": float(book[VELOCITY_WORK] - half * book[VELOCITY_POWER_PLUS]),
+                  "absorbed_energy": float(book[ABSORBED_ENERGY] - half * book[ABSORBED_POWER_PLUS])}
+        external += ledger["load_work"] + ledger["velocity_work"]
+        held += ledger["absorbed_energy"]
     error = external - held
     scale = max(abs(external), held)
     relative = abs(error) / scale if scale > floor else 0.0
@@ -113,7 +131,7 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
     return {"velocity": velocity, "kinetic_energy": kinetic, "strain_energy": strain, "contact_energy": contact,
             "damping_energy": damping, "friction_energy": friction, "viscoplastic_energy": viscoplastic,
             "insertion_energy": insertion, "external_work": external, "energy_error": error,
-            "relative_energy_error": relative, "finite": finite}
+            "relative_energy_error": relative, "finite": finite, **ledger}
 
 
 def crack_fields(topo, n_elements: int) -> dict:

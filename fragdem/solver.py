@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
 from fragdem.fracture.fragments import fragment_areas, fragment_labels
 from fragdem.fracture.split import insert_cracks_into, processing_order
@@ -106,6 +107,7 @@ class Solver:
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
         self.loading = self._loading()
+        self.conditions = condition_bundle(self.model.conditions, topo.triangles, topo.node_origin[:n], s.dof_kind[:n])
         return self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n],
                                     s.node_elem_ptr, s.node_elem_id, split_parents, changed)
 
@@ -245,7 +247,7 @@ class Solver:
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
-                       self.contact.law, self.loading, self.fracture, s.scalars)
+                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""

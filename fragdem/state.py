@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fragdem.kernels.enumerations import DRIVEN, INDENTER_SPEED, N_SCALARS, N_VH, N_WORK, VH_TENSILE_FACTOR
+from fragdem.conditions import initial_velocities
+from fragdem.kernels.enumerations import DRIVEN, INDENTER_SPEED, N_LEDGER, N_SCALARS, N_VH, N_WORK, VH_TENSILE_FACTOR
 
 
 def _initial_vp_history(m: int) -> np.ndarray:
@@ -28,7 +29,7 @@ class State:
     v: np.ndarray               # (cap, 2) velocities at t_{n-1/2} [m/s]
     reference_x: np.ndarray     # (cap, 2) reference positions (copied on splitting) [m]
     mass: np.ndarray            # (cap,) lumped masses [kg/m]
-    dof_kind: np.ndarray        # (cap, 2) int8 FREE / FIXED / DRIVEN
+    dof_kind: np.ndarray        # (cap, 2) int8 FREE / FIXED / DRIVEN / PRESCRIBED
     stress: np.ndarray          # (m, 4) (xx, yy, zz, xy) at the last force evaluation [Pa]
     elem_force: np.ndarray      # (m, 3, 2) element corner forces [N/m]
     node_force: np.ndarray      # (cap, 2) internal nodal forces [N/m]
@@ -38,6 +39,7 @@ class State:
     damping_stress: np.ndarray  # (m, 5) last step's rotation (cos, sin) and damping stress S_d (xx, yy, xy)
     node_damping: np.ndarray    # (cap,) mass-damping dissipation [J/m]
     scalars: np.ndarray         # (N_SCALARS,) running scalars (fragdem.kernels.enumerations: TIME, ...)
+    ledger: np.ndarray          # (N_LEDGER,) energy terms of the boundary conditions (LOAD_WORK, ...)
     # viscoplastic schemes (fragdem.kernels.elements.viscoplastic_element_forces); rotated frame
     strain: np.ndarray          # (m, 3) total strain (xx, yy, xy) at the last force evaluation
     vp_strain: np.ndarray       # (m, 4) viscoplastic strain (xx, yy, zz, xy)
@@ -52,7 +54,8 @@ class State:
 
     @classmethod
     def initial(cls, model) -> "State":
-        """At rest in the reference configuration; nodes tied to the indenter move with it."""
+        """At rest in the reference configuration; nodes tied to the indenter move with it, and
+        prescribed dofs at their velocity at t = 0."""
         n, m, cap = model.n_nodes, model.n_elements, model.node_capacity
 
         def nodal(values, dtype=np.float64):
@@ -65,12 +68,13 @@ class State:
         if model.indenter is not None:
             scalars[INDENTER_SPEED] = model.indenter.speed
             v[:, 1] = np.where(model.dof_kind[:, 1] == DRIVEN, -model.indenter.speed, 0.0)
+        initial_velocities(model.conditions, v)
         return cls(
             n_nodes=n, x=nodal(model.reference_nodes), v=nodal(v), reference_x=nodal(model.reference_nodes),
             mass=nodal(model.mass), dof_kind=nodal(model.dof_kind, np.int8),
             stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((cap, 2)),
             contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
             damping_stress=np.zeros((m, 5)),
-            node_damping=np.zeros(cap), scalars=scalars, strain=np.zeros((m, 3)), vp_strain=np.zeros((m, 4)),
+            node_damping=np.zeros(cap), scalars=scalars, ledger=np.zeros(N_LEDGER), strain=np.zeros((m, 3)), vp_strain=np.zeros((m, 4)),
             vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m),
             vp_work=np.zeros((m if model.flows else 0, N_WORK)))

@@ -9,11 +9,11 @@ from typing import Optional
 from pydantic import BaseModel, Field, model_validator
 
 from fragdem.deck.base import SECTION_CONFIG, raise_problems
+from fragdem.deck.conditions import BoundarySection, block_support_defaults
+from fragdem.deck.geometry import GeometrySection
 from fragdem.deck.sections import (
-    BoundarySection,
     DampingSection,
     FractureSection,
-    GeometrySection,
     IndenterSection,
     InterfaceSection,
     MaterialSection,
@@ -39,10 +39,16 @@ class Deck(BaseModel):
     fracture: FractureSection = Field(default_factory=FractureSection, description="Fragmentation.")
     interface: InterfaceSection = Field(default_factory=InterfaceSection, description="Contact law.")
     indenter: Optional[IndenterSection] = Field(None, description="Rigid indenter; omit for none.")
-    boundary: BoundarySection = Field(default_factory=BoundarySection, description="Supports.")
+    boundary: BoundarySection = Field(default_factory=BoundarySection,
+                                      description="Supports and conditions on groups.")
     damping: DampingSection = Field(default_factory=DampingSection, description="Rayleigh damping.")
     solver: SolverSection = Field(description="Time integration.")
     output: OutputSection = Field(default_factory=OutputSection, description="Output cadence.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _block_defaults(cls, data):
+        return block_support_defaults(data)
 
     @model_validator(mode="after")
     def _check_across_sections(self) -> "Deck":
@@ -50,17 +56,20 @@ class Deck(BaseModel):
         if geometry.kind == "disc":
             problems += _disc_problems(self)
         elif mesh.kind != "file":
-            for key in ("length", "thickness"):
+            along_x, along_y = ("width", "height") if geometry.kind == "block" else ("length", "thickness")
+            for key in (along_x, along_y):
                 if getattr(geometry, key) is None:
                     problems.append(
                         (f"geometry.{key}", f'required for a generated mesh (mesh.kind = "{mesh.kind}")')
                     )
-            if geometry.thickness is not None and mesh.size >= geometry.thickness:
+            extent_y = getattr(geometry, along_y)
+            if extent_y is not None and mesh.size >= extent_y:
                 problems.append(
-                    ("mesh.size", f"must be smaller than geometry.thickness ({geometry.thickness:g} m)")
+                    ("mesh.size", f"must be smaller than geometry.{along_y} ({extent_y:g} m)")
                 )
-        if self.indenter is not None and geometry.length is not None:
-            problems += _indenter_problems(self.indenter, geometry.length)
+        extent_x = geometry.extent()[0] if geometry.kind != "disc" else None
+        if self.indenter is not None and extent_x is not None:
+            problems += _indenter_problems(self.indenter, extent_x, "width" if geometry.kind == "block" else "length")
         problems += _cushion_problems(self)
         problems += _fracture_problems(self)
         raise_problems(problems)
@@ -213,10 +222,11 @@ def _cushion_problems(deck: "Deck") -> list[tuple[str, str]]:
     return problems
 
 
-def _indenter_problems(indenter: IndenterSection, length: float) -> list[tuple[str, str]]:
-    """The indenter must fit on the layer: 0 <= position -/+ width/2 <= length (m)."""
+def _indenter_problems(indenter: IndenterSection, length: float, key: str = "length") -> list[tuple[str, str]]:
+    """The indenter must fit on the layer (or block): 0 <= position -/+ width/2 <= length (m),
+    ``key`` the geometry key that sets the length."""
     if indenter.width >= length:
-        return [("indenter.width", f"must be smaller than geometry.length ({length:g} m)")]
+        return [("indenter.width", f"must be smaller than geometry.{key} ({length:g} m)")]
     half = indenter.width / 2
     if indenter.position is not None and not half <= indenter.position <= length - half:
         left, right = indenter.position - half, indenter.position + half

@@ -66,46 +66,6 @@ class MetaSection(BaseModel):
     )
 
 
-class GeometrySection(BaseModel):
-    """The body: a layer on a rigid base, occupying 0 <= x <= length, 0 <= y <= thickness, or
-    a disc (the Brazilian test) of the given diameter, centred at (D/2, D/2)."""
-
-    model_config = SECTION_CONFIG
-
-    kind: Literal["layer", "disc"] = Field(
-        "layer",
-        description='"layer" (bonded to a rigid base, indented at mid-span; needs length and thickness) '
-        'or "disc" (a Brazilian disc, squeezed along its vertical diameter between two jaws on arcs of width '
-        'indenter.width at its top and bottom, bonded or cushioned; needs diameter and mesh.kind = '
-        '"unstructured").',
-    )
-    length: Optional[Quantity("m", gt=0)] = Field(
-        None, description="Layer length along x; required for a generated mesh of a layer."
-    )
-    thickness: Optional[Quantity("m", gt=0)] = Field(
-        None, description="Layer thickness along y; required for a generated mesh of a layer."
-    )
-    diameter: Optional[Quantity("m", gt=0)] = Field(
-        None, description='Disc diameter D; required when kind = "disc" (the disc fills 0 <= x, y <= D).'
-    )
-
-    @model_validator(mode="after")
-    def _keys_of_the_kind(self) -> "GeometrySection":
-        problems = []
-        if self.kind == "disc":
-            if self.diameter is None:
-                problems.append(("diameter", 'required when kind = "disc", e.g. "0.1 m"'))
-            for key in ("length", "thickness"):
-                if getattr(self, key) is not None:
-                    problems.append((key, 'does not apply to a disc (kind = "disc"): remove it; the disc '
-                                     "is set by diameter"))
-        elif self.diameter is not None:
-            problems.append(("diameter", f'only read when kind = "disc" (kind is "{self.kind}"): remove it, '
-                             'or set kind = "disc"'))
-        raise_problems(problems)
-        return self
-
-
 class MeshSection(BaseModel):
     """Constant-strain triangles, generated over the layer or read from a file (Gmsh .msh, via meshio)."""
 
@@ -327,26 +287,6 @@ class IndenterSection(BaseModel):
     )
     stop_displacement: Optional[Quantity("m", gt=0)] = Field(
         None, description="Travel after which the indenter holds still; default: it never stops."
-    )
-
-
-class BoundarySection(BaseModel):
-    """Supports of the layer, or of the disc."""
-
-    model_config = SECTION_CONFIG
-
-    base: Literal["bonded", "roller", "free", "cushioned"] = Field(
-        "bonded",
-        description='Base y = 0 of a layer: "bonded" (fixed), "roller" (v_y = 0) or "free". On a disc, the '
-        'lower jaw: the arc mirroring the indenter\'s at the bottom (|x - D/2| <= indenter.width/2) is '
-        '"bonded" (fixed), on a "roller" (v_y = 0) or "cushioned" (disc only: a fixed jaw pressing through a '
-        'cushion of indenter.cushion_stiffness, see indenter.contact); "free" (no lower jaw) only without an '
-        'indenter.',
-    )
-    sides: Literal["free", "roller", "fixed"] = Field(
-        "roller",
-        description='Sides x = 0 and x = length of a layer: "free", "roller" (v_x = 0) or "fixed". '
-        "A disc has no sides: omit the key.",
     )
 
 

@@ -6,9 +6,13 @@ Per step n (state x_n, v_{n-1/2}):
   2. contact at x_n (fragdem.contact.dispatch.contact_forces): rigid indenter, node-to-face
      contact between bodies, the cushion springs of a disc's cushioned jaws (the upper
      jaw's springs give the indenter force);
-  3. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs;
-  4. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent);
-  5. fragmentation criteria on the stress at x_n.
+  3. boundary conditions (fragdem.kernels.conditions): tractions and pressures at t_n added to
+     the nodal forces, the prescribed velocities of the step;
+  4. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs; the
+     absorbing dashpots taken implicitly into the update;
+  5. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent), and in the
+     same form the work of the loads and of the prescribed velocities (State.ledger);
+  6. fragmentation criteria on the stress at x_n.
 The loop returns early after a step in which an element fails (the caller inserts cracks
 between steps, so the new topology applies from the next step) or in which a watched node
 (``Contact.watched_nodes``: every node, fragdem.contact.grid.CandidateList) moved more than
@@ -20,6 +24,8 @@ from numba import njit
 
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.grid import moved_more_than
+from fragdem.kernels.conditions import (apply_loads, correct_dashpots, history_factors, keep_dashpot_velocities,
+                                        ledger_after_update, prescribe_velocities)
 from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
 from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_ENERGY, CONTACT_REBUILD, DRIVEN,
@@ -30,14 +36,16 @@ from fragdem.kernels.options import JIT_FLAGS
 
 
 @njit(**JIT_FLAGS)
-def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, scalars):
+def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, conditions,
+            scalars, ledger):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason): RAN_ALL_STEPS,
     ELEMENTS_FAILED or CONTACT_REBUILD (fragdem.kernels.enumerations).
 
     ``first_step`` is the number of the first step (it seeds the random sign of the shear
     planes); the bundles (fragdem.kernels.bundles) are StepParameters, Nodes, Elements,
-    Viscoplastic, Contact, ContactLaw, Loading and Fracture; ``scalars`` (N_SCALARS,) the
-    running scalars (TIME, TRAVEL, the energies and the indenter force).
+    Viscoplastic, Contact, ContactLaw, Loading, Fracture and Conditions; ``scalars``
+    (N_SCALARS,) the running scalars (TIME, TRAVEL, the energies and the indenter force);
+    ``ledger`` (N_LEDGER,) the energy terms of the boundary conditions.
     """
     box = np.empty(4)
     for step in range(n_steps):
@@ -54,8 +62,18 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
             contact_force[i, 1] = 0.0
         fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars, box)
         scalars[CONTACT_ENERGY] = stored
+        c = conditions
+        history_factors(c, scalars[TIME], c.factor_now)
+        history_factors(c, scalars[TIME] + 0.5 * dt, c.factor_mid)
+        load_power_minus = apply_loads(c, nodes.v, nodes.node_force)
+        prescribe_velocities(c, nodes.v)
+        keep_dashpot_velocities(c, nodes.v)
         update_nodes(nodes.x, nodes.v, nodes.node_force, contact_force, nodes.mass, params.alpha, params.gravity_x,
-                     params.gravity_y, nodes.dof_kind, 0.0, -speed, dt, nodes.reaction, nodes.node_damping)
+                     params.gravity_y, nodes.dof_kind, 0.0, -speed, dt, nodes.reaction, nodes.node_damping,
+                     c.prescribed)
+        correct_dashpots(c, nodes.x, nodes.v, nodes.mass, nodes.dof_kind, params.alpha, dt, nodes.node_damping,
+                         ledger)
+        ledger_after_update(c, nodes.v, nodes.reaction, dt, load_power_minus, ledger)
         if loading.indenter_kind == BONDED_INDENTER:
             for k in range(loading.driven_nodes.shape[0]):
                 i = loading.driven_nodes[k]

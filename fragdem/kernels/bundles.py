@@ -150,3 +150,29 @@ class Fracture(NamedTuple):
     mode: np.ndarray                 # (m,) int8 out: failure mode of the last step
     ratio: np.ndarray                # (m,) out: overstress
     plane_angle: np.ndarray          # (m,) out: failure plane angle [rad]
+
+
+class Conditions(NamedTuple):
+    """The boundary conditions on groups (fragdem.conditions) as the step applies them
+    (fragdem.kernels.conditions): entries per current node, made again after every crack
+    insertion; every array has no rows without conditions. Scratch arrays are written by the
+    step and carry nothing between steps."""
+
+    history_ptr: np.ndarray        # (H + 1,) int64 CSR of the time histories' points
+    history_time: np.ndarray       # (P,) point times [s], increasing within a history
+    history_factor: np.ndarray     # (P,) factors at them
+    factor_now: np.ndarray         # (H,) scratch: factors at t_n (loads)
+    factor_mid: np.ndarray         # (H,) scratch: factors at t_n + dt/2 (velocities)
+    load_node: np.ndarray          # (K,) int64 node of each load entry
+    load_force: np.ndarray         # (K, 2) its force at factor 1 [N/m]
+    load_history: np.ndarray       # (K,) int64 its history
+    load_applied: np.ndarray       # (K, 2) scratch: its force this step [N/m]
+    velocity_node: np.ndarray      # (J,) int64 node of each prescribed dof (dof_kind PRESCRIBED)
+    velocity_dof: np.ndarray       # (J,) int64 0 = x, 1 = y
+    velocity_value: np.ndarray     # (J,) its velocity at factor 1 [m/s]
+    velocity_history: np.ndarray   # (J,) int64 its history
+    velocity_previous: np.ndarray  # (J,) scratch: its velocity before the step [m/s]
+    prescribed: np.ndarray         # (n, 2) scratch: target velocities of PRESCRIBED dofs [m/s]
+    dashpot_node: np.ndarray       # (D,) int64 nodes with absorbing dashpots, each once
+    dashpot_matrix: np.ndarray     # (D, 3) their damping C (xx, xy, yy) [N s/m per m]
+    dashpot_previous: np.ndarray   # (D, 2) scratch: their velocities before the step [m/s]

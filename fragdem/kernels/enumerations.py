@@ -7,6 +7,9 @@ FIXED = 1
 """Degree of freedom held at zero velocity (bonded base, rollers, fixed sides)."""
 DRIVEN = 2
 """Degree of freedom moved at the indenter velocity (bonded indenter)."""
+PRESCRIBED = 3
+"""Degree of freedom moved at its own prescribed velocity (a velocity condition on a group,
+fragdem.kernels.conditions): the target is read per node from ``Conditions.prescribed``."""
 
 # Fracture modes (criteria output, edge states, element states)
 NO_FAILURE = 0
@@ -78,6 +81,17 @@ POWER_PLUS = 7          # last step's indenter power with v_{n+1/2}: W(t_n) = W 
 INDENTER_SPEED = 8      # indenter speed during the last step [m/s]
 INSERTION_ENERGY = 9    # contact energy removed by crack insertions at fixed positions [J/m]
 N_SCALARS = 10
+
+# Slots of State.ledger, the running energy terms of the boundary conditions
+# (fragdem.kernels.conditions); each *_PLUS slot is the last step's power with v_{n+1/2}, which
+# the snapshot takes off (dt/2 of it) to report the term at t_n, as for EXTERNAL_WORK
+LOAD_WORK = 0            # work of the tractions and pressures up to t_{n+1/2} [J/m]
+LOAD_POWER_PLUS = 1
+VELOCITY_WORK = 2        # work of the prescribed velocities (their reactions) up to t_{n+1/2} [J/m]
+VELOCITY_POWER_PLUS = 3
+ABSORBED_ENERGY = 4      # energy taken out by the absorbing dashpots up to t_{n+1/2} [J/m]
+ABSORBED_POWER_PLUS = 5
+N_LEDGER = 6
 
 SHEAR_SLOTS = 4
 """Contacts (one per touched body) and shear-history slots per boundary node for node-to-face

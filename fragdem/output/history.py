@@ -33,6 +33,15 @@ HISTORY_COLUMNS = (
     ("cracks_shear", "", "edges cracked in shear"),
 )
 
+CONDITION_COLUMNS = (
+    ("load_work", "J/m", "work of the tractions and pressures of [[boundary.condition]] (part of external_work)"),
+    ("velocity_work", "J/m", "work of the prescribed velocities of [[boundary.condition]], done through their "
+     "reactions (part of external_work)"),
+    ("absorbed_energy", "J/m", "energy taken out by the absorbing dashpots (a term of the balance)"),
+)
+"""Columns after HISTORY_COLUMNS in the history of a model with boundary conditions (the
+history of one without keeps exactly HISTORY_COLUMNS)."""
+
 
 class RowFile:
     """An append-only text file of whole rows: each ``append`` is written unbuffered in one go
@@ -82,15 +91,17 @@ def csv_rows(rows) -> str:
 
 
 class HistoryWriter:
-    """Append rows of named values in the order of HISTORY_COLUMNS (each row written whole,
-    see ``RowFile``); ``offset()`` / ``resume_at`` as for RowFile."""
+    """Append rows of named values in the order of ``columns`` (HISTORY_COLUMNS, then
+    CONDITION_COLUMNS for a model with boundary conditions; each row written whole, see
+    ``RowFile``); ``offset()`` / ``resume_at`` as for RowFile."""
 
-    def __init__(self, path: Path, resume_at: int | None = None):
-        self._rows = RowFile(path, csv_rows([[name for name, _, _ in HISTORY_COLUMNS]]), resume_at)
+    def __init__(self, path: Path, resume_at: int | None = None, columns=HISTORY_COLUMNS):
+        self._names = [name for name, _, _ in columns]
+        self._rows = RowFile(path, csv_rows([self._names]), resume_at)
 
     def write(self, row: dict[str, float]) -> None:
         self._rows.append(csv_rows([[repr(row[name]) if isinstance(row[name], float) else row[name]
-                                     for name, _, _ in HISTORY_COLUMNS]]))
+                                     for name in self._names]]))
 
     def offset(self) -> int:
         return self._rows.offset()

@@ -1,0 +1,355 @@
+"""Boundary conditions on groups: from the deck's [[boundary.condition]] list and the mesh to
+the arrays of the step (fragdem.kernels.conditions).
+
+What holds, and why:
+- A group is a mesh group by name, or the outer-boundary nodes inside a box. Its edges are
+  the outer boundary edges whose two end nodes are both in the group.
+- A traction t (per unit length) on an edge of length L gives t L / 2 to each end node: for
+  a linear element this is the consistent load of a uniform traction, so a uniform stress
+  field is in equilibrium with it to round-off (the patch test). Normal and tangent are those
+  of the reference configuration (dead loads): n = (dy, -dx) / L for an edge a -> b of a
+  counter-clockwise element, the tangent (dx, dy) / L counter-clockwise around the body.
+- Constraints act on global x and y: "fixed" holds a dof at zero velocity (FIXED), a velocity
+  moves it at value x factor(t) (PRESCRIBED). A dof takes one constraint: two that differ
+  (in kind, value or history) fight and are refused, naming both; the shorthand supports
+  (boundary.base, boundary.sides, the jaws of a disc) and a bonded indenter count as
+  constraints. Loads and dashpots add up, and add to constraints (a load on a constrained
+  dof goes into its reaction).
+- Absorbing dashpots (Lysmer & Kuhlemeyer 1969): per unit length rho c_p across the edge and
+  rho c_s along it, each end node taking L / 2 of each edge, so C_node = sum L/2 rho (c_p n n^T
+  + c_s s s^T); for a plane wave at normal incidence the boundary traction equals that of the
+  wave leaving the body. They act on the free dofs of a node; a dashpot on a dof moved by a
+  constraint would take work from the drive, so it is refused.
+- Entries are stored by mesh element and local edge (loads, dashpots) and by original vertex
+  (velocities), and mapped to the current node ids whenever the topology changes
+  (``condition_bundle``), so a node split by a crack keeps the shares of its own edges.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fragdem.kernels.bundles import Conditions
+from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE, PRESCRIBED
+from fragdem.mesh.groups import BOX_TOLERANCE
+
+AXES = {"x": 0, "y": 1}
+
+
+@dataclass(frozen=True)
+class BoundaryConditions:
+    """The conditions of a model, on the mesh (element, local edge) and vertex ids. Shapes: H
+    histories with P points, K load edges, J prescribed dofs, D dashpot edges."""
+
+    history_ptr: np.ndarray       # (H + 1,) int64
+    history_time: np.ndarray      # (P,) [s]
+    history_factor: np.ndarray    # (P,)
+    load_element: np.ndarray      # (K,) int64 element of each loaded edge
+    load_edge: np.ndarray         # (K,) int64 its local edge (corner k to k + 1)
+    load_force: np.ndarray        # (K, 2) force on each end node at factor 1 [N/m]
+    load_history: np.ndarray      # (K,) int64
+    velocity_vertex: np.ndarray   # (J,) int64 mesh vertex of each prescribed dof
+    velocity_dof: np.ndarray      # (J,) int64 0 = x, 1 = y
+    velocity_value: np.ndarray    # (J,) [m/s] at factor 1
+    velocity_history: np.ndarray  # (J,) int64
+    dashpot_element: np.ndarray   # (D,) int64
+    dashpot_edge: np.ndarray      # (D,) int64
+    dashpot_matrix: np.ndarray    # (D, 3) C (xx, xy, yy) on each end node [N s/m per m]
+    summary: list[str] = field(default_factory=list)   # one line per condition, for ``fragdem validate``
+
+    @property
+    def has_loads(self) -> bool:
+        return bool(self.load_element.size)
+
+    @property
+    def has_velocities(self) -> bool:
+        return bool(self.velocity_vertex.size)
+
+    @property
+    def has_dashpots(self) -> bool:
+        return bool(self.dashpot_element.size)
+
+
+def shorthand_dof_kinds(mesh, base: str, sides: str) -> np.ndarray:
+    """(n, 2) int8 dof kinds of the shorthand supports of a layer or block: boundary.base on
+    the group "base", boundary.sides on "left" and "right"."""
+    kind = np.full((mesh.nodes.shape[0], 2), FREE, dtype=np.int8)
+    sides_nodes = np.concatenate([mesh.groups["left"], mesh.groups["right"]])
+    if sides == "roller":
+        kind[sides_nodes, 0] = FIXED
+    elif sides == "fixed":
+        kind[sides_nodes, :] = FIXED
+    if base == "bonded":
+        kind[mesh.groups["base"], :] = FIXED
+    elif base == "roller":
+        kind[mesh.groups["base"], 1] = FIXED
+    return kind
+
+
+def outer_edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(element, local edge) of every outer boundary edge (an edge of one element only), in
+    element order."""
+    a = triangles.ravel()
+    b = triangles[:, [1, 2, 0]].ravel()
+    key = np.minimum(a, b) * (int(triangles.max()) + 1) + np.maximum(a, b)
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    single = np.flatnonzero(counts[inverse.ravel()] == 1)
+    return (single // 3).astype(np.int64), (single % 3).astype(np.int64)
+
+
+def _edge_geometry(nodes, triangles, element, edge):
+    """End nodes, lengths, outward normals and counter-clockwise tangents of edges."""
+    a = triangles[element, edge]
+    b = triangles[element, (edge + 1) % 3]
+    d = nodes[b] - nodes[a]
+    length = np.hypot(d[:, 0], d[:, 1])
+    tangent = d / length[:, None]
+    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+    return a, b, length, normal, tangent
+
+
+class _Histories:
+    """Distinct time histories, each once, as (time, factor) points."""
+
+    def __init__(self):
+        self.index: dict[tuple, int] = {}
+
+    def add(self, history) -> int:
+        points = ((0.0, 1.0),) if history is None else history.points()
+        return self.index.setdefault(points, len(self.index))
+
+    def arrays(self):
+        points = list(self.index)
+        ptr = np.cumsum([0] + [len(p) for p in points]).astype(np.int64)
+        flat = [pair for p in points for pair in p]
+        return (ptr, np.array([t for t, _ in flat], dtype=np.float64).reshape(-1),
+                np.array([f for _, f in flat], dtype=np.float64).reshape(-1))
+
+
+def _group_nodes(mesh, group, boundary: np.ndarray) -> np.ndarray | None:
+    """Sorted node ids of a Group (None for an unknown name)."""
+    if group.name is not None:
+        ids = mesh.groups.get(group.name)
+        return None if ids is None else np.asarray(ids, dtype=np.int64)
+    x0, x1, y0, y1 = group.box
+    lo, hi = mesh.nodes.min(axis=0), mesh.nodes.max(axis=0)
+    tol = BOX_TOLERANCE * float(np.hypot(*(hi - lo)))
+    p = mesh.nodes[boundary]
+    inside = (p[:, 0] >= x0 - tol) & (p[:, 0] <= x1 + tol) & (p[:, 1] >= y0 - tol) & (p[:, 1] <= y1 + tol)
+    return boundary[inside]
+
+
+def _shorthand_sources(deck, mesh, dof_kind) -> dict[tuple[int, int], str]:
+    """What set each constrained dof before the conditions: the shorthand key or the indenter."""
+    sources = {}
+    base, sides = deck.boundary.base, deck.boundary.sides
+    in_base = np.zeros(mesh.n_nodes, bool)
+    in_base[mesh.groups["base"]] = True
+    for i, d in zip(*np.nonzero(dof_kind != FREE)):
+        if dof_kind[i, d] == DRIVEN:
+            text = 'the bonded indenter (indenter.contact = "bonded")'
+        elif deck.geometry.kind == "disc":
+            text = f'boundary.base = "{base}" (the lower jaw)'
+        elif in_base[i] and (base == "bonded" or (base == "roller" and d == 1)):
+            text = f'boundary.base = "{base}"'
+        else:
+            text = f'boundary.sides = "{sides}"'
+        sources[(int(i), int(d))] = text
+    return sources
+
+
+def _where(mesh, nodes: np.ndarray) -> str:
+    i = int(nodes[0])
+    x, y = mesh.nodes[i]
+    more = f" and {nodes.size - 1} more" if nodes.size > 1 else ""
+    return f"node {i} at ({x:g}, {y:g}) m{more}"
+
+
+def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: float, mu: float):
+    """(BoundaryConditions or None, errors): the deck's conditions on ``mesh``. ``dof_kind``
+    (n, 2) holds the shorthand supports and the indenter's dofs on entry and takes the
+    conditions' constraints (FIXED, PRESCRIBED) in place."""
+    specs = deck.boundary.condition
+    if not specs:
+        return None, []
+    element, edge = outer_edges(mesh.triangles)
+    a, b, length, normal, tangent = _edge_geometry(mesh.nodes, mesh.triangles, element, edge)
+    boundary = np.unique(np.concatenate([a, b]))
+    errors: list[str] = []
+    histories = _Histories()
+    loads, velocities, dashpots, summary = [], {}, [], []
+    sources = _shorthand_sources(deck, mesh, dof_kind)
+    claims: dict[tuple[int, int], tuple[tuple, str]] = {key: (("fixed",), text) for key, text in sources.items()
+                                                        if dof_kind[key] == FIXED}
+    claims.update({key: (("driven",), text) for key, text in sources.items() if dof_kind[key] == DRIVEN})
+    fights: dict[tuple[str, str, str], list[int]] = {}
+    c_p, c_s = math.sqrt((lam + 2.0 * mu) / density), math.sqrt(mu / density)
+    absorbing = []
+    for k, spec in enumerate(specs):
+        where = f"boundary.condition[{k}]"
+        nodes = _group_nodes(mesh, spec.group, boundary)
+        if nodes is None:
+            names = list(mesh.groups)
+            close = difflib.get_close_matches(spec.group.name, names, n=1)
+            errors.append(f'{where}.group = "{spec.group.name}": no such group; the mesh has '
+                          + ", ".join(f'"{name}"' for name in names)
+                          + (f'; did you mean "{close[0]}"?' if close else "")
+                          + ' (or give a box: group = { box = [x0, x1, y0, y1] })')
+            continue
+        if nodes.size == 0:
+            errors.append(f"{where}.group = {spec.group.describe()}: holds no node of the outer boundary; "
+                          "check its name or its box")
+            continue
+        member = np.zeros(mesh.n_nodes, bool)
+        member[nodes] = True
+        on_group = np.flatnonzero(member[a] & member[b])
+        parts = []
+        for direction, prescription in spec.directions():
+            kind, value = prescription.kind, prescription.value
+            parts.append(f"{direction} {kind}" + (f" {value:g}" if kind not in ("fixed", "free") else ""))
+            if kind == "free":
+                continue
+            label = f"{where} (group {spec.group.describe()}, {direction} = {kind})"
+            if kind in ("fixed", "velocity"):
+                d = AXES[direction]
+                claim = (("fixed",) if kind == "fixed" else
+                         ("velocity", value, histories.add(prescription.history)))
+                for i in nodes:
+                    held = claims.get((int(i), d))
+                    if held is not None and held[0] != claim:
+                        fights.setdefault((label, held[1], direction), []).append(int(i))
+                        continue
+                    claims[(int(i), d)] = (claim, label)
+                    dof_kind[i, d] = FIXED if kind == "fixed" else PRESCRIBED
+                    if kind == "velocity":
+                        velocities[(int(i), d)] = (value, claim[2])
+                continue
+            if on_group.size == 0:
+                errors.append(f"{where}: group {spec.group.describe()} has no boundary edge (an outer edge with "
+                              f"both end nodes in the group) for a {kind} to act on")
+                continue
+            if direction in AXES:
+                traction = np.zeros((on_group.size, 2))
+                traction[:, AXES[direction]] = value
+            elif direction == "normal":
+                traction = (-value if kind == "pressure" else value) * normal[on_group]
+            else:
+                traction = value * tangent[on_group]
+            loads.append((on_group, 0.5 * length[on_group, None] * traction, histories.add(prescription.history)))
+        if spec.absorbing:
+            parts.append(f"absorbing (rho c_p = {density * c_p:.4g}, rho c_s = {density * c_s:.4g} Pa s/m)")
+            if on_group.size == 0:
+                errors.append(f"{where}: group {spec.group.describe()} has no boundary edge (an outer edge with "
+                              "both end nodes in the group) for dashpots to act on")
+            else:
+                n, s = normal[on_group], tangent[on_group]
+                half = 0.5 * density * length[on_group]
+                matrix = half[:, None] * (c_p * np.column_stack([n[:, 0] ** 2, n[:, 0] * n[:, 1], n[:, 1] ** 2])
+                                          + c_s * np.column_stack([s[:, 0] ** 2, s[:, 0] * s[:, 1], s[:, 1] ** 2]))
+                dashpots.append((on_group, matrix))
+                absorbing.append((f"{where} (group {spec.group.describe()}, absorbing)",
+                                  np.unique(np.concatenate([a[on_group], b[on_group]]))))
+        summary.append(f"{where} on group {spec.group.describe()} ({nodes.size} nodes, {on_group.size} edges): "
+                       + ", ".join(parts))
+    for label, nodes in absorbing:
+        for d, axis in enumerate("xy"):
+            moving = [int(i) for i in nodes if dof_kind[i, d] in (DRIVEN, PRESCRIBED)]
+            if moving:
+                fights.setdefault((label, claims[(moving[0], d)][1], axis), []).extend(moving)
+    for (label, other, direction), nodes in fights.items():
+        errors.append(f"{label} and {other} fight over the {direction} velocity of "
+                      f"{_where(mesh, np.array(nodes))}: give each degree of freedom one condition (where groups "
+                      "meet at a corner, a box group can leave the corner out)")
+    if errors:
+        return None, errors
+    return _assemble(element, edge, histories, loads, velocities, dashpots, summary), []
+
+
+def _assemble(element, edge, histories, loads, velocities, dashpots, summary) -> BoundaryConditions:
+    ptr, times, factors = histories.arrays()
+
+    def stacked(parts, width):
+        if not parts:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, width))
+        rows = np.concatenate([p[0] for p in parts])
+        return element[rows], edge[rows], np.concatenate([p[1] for p in parts])
+
+    load_element, load_edge, load_force = stacked(loads, 2)
+    load_history = (np.concatenate([np.full(p[0].size, p[2], np.int64) for p in loads]) if loads
+                    else np.zeros(0, np.int64))
+    dashpot_element, dashpot_edge, dashpot_matrix = stacked(dashpots, 3)
+    keys = sorted(velocities)
+    return BoundaryConditions(
+        history_ptr=ptr, history_time=times, history_factor=factors,
+        load_element=load_element, load_edge=load_edge, load_force=load_force, load_history=load_history,
+        velocity_vertex=np.array([i for i, _ in keys], np.int64), velocity_dof=np.array([d for _, d in keys], np.int64),
+        velocity_value=np.array([velocities[key][0] for key in keys], np.float64),
+        velocity_history=np.array([velocities[key][1] for key in keys], np.int64),
+        dashpot_element=dashpot_element, dashpot_edge=dashpot_edge, dashpot_matrix=dashpot_matrix, summary=summary)
+
+
+def _per_node(nodes: np.ndarray, values: np.ndarray, groups: np.ndarray | None = None, n_groups: int = 1):
+    """Sum ``values`` (k, w) over equal (node, group) pairs: (nodes, groups, sums), sorted."""
+    groups = np.zeros(nodes.size, np.int64) if groups is None else groups
+    key, inverse = np.unique(nodes * n_groups + groups, return_inverse=True)
+    sums = np.zeros((key.size, values.shape[1]))
+    np.add.at(sums, inverse, values)
+    return (key // n_groups).astype(np.int64), (key % n_groups).astype(np.int64), sums
+
+
+def condition_bundle(conditions: BoundaryConditions | None, triangles: np.ndarray, node_origin: np.ndarray,
+                     dof_kind: np.ndarray) -> Conditions:
+    """The step's Conditions bundle on the current topology: ``triangles`` (m, 3) current
+    node ids, ``node_origin`` (n,) and ``dof_kind`` (n, 2) of the active nodes."""
+    n = dof_kind.shape[0]
+    if conditions is None:
+        empty_int, empty = np.zeros(0, np.int64), np.zeros(0)
+        return Conditions(np.zeros(1, np.int64), empty, empty, empty, empty, empty_int, np.zeros((0, 2)), empty_int,
+                          np.zeros((0, 2)), empty_int, empty_int, empty, empty_int, empty, np.zeros((0, 2)),
+                          empty_int, np.zeros((0, 3)), np.zeros((0, 2)))
+    c = conditions
+    h = c.history_ptr.size - 1
+
+    def ends(element, edge, values):
+        a = triangles[element, edge]
+        b = triangles[element, (edge + 1) % 3]
+        return np.concatenate([a, b]), np.concatenate([values, values])
+
+    load_nodes, load_values = ends(c.load_element, c.load_edge, c.load_force)
+    load_node, load_history, load_force = _per_node(load_nodes, load_values, np.tile(c.load_history, 2), max(h, 1))
+    dashpot_nodes, dashpot_values = ends(c.dashpot_element, c.dashpot_edge, c.dashpot_matrix)
+    dashpot_node, _, dashpot_matrix = _per_node(dashpot_nodes, dashpot_values)
+    # prescribed dofs: every current node descending from a prescribed vertex (dof kinds are
+    # copied when a node is split)
+    node, dof = np.nonzero(dof_kind == PRESCRIBED)
+    table = c.velocity_vertex * 2 + c.velocity_dof
+    row = np.searchsorted(table, node_origin[node] * 2 + dof)
+    return Conditions(
+        history_ptr=c.history_ptr, history_time=c.history_time, history_factor=c.history_factor,
+        factor_now=np.zeros(h), factor_mid=np.zeros(h),
+        load_node=load_node, load_force=load_force, load_history=load_history, load_applied=np.zeros((load_node.size, 2)),
+        velocity_node=node.astype(np.int64), velocity_dof=dof.astype(np.int64), velocity_value=c.velocity_value[row],
+        velocity_history=c.velocity_history[row], velocity_previous=np.zeros(node.size),
+        prescribed=np.zeros((n if node.size else 0, 2)),
+        dashpot_node=dashpot_node, dashpot_matrix=dashpot_matrix, dashpot_previous=np.zeros((dashpot_node.size, 2)))
+
+
+def initial_velocities(conditions: BoundaryConditions | None, v: np.ndarray) -> None:
+    """Set the prescribed dofs of ``v`` (n, 2) to their velocity at t = 0 (the histories'
+    times are >= 0, so their factor at 0 is their first)."""
+    if conditions is None or not conditions.has_velocities:
+        return
+    c = conditions
+    first = c.history_factor[c.history_ptr[:-1]]
+    v[c.velocity_vertex, c.velocity_dof] = c.velocity_value * first[c.velocity_history]
+
+
+def describe_conditions(conditions: BoundaryConditions | None) -> list[str]:
+    """Lines of ``fragdem validate`` for the conditions."""
+    if conditions is None:
+        return []
+    return [f"Condition:  {line}" for line in conditions.summary]

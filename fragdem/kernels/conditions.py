@@ -1,0 +1,150 @@
+"""Boundary conditions in the step: tractions and pressures, prescribed velocities and the
+absorbing dashpots of Lysmer & Kuhlemeyer (1969), with their work in the energy ledger.
+
+The step (fragdem.integrator.step.advance) calls, around the node update,
+  1. ``history_factors`` at t_n (loads) and t_n + dt/2 (velocities, which act over the step);
+  2. ``apply_loads``: F_n = factor(t_n) F_0 added to the nodal forces; returns F_n . v_{n-1/2};
+  3. ``prescribe_velocities``: the target v_{n+1/2} of every PRESCRIBED dof;
+  4. ``keep_dashpot_velocities``: v_{n-1/2} of the dashpot nodes;
+  5. the node update (fragdem.kernels.nodes.update_nodes);
+  6. ``correct_dashpots``: the dashpot force -C (v_{n-1/2} + v_{n+1/2}) / 2 taken implicitly,
+     (M + dt/2 C) v_{n+1/2} = M v* - dt/2 C v_{n-1/2}, v* the update without it, so the
+     dashpots are stable at any dt and dissipate exactly dt v_avg . C v_avg;
+  7. ``ledger_after_update``: the work of the loads and of the prescribed velocities,
+     dt/2 F_n . (v_{n-1/2} + v_{n+1/2}), leapfrog-consistent like the indenter's work.
+
+Every loop runs over the entries of the Conditions bundle (fragdem.kernels.bundles), which are
+empty without conditions, so that path does no extra arithmetic. Loops are serial and in
+entry order, so the sums do not depend on the thread count.
+"""
+
+from numba import njit
+
+from fragdem.kernels.enumerations import (ABSORBED_ENERGY, ABSORBED_POWER_PLUS, FREE, LOAD_POWER_PLUS, LOAD_WORK,
+                                          VELOCITY_POWER_PLUS, VELOCITY_WORK)
+from fragdem.kernels.options import JIT_FLAGS
+
+
+@njit(**JIT_FLAGS)
+def history_factor(ptr, times, factors, h, t):
+    """Factor of time history ``h`` at time ``t`` [s]: piecewise linear through its points
+    (times[ptr[h]:ptr[h+1]] increasing, factors alongside), constant before the first point
+    and after the last."""
+    start, stop = ptr[h], ptr[h + 1]
+    if t <= times[start]:
+        return factors[start]
+    for k in range(start + 1, stop):
+        if t <= times[k]:
+            t0, t1 = times[k - 1], times[k]
+            return factors[k - 1] + (t - t0) / (t1 - t0) * (factors[k] - factors[k - 1])
+    return factors[stop - 1]
+
+
+@njit(inline="always", **JIT_FLAGS)
+def history_factors(c, t, out):
+    """Every history's factor at time ``t`` into ``out`` (H,)."""
+    for h in range(out.shape[0]):
+        out[h] = history_factor(c.history_ptr, c.history_time, c.history_factor, h, t)
+
+
+@njit(inline="always", **JIT_FLAGS)
+def apply_loads(c, v, node_force):
+    """Add the loads at the factors in ``c.factor_now`` to node_force; keep them in
+    ``c.load_applied``; return their power with the velocities ``v`` (v_{n-1/2})."""
+    power = 0.0
+    for k in range(c.load_node.shape[0]):
+        i = c.load_node[k]
+        factor = c.factor_now[c.load_history[k]]
+        fx = factor * c.load_force[k, 0]
+        fy = factor * c.load_force[k, 1]
+        c.load_applied[k, 0] = fx
+        c.load_applied[k, 1] = fy
+        node_force[i, 0] += fx
+        node_force[i, 1] += fy
+        power += fx * v[i, 0] + fy * v[i, 1]
+    return power
+
+
+@njit(inline="always", **JIT_FLAGS)
+def prescribe_velocities(c, v):
+    """The target velocity of each prescribed dof during the step (factors ``c.factor_mid``,
+    at t_n + dt/2) into ``c.prescribed``; its velocity before the step into
+    ``c.velocity_previous``."""
+    for j in range(c.velocity_node.shape[0]):
+        i, d = c.velocity_node[j], c.velocity_dof[j]
+        c.velocity_previous[j] = v[i, d]
+        c.prescribed[i, d] = c.velocity_value[j] * c.factor_mid[c.velocity_history[j]]
+
+
+@njit(inline="always", **JIT_FLAGS)
+def keep_dashpot_velocities(c, v):
+    """v_{n-1/2} of every dashpot node into ``c.dashpot_previous``."""
+    for k in range(c.dashpot_node.shape[0]):
+        i = c.dashpot_node[k]
+        c.dashpot_previous[k, 0] = v[i, 0]
+        c.dashpot_previous[k, 1] = v[i, 1]
+
+
+@njit(inline="always", **JIT_FLAGS)
+def correct_dashpots(c, x, v, mass, dof_kind, alpha, dt, node_damping, ledger):
+    """Take the dashpot forces into the update just made (module docstring, step 6), on the
+    FREE dofs of each dashpot node (a FIXED dof has v = 0, so it takes no dashpot force and
+    couples to nothing; the model refuses dashpots on moving constrained dofs). Moves x_{n+1}
+    with the corrected velocity, corrects the mass-damping work of the step (its force
+    -alpha m v_{n-1/2} now works on the corrected velocity) and books the absorbed energy."""
+    absorbed = 0.0
+    plus = 0.0
+    for k in range(c.dashpot_node.shape[0]):
+        i = c.dashpot_node[k]
+        m = mass[i]
+        cxx, cxy, cyy = c.dashpot_matrix[k, 0], c.dashpot_matrix[k, 1], c.dashpot_matrix[k, 2]
+        ox, oy = c.dashpot_previous[k, 0], c.dashpot_previous[k, 1]
+        ex, ey = v[i, 0], v[i, 1]
+        free_x = dof_kind[i, 0] == FREE
+        free_y = dof_kind[i, 1] == FREE
+        h = 0.5 * dt
+        nx, ny = ex, ey
+        if free_x and free_y:
+            a11, a12, a22 = m + h * cxx, h * cxy, m + h * cyy
+            b1 = m * ex - h * (cxx * ox + cxy * oy)
+            b2 = m * ey - h * (cxy * ox + cyy * oy)
+            det = a11 * a22 - a12 * a12
+            nx = (a22 * b1 - a12 * b2) / det
+            ny = (a11 * b2 - a12 * b1) / det
+        elif free_x:
+            nx = (m * ex - h * cxx * ox) / (m + h * cxx)
+        elif free_y:
+            ny = (m * ey - h * cyy * oy) / (m + h * cyy)
+        x[i, 0] += dt * (nx - ex)
+        x[i, 1] += dt * (ny - ey)
+        v[i, 0] = nx
+        v[i, 1] = ny
+        node_damping[i] += h * alpha * m * (ox * (nx - ex) + oy * (ny - ey))
+        ax, ay = 0.5 * (ox + nx), 0.5 * (oy + ny)
+        # the dashpot force is -C v_avg; what it takes out over the step is dt v_avg . C v_avg
+        fx, fy = cxx * ax + cxy * ay, cxy * ax + cyy * ay
+        absorbed += dt * (fx * ax + fy * ay)
+        plus += fx * nx + fy * ny
+    ledger[ABSORBED_ENERGY] += absorbed
+    ledger[ABSORBED_POWER_PLUS] = plus
+
+
+@njit(inline="always", **JIT_FLAGS)
+def ledger_after_update(c, v, reaction, dt, load_power_minus, ledger):
+    """Book the step's work of the loads (their forces kept by ``apply_loads``, power
+    ``load_power_minus`` with v_{n-1/2}) and of the prescribed velocities (their reactions)."""
+    plus = 0.0
+    for k in range(c.load_node.shape[0]):
+        i = c.load_node[k]
+        plus += c.load_applied[k, 0] * v[i, 0] + c.load_applied[k, 1] * v[i, 1]
+    ledger[LOAD_WORK] += 0.5 * dt * (load_power_minus + plus)
+    ledger[LOAD_POWER_PLUS] = plus
+    work = 0.0
+    velocity_plus = 0.0
+    for j in range(c.velocity_node.shape[0]):
+        i, d = c.velocity_node[j], c.velocity_dof[j]
+        r = reaction[i, d]
+        work += 0.5 * dt * r * (c.velocity_previous[j] + v[i, d])
+        velocity_plus += r * v[i, d]
+    ledger[VELOCITY_WORK] += work
+    ledger[VELOCITY_POWER_PLUS] = velocity_plus
