@@ -205,13 +205,13 @@ class Condition(BaseModel):
     group: Annotated[Group, BeforeValidator(_name_to_table, json_schema_input_type=Union[str, Group])] = Field(
         description='The group: a mesh group by name ("base", "top", "left", "right" of a layer or block, '
         '"boundary" of a disc, the physical lines of a Gmsh file) or { box = [x0, x1, y0, y1] }.')
-    x: PrescriptionField = Field(None, description='x direction: "fixed", "free", { velocity }, { traction }.')
-    y: PrescriptionField = Field(None, description='y direction: "fixed", "free", { velocity }, { traction }.')
+    x: PrescriptionField = Field(None, description='x direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
+    y: PrescriptionField = Field(None, description='y direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
     normal: PrescriptionField = Field(
-        None, description="Outward normal of each edge (reference configuration): { traction } or { pressure }.")
+        None, description="Outward normal of each edge (reference configuration): { traction } or { pressure }; omitted: no load.")
     tangential: PrescriptionField = Field(
         None, description="Tangent of each edge, counter-clockwise around the body (the body on its left), in the "
-        "reference configuration: { traction }.")
+        "reference configuration: { traction }; omitted: no load.")
     absorbing: bool = Field(
         False, description="Viscous dashpots of Lysmer & Kuhlemeyer on the group's edges: normal rho c_p v_n, "
         "tangential rho c_s v_t per unit length (c_p, c_s the plane-strain wave speeds of the material), each "
