@@ -157,3 +157,38 @@ def test_history_has_the_condition_columns_only_with_conditions(tmp_path):
     assert result.exit_code == 0, result.output
     header = (tmp_path / "plain" / "history.csv").read_text().splitlines()[0]
     assert header == ",".join(name for name, _, _ in HISTORY_COLUMNS)
+
+
+def test_a_gmsh_physical_line_is_a_group_for_conditions(tmp_path):
+    """A Gmsh 2.2 file's physical line "loaded" (the top edges with x <= 0.5 m) carries a
+    pressure: its nodes, and only they, are loaded, with p L / 2 per edge end; a misspelt
+    name lists the file's groups."""
+    import meshio
+    import numpy as np
+
+    from fragdem.conditions import condition_bundle
+    from fragdem.mesh import layer_mesh
+    from tests.conftest import load_model
+
+    mesh = layer_mesh(1.0, 0.5, 0.25, "right")
+    top = np.sort(mesh.groups["top"])
+    top = top[np.argsort(mesh.nodes[top, 0])]
+    line = np.column_stack([top[:-1], top[1:]])[mesh.nodes[top[1:], 0] <= 0.5 + 1e-12]
+    points = np.column_stack([mesh.nodes, np.zeros(mesh.n_nodes)])
+    cells = [("line", line), ("triangle", mesh.triangles)]
+    physical = [np.full(len(line), 7), np.full(len(mesh.triangles), 8)]
+    meshio.write(tmp_path / "plate.msh", meshio.Mesh(
+        points, cells, cell_data={"gmsh:physical": physical, "gmsh:geometrical": physical},
+        field_data={"loaded": np.array([7, 1]), "body": np.array([8, 2])}), file_format="gmsh22", binary=False)
+    deck = BLOCK.replace('kind = "right"\nsize = "0.5 m"', 'kind = "file"\nfile = "plate.msh"').replace(
+        'width = "1 m"\nheight = "2 m"\n', "")
+    text = deck + '[[boundary.condition]]\ngroup = "loaded"\nnormal = { pressure = "1 MPa" }\n'
+    _, model = load_model(text, tmp_path)
+    bundle = condition_bundle(model.conditions, model.triangles, np.arange(model.n_nodes), model.dof_kind)
+    loaded = np.unique(line)
+    assert np.array_equal(np.sort(bundle.load_node), np.sort(loaded))
+    assert np.isclose(bundle.load_force[:, 1].sum(), -1e6 * 0.5)
+    (tmp_path / "bad.toml").write_text(text.replace('"loaded"', '"loadd"'), encoding="utf-8")
+    assert_user_error(runner.invoke(app, ["validate", str(tmp_path / "bad.toml")]),
+                      'boundary.condition[0].group = "loadd": no such group; the mesh has "base", "left", "right", '
+                      '"top", "loaded"; did you mean "loaded"?')
