@@ -10,7 +10,8 @@ What holds, and why:
   of the reference configuration (dead loads): n = (dy, -dx) / L for an edge a -> b of a
   counter-clockwise element, the tangent (dx, dy) / L counter-clockwise around the body.
 - Constraints act on global x and y: "fixed" holds a dof at zero velocity (FIXED), a velocity
-  moves it at value x factor(t) (PRESCRIBED). A dof takes one constraint: two that differ
+  moves it at value x factor(t_n + dt/2) over step n (PRESCRIBED), starting at value x
+  factor(0). A dof takes one constraint: two that differ
   (in kind, value or history) fight and are refused, naming both; the shorthand supports
   (boundary.base, boundary.sides, the jaws of a disc) and a bonded indenter count as
   constraints. Loads and dashpots add up, and add to constraints (a load on a constrained
