@@ -332,7 +332,8 @@ def condition_bundle(conditions: BoundaryConditions | None, triangles: np.ndarra
     return Conditions(
         history_ptr=c.history_ptr, history_time=c.history_time, history_factor=c.history_factor,
         factor_now=np.zeros(h), factor_mid=np.zeros(h),
-        load_node=load_node, load_force=load_force, load_history=load_history, load_applied=np.zeros((load_node.size, 2)),
+        load_node=load_node, load_force=load_force, load_history=load_history,
+        load_applied=np.zeros((load_node.size, 2)),
         velocity_node=node.astype(np.int64), velocity_dof=dof.astype(np.int64), velocity_value=c.velocity_value[row],
         velocity_history=c.velocity_history[row], velocity_previous=np.zeros(node.size),
         prescribed=np.zeros((n if node.size else 0, 2)),

@@ -6,9 +6,9 @@ the solver and of the objects it owns: the State, the fracture Topology, the fra
 the contact lists and their candidate lists (with the entered-body plan's buffers). What is
 not: what the model determines (the model itself, the step parameters, the contact law, the
 viscoplastic parameters) and what follows from the saved state (the loading and condition
-arrays, the contact force lanes, the plan's views of its buffers), which are made again. An attribute of
-any other type makes ``solver_arrays`` raise, so a new kind of state cannot be dropped from
-checkpoints unnoticed.
+arrays, the contact force lanes, the plan's views of its buffers), which are made again. An
+attribute of any other type makes ``solver_arrays`` raise, so a new kind of state cannot be
+dropped from checkpoints unnoticed.
 """
 
 from __future__ import annotations

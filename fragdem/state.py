@@ -75,6 +75,7 @@ class State:
             stress=np.zeros((m, 4)), elem_force=np.zeros((m, 3, 2)), node_force=np.zeros((cap, 2)),
             contact_force=np.zeros((cap, 2)), reaction=np.zeros((cap, 2)), elem_damping=np.zeros(m),
             damping_stress=np.zeros((m, 5)),
-            node_damping=np.zeros(cap), scalars=scalars, ledger=np.zeros(N_LEDGER), strain=np.zeros((m, 3)), vp_strain=np.zeros((m, 4)),
+            node_damping=np.zeros(cap), scalars=scalars, ledger=np.zeros(N_LEDGER), strain=np.zeros((m, 3)),
+            vp_strain=np.zeros((m, 4)),
             vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m),
             vp_work=np.zeros((m if model.flows else 0, N_WORK)))

@@ -205,10 +205,13 @@ class Condition(BaseModel):
     group: Annotated[Group, BeforeValidator(_name_to_table, json_schema_input_type=Union[str, Group])] = Field(
         description='The group: a mesh group by name ("base", "top", "left", "right" of a layer or block, '
         '"boundary" of a disc, the physical lines of a Gmsh file) or { box = [x0, x1, y0, y1] }.')
-    x: PrescriptionField = Field(None, description='x direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
-    y: PrescriptionField = Field(None, description='y direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
+    x: PrescriptionField = Field(
+        None, description='x direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
+    y: PrescriptionField = Field(
+        None, description='y direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
     normal: PrescriptionField = Field(
-        None, description="Outward normal of each edge (reference configuration): { traction } or { pressure }; omitted: no load.")
+        None, description="Outward normal of each edge (reference configuration): { traction } or { pressure }; "
+        "omitted: no load.")
     tangential: PrescriptionField = Field(
         None, description="Tangent of each edge, counter-clockwise around the body (the body on its left), in the "
         "reference configuration: { traction }; omitted: no load.")
@@ -235,13 +238,15 @@ class Condition(BaseModel):
                 problems.append(("absorbing", f"dashpots act on free degrees of freedom, and {key} is "
                                  f"{'fixed' if spec.kind == 'fixed' else 'a prescribed velocity'} here: remove one"))
         if not self.absorbing and all(getattr(self, key) is None for key in ("x", "y", "normal", "tangential")):
-            problems.append(("x", "the condition prescribes nothing: give x, y, normal, tangential or absorbing = true"))
+            problems.append(("x", "the condition prescribes nothing: give x, y, normal, tangential or "
+                             "absorbing = true"))
         raise_problems(problems)
         return self
 
     def directions(self) -> list[tuple[str, Prescription]]:
         """(direction, prescription) of the directions given, in the order x, y, normal, tangential."""
-        return [(key, getattr(self, key)) for key in ("x", "y", "normal", "tangential") if getattr(self, key) is not None]
+        return [(key, getattr(self, key)) for key in ("x", "y", "normal", "tangential")
+                if getattr(self, key) is not None]
 
 
 class BoundarySection(BaseModel):

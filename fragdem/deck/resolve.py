@@ -21,8 +21,8 @@ def resolved_deck_dict(deck: Deck) -> dict[str, Any]:
 
     Keys whose value is None (optional, not given) are left out, since TOML has no null.
     ``meta.fragdem_version`` is the running version. ``boundary.sides`` is left out for a
-    disc, which has no sides (and refuses the key), and ``boundary.condition`` when empty. Loading the TOML written from this dict
-    gives a Deck equal to ``deck``.
+    disc, which has no sides (and refuses the key), and ``boundary.condition`` when empty.
+    Loading the TOML written from this dict gives a Deck equal to ``deck``.
     """
     data = deck.model_dump(mode="json", exclude_none=True)
     data["meta"]["fragdem_version"] = fragdem.__version__
