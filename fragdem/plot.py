@@ -5,7 +5,8 @@ and writes, overlaying the runs in each figure so two schemes or seeds can be co
 
 - ``force_displacement.png``: indenter force against indenter displacement;
 - ``energies.png``: external work and where it went (kinetic, strain, contact energy;
-  damping, friction and viscoplastic dissipation), with the energy-balance error;
+  damping, friction and viscoplastic dissipation, the energy absorbed by dashpots), with the
+  energy-balance error;
 - ``cracks_fragments.png``: cracked edges by mode (tension, shear) and fragment count;
 - ``fragment_sizes.png``: the fragment size distribution of the last frame, as the
   cumulative area fraction of fragments finer than d = sqrt(4 A / pi) and the number of
@@ -38,6 +39,7 @@ ENERGY_TERMS = (
     ("damping_energy", "damping (dissipated)", "--"),
     ("friction_energy", "friction (dissipated)", "--"),
     ("viscoplastic_energy", "viscoplastic (dissipated)", "--"),
+    ("absorbed_energy", "absorbed by dashpots", "--"),     # a column of decks with boundary conditions
 )
 
 
