@@ -95,9 +95,9 @@ DIRECTION_WORDS = ("fixed", "free")
 
 
 def _word_to_table(value: Any) -> Any:
-    if value in DIRECTION_WORDS:
+    if isinstance(value, str) and value in DIRECTION_WORDS:
         return {value: True}
-    if isinstance(value, str):
+    if not isinstance(value, dict):
         raise value_error('must be "fixed", "free" or a table such as { velocity = "-0.1 m/s" }, '
                           '{ traction = "1 MPa" } or { pressure = "1 MPa" }')
     return value
@@ -161,7 +161,11 @@ PrescriptionField = Annotated[
 
 
 def _name_to_table(value: Any) -> Any:
-    return {"name": value} if isinstance(value, str) else value
+    if isinstance(value, str) and value:
+        return {"name": value}
+    if not isinstance(value, dict):
+        raise value_error('must be a group name, e.g. "top", or a box: { box = [x0, x1, y0, y1] }')
+    return value
 
 
 class Group(BaseModel):

@@ -83,6 +83,11 @@ BAD = [
                  'increasing', id="table-order"),
     pytest.param('[[boundary.condition]]\ngroup = "top"\ny = { traction = "1 MPa", history = { ramp = "-1 ms" } }\n',
                  'boundary.condition[0].y.history.ramp = "-1 ms": must be greater than 0 s', id="negative-ramp"),
+    pytest.param('[[boundary.condition]]\ngroup = 3\nx = "fixed"\n',
+                 'boundary.condition[0].group = 3: must be a group name, e.g. "top", or a box: '
+                 '{ box = [x0, x1, y0, y1] }', id="group-number"),
+    pytest.param('[[boundary.condition]]\ngroup = "top"\ny = 1\n',
+                 'boundary.condition[0].y = 1: must be "fixed", "free" or a table such as', id="direction-number"),
     pytest.param('[[boundary.condition]]\ngroup = "top"\n',
                  "boundary.condition[0].x: the condition prescribes nothing: give x, y, normal, tangential or "
                  "absorbing = true", id="nothing"),
