@@ -5,8 +5,9 @@ and writes, overlaying the runs in each figure so two schemes or seeds can be co
 
 - ``force_displacement.png``: indenter force against indenter displacement;
 - ``energies.png``: external work and where it went (kinetic, strain, contact energy;
-  damping, friction and viscoplastic dissipation; the energy crack insertions took from the
-  contacts), their sum, which meets the work up to the balance error, and that error;
+  damping, friction and viscoplastic dissipation; the energy absorbed by dashpots; the energy
+  crack insertions took from the contacts), their sum, which meets the work up to the balance
+  error, and that error;
 - ``cracks_fragments.png``: cracked edges by mode (tension, shear) and fragment count;
 - ``fragment_sizes.png``: the fragment size distribution of the last frame, as the
   cumulative area fraction of fragments finer than d = sqrt(4 A / pi) (the measure of
@@ -44,6 +45,7 @@ ENERGY_TERMS = (
     ("friction_energy", "friction (dissipated)", "--"),
     ("viscoplastic_energy", "viscoplastic (dissipated)", "--"),
     ("insertion_energy", "crack insertion (taken from contacts)", "-."),
+    ("absorbed_energy", "absorbed by dashpots", "--"),     # a column of decks with boundary conditions
 )
 """The terms of the energy balance in history.csv (fragdem.snapshot.energy_balance): their sum
 is the external work up to energy_error."""

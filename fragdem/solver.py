@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
 from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
                                         split_bodies)
@@ -154,6 +155,7 @@ class Solver:
         n = s.n_nodes
         s.node_elem_ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(topo.triangles, n)
         self.loading = self._loading()
+        self.conditions = condition_bundle(self.model.conditions, topo.triangles, topo.node_origin[:n], s.dof_kind[:n])
         return self.contact.rebuild(topo, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n],
                                     s.node_elem_ptr, s.node_elem_id, split_parents, changed)
 
@@ -277,7 +279,7 @@ class Solver:
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
-                       self.contact.law, self.loading, self.fracture, s.scalars)
+                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
