@@ -11,8 +11,8 @@ from __future__ import annotations
 import socket
 from pathlib import Path
 
-from fragdem.output.checkpoint import CHECKPOINT_FILE, STATUS_FILE, process_alive
-from fragdem.rundir import LOCK_FILE, lock_holder, read_json
+from fragdem.output.checkpoint import CHECKPOINT_FILE, STATUS_FILE
+from fragdem.rundir import LOCK_FILE, holder_alive, lock_holder, read_json
 
 
 class InfoError(Exception):
@@ -43,13 +43,10 @@ def _deck_lines(run_dir: Path) -> list[str]:
 def _alive(run_dir: Path, status: dict) -> bool:
     """Whether the process that wrote a "running" status still runs: it holds run.lock
     (fragdem.rundir), which a reused pid cannot fake; a run directory without a lock file
-    (an older build) falls back to the pid."""
+    (an older build) falls back to the status's pid and its start time (``holder_alive``)."""
     if (run_dir / LOCK_FILE).is_file():
         return lock_holder(run_dir) is not None
-    try:
-        return process_alive(int(status.get("pid", -1)))
-    except (TypeError, ValueError):
-        return False
+    return holder_alive(status)
 
 
 def run_info(run_dir: Path) -> str:

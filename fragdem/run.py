@@ -24,19 +24,16 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
 from fragdem import __version__
-from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
-from fragdem.output.fragments import FragmentWriter
+from fragdem.output.frames import Frames as _Frames
 from fragdem.output.history import HistoryWriter
-from fragdem.output.vtu import PvdSeries, write_vtu
 from fragdem.rundir import RunDirError, prepare_run_directory
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
-                                numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas)
+                                numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas,
+                                stop_after_step, STOP_AFTER_STEP_VARIABLE)
 
 
 class RunError(Exception):
@@ -71,80 +68,6 @@ def _history_row(snap) -> dict:
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
     }
-
-
-def frame_fields(model, snap) -> tuple[dict, dict]:
-    """Point and cell data of one frame (see docs/contracts.md, 'Output')."""
-    n = snap.x.shape[0]
-    displacement = np.zeros((n, 3))
-    displacement[:, :2] = snap.x - snap.reference_x
-    velocity = np.zeros((n, 3))
-    velocity[:, :2] = snap.velocity
-    s_max, s_min = principal_stresses(snap.stress)
-    cell_data = {
-        "stress": stress_tensor(snap.stress),
-        "stress_xx": snap.stress[:, 0], "stress_yy": snap.stress[:, 1],
-        "stress_zz": snap.stress[:, 2], "stress_xy": snap.stress[:, 3],
-        "s_max": s_max, "s_min": s_min, "von_mises": von_mises(snap.stress),
-        "fragment": snap.fragment, "fragment_area": snap.fragment_area[snap.fragment],
-        "state": snap.element_state,
-    }
-    if model.fragmenting:
-        cell_data["tensile_strength"] = snap.tensile_strength
-        cell_data["compressive_strength"] = snap.compressive_strength
-    if model.flows:
-        cell_data["yield_function"] = snap.yield_function
-        cell_data["vp_effective_strain"] = snap.vp_effective_strain
-        cell_data["vp_strain"] = stress_tensor(snap.vp_strain)
-        cell_data["yielding"] = snap.yielding
-    return {"displacement": displacement, "velocity": velocity}, cell_data
-
-
-class _Frames:
-    """Writes frames/frame_NNNN.vtu (+ the indenter polygon) and keeps the PVD indexes current.
-
-    ``resume``: the ``positions()`` of a checkpoint, to carry on from it (frames written after
-    the checkpoint are written again under the same names)."""
-
-    def __init__(self, run_dir: Path, model, resume: dict | None = None):
-        resume = resume or {}
-        self.run_dir, self.model = run_dir, model
-        self.series = PvdSeries(run_dir / "series.pvd", resume.get("series"))
-        (run_dir / "cracks").mkdir(exist_ok=True)
-        self.crack_series = PvdSeries(run_dir / "cracks.pvd", resume.get("cracks"))
-        self.fragments = FragmentWriter(run_dir / "fragments.csv", resume.get("fragments"))
-        self.indenter_series = None
-        if model.indenter is not None:
-            (run_dir / "indenter").mkdir(exist_ok=True)
-            self.indenter_series = PvdSeries(run_dir / "indenter.pvd", resume.get("indenter"))
-
-    def positions(self) -> dict:
-        return {"series": list(self.series.entries), "cracks": list(self.crack_series.entries),
-                "fragments": self.fragments.offset(),
-                "indenter": None if self.indenter_series is None else list(self.indenter_series.entries)}
-
-    def write(self, snap, fragments: dict) -> None:
-        """Frame, crack and indenter files of ``snap``; ``fragments`` the fragment table."""
-        index = len(self.series.entries)
-        name = f"frames/frame_{index:04d}.vtu"
-        point_data, cell_data = frame_fields(self.model, snap)
-        field_data = {"time": np.array([snap.time])}
-        write_vtu(self.run_dir / name, snap.x, [("triangle", snap.triangles)], point_data,
-                  cell_data, field_data)
-        crack_name = f"cracks/cracks_{index:04d}.vtu"
-        cracks = snap.cracks
-        write_vtu(self.run_dir / crack_name, snap.x, [("line", cracks["nodes"])],
-                  cell_data={"mode": cracks["mode"], "time": cracks["time"], "misfit": cracks["misfit"]},
-                  field_data=field_data)
-        self.crack_series.add(snap.time, crack_name)
-        self.fragments.write(index, snap.time, fragments)
-        if self.indenter_series is not None:
-            ind_name = f"indenter/indenter_{index:04d}.vtu"
-            polygon = self.model.indenter.polygon(snap.indenter_travel)
-            write_vtu(self.run_dir / ind_name, polygon, [("polygon", np.arange(len(polygon))[None, :])],
-                      field_data=field_data)
-            self.indenter_series.add(snap.time, ind_name)
-        self.series.add(snap.time, name)
 
 
 def _check(model, snap) -> str | None:
@@ -217,17 +140,18 @@ def execute(deck, model, run_dir: Path, *, threads: int | None = None, overwrite
     directories are never used as ``run_dir``."""
     with _single_threaded_blas(), numba_threads_restored():
         n_threads = _set_threads(threads)
+        stop_after = stop_after_step()
         try:
             lock = prepare_run_directory(Path(run_dir), overwrite=overwrite, deck_path=deck_path)
         except RunDirError as error:
             raise RunError(error.errors) from None
         try:
-            return _execute(deck, model, Path(run_dir), n_threads, quiet)
+            return _execute(deck, model, Path(run_dir), n_threads, quiet, stop_after)
         finally:
             lock.release()
 
 
-def _execute(deck, model, run_dir: Path, n_threads: int, quiet: bool) -> dict:
+def _execute(deck, model, run_dir: Path, n_threads: int, quiet: bool, stop_after: int | None) -> dict:
     import tomli_w
 
     from fragdem.deck import resolved_deck_dict
@@ -238,7 +162,7 @@ def _execute(deck, model, run_dir: Path, n_threads: int, quiet: bool) -> dict:
     solver, compile_time = compile_kernels(lambda: Solver(model), run_dir, model, quiet)
     progress = {"next_event": 0, "max_error": 0.0, "wall_time_s": 0.0, "compile_time_s": compile_time,
                 "final": None, "history": None, "frames": None, "checkpoint": None}
-    return _march(run_dir, solver, progress, n_threads, quiet)
+    return _march(run_dir, solver, progress, n_threads, quiet, stop_after)
 
 
 def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) -> dict:
@@ -251,17 +175,18 @@ def resume(run_dir: Path, *, threads: int | None = None, quiet: bool = False) ->
         problems = resume_problems(run_dir)
         if problems:
             raise RunError(problems)
+        stop_after = stop_after_step()
         try:
             lock = prepare_resume(run_dir)
         except RunDirError as error:
             raise RunError(error.errors) from None
         try:
-            return _resume(run_dir, threads=threads, quiet=quiet)
+            return _resume(run_dir, threads=threads, quiet=quiet, stop_after=stop_after)
         finally:
             lock.release()
 
 
-def _resume(run_dir: Path, *, threads: int | None, quiet: bool) -> dict:
+def _resume(run_dir: Path, *, threads: int | None, quiet: bool, stop_after: int | None) -> dict:
     try:
         arrays, meta = load_checkpoint(run_dir)
     except CheckpointError as error:
@@ -279,7 +204,7 @@ def _resume(run_dir: Path, *, threads: int | None, quiet: bool) -> dict:
     except CheckpointError as error:
         raise RunError([str(error)]) from None
     progress["compile_time_s"] += compile_time
-    return _march(run_dir, solver, progress, n_threads, quiet)
+    return _march(run_dir, solver, progress, n_threads, quiet, stop_after)
 
 
 def _checkpoint(run_dir: Path, solver, progress: dict, next_event: int, history, frames, wall_time: float,
@@ -295,9 +220,12 @@ def _checkpoint(run_dir: Path, solver, progress: dict, next_event: int, history,
     return progress["checkpoint"]
 
 
-def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -> dict:
+def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, stop_after: int | None) -> dict:
     """The event loop shared by a new run and a resumed one: snapshots at the history and
-    frame steps, checkpoints at the deck's interval and on a stop request, summary.json."""
+    frame steps, checkpoints at the deck's interval and on a stop request, summary.json.
+    ``stop_after`` (FRAGDEM_STOP_AFTER_STEP): a stop request at the first event at or after
+    that step, tested once per event like a signal's; a resumed run has passed a step at or
+    before its checkpoint's, so it ignores it there."""
     model = solver.model
     frame_steps = set(int(s) for s in model.frame_steps)
     history_steps = set(range(0, model.n_steps + 1, model.history_interval)) | {model.n_steps}
@@ -306,8 +234,12 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     resuming = progress["history"] is not None
     frames = _Frames(run_dir, model, progress["frames"])
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"])
-    status, message = "finished", ""
+    # failure: "check" (a failed check, which a resume would repeat bit for bit: refused) or
+    # "write" (the disk or the directory: resumable from the last checkpoint once fixed)
+    status, message, failure = "finished", "", None
     max_error, final, checkpoint = progress["max_error"], progress["final"], progress["checkpoint"]
+    if stop_after is not None and checkpoint is not None and stop_after <= checkpoint["step"]:
+        stop_after = None
     loop_start = time.perf_counter()
     wall_before = progress["wall_time_s"]
 
@@ -333,10 +265,12 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
                 max_error = max(max_error, snap.relative_energy_error)
                 reason = _check(model, snap)
                 if reason is not None:
-                    status = "failed"
+                    status, failure = "failed", "check"
                     message = f"{reason} at step {step} (t = {snap.time:.6g} s)"
                     break
                 wall = wall_before + time.perf_counter() - loop_start
+                if stop_after is not None and step >= stop_after and stop.requested is None:
+                    stop.requested = f"{STOP_AFTER_STEP_VARIABLE}={stop_after}"
                 if stop.requested is not None or (step in checkpoint_steps and index + 1 < len(events)):
                     checkpoint = _checkpoint(run_dir, solver, {**progress, "max_error": max_error, "final": final},
                                              index + 1, history, frames, wall, step)
@@ -358,12 +292,14 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     except OSError as error:
         # a full disk or a directory that became unwritable: every file is written whole or
         # not at all (temporary names, rows cut back), so what is there is complete
-        status = "failed"
+        status, failure = "failed", "write"
         at = "" if final is None else f" after step {final['step']} (t = {final['time']:.6g} s)"
+        then = (f"free space and resume from the last checkpoint (step {checkpoint['step']}): fragdem run --resume "
+                f"{run_dir}" if checkpoint else "no checkpoint was written yet (output.checkpoint_frames sets how "
+                "often): free space and run the deck again with --overwrite")
         message = (f"cannot write to the run directory {run_dir}{at}: {error.strerror or error}"
                    f"{' (' + str(error.filename) + ')' if error.filename else ''}; the frames and rows written "
-                   f"before are complete; free space and resume from the last checkpoint"
-                   f"{' (step ' + str(checkpoint['step']) + ')' if checkpoint else ''}")
+                   f"before are complete; {then}")
     finally:
         history.close()
         frames.fragments.close()
@@ -376,7 +312,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     steps_done = 0 if final is None else final["step"]
     summary = {
         "fragdem_version": __version__, "title": model.title, "seed": model.seed,
-        "status": status, "message": message, "deck": "deck.resolved.toml",
+        "status": status, "message": message, "failure": failure, "deck": "deck.resolved.toml",
         "wall_time_s": loop_time, "compile_time_s": progress["compile_time_s"], "threads": n_threads,
         "resumed": resuming,
         "steps": steps_done, "dt": model.dt, "dt_governing": model.dt_governing,

@@ -9,10 +9,16 @@ before it takes its directory.
   (fragdem.rundir.STARTED_ENTRIES).
 - A run's parallelism is numba's: BLAS is held to one thread while it runs
   (``single_threaded_blas``).
+- ``FRAGDEM_STOP_AFTER_STEP=N`` (a testing hook, docs/runs.md) is read once, before the run
+  directory is taken: the run then stops as a SIGTERM arriving while it marches to its first
+  event (history row or frame) at or after step N would stop it (checkpoint, exit code 3).
 - A resumed run continues the output files from the byte lengths and PVD entries its
   checkpoint records. A file shorter than that, a missing frame or a link in the directory
   means the directory was changed after the run stopped: continuing would pad the file
   (with NUL bytes) or write through the link, so the resume is refused, naming the file.
+- A run that failed a check (a NaN, the energy balance) is not resumed: the resumed run would
+  repeat the same steps bit for bit and fail at the same step. One stopped by a write that
+  failed (a full disk: summary.json ``"failure": "write"``) is resumed from its checkpoint.
 """
 
 from __future__ import annotations
@@ -26,6 +32,28 @@ from pathlib import Path
 
 from fragdem.output.checkpoint import CHECKPOINT_FILE, CheckpointError, load_checkpoint, write_status
 from fragdem.rundir import RunDirError, RunLock, _in_use, links_in, lock_holder, read_json, refuse_links
+
+STOP_AFTER_STEP_VARIABLE = "FRAGDEM_STOP_AFTER_STEP"
+
+
+def stop_after_step() -> int | None:
+    """The step of ``FRAGDEM_STOP_AFTER_STEP`` (None when unset or empty); RunError naming the
+    variable and its value if it is not a whole number >= 0."""
+    text = os.environ.get(STOP_AFTER_STEP_VARIABLE, "").strip()
+    if not text:
+        return None
+    try:
+        step = int(text)
+    except ValueError:
+        step = -1
+    if step < 0:
+        from fragdem.run import RunError
+
+        raise RunError([f"{STOP_AFTER_STEP_VARIABLE}={text!r}: not a step number; set it to a whole number "
+                        f">= 0 (the run stops at its first history row or frame at or after that step, as on "
+                        f"SIGTERM) or unset it"])
+    return step
+
 
 COMPILING = "Compiling the kernels (once for this build of fragdem, about a minute)..."
 
@@ -93,6 +121,10 @@ def resume_problems(run_dir: Path) -> list[str]:
         summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else None
     if summary is not None and summary.get("status") == "finished":
         return [f"{run_dir}: the run has finished; there is nothing to resume"]
+    if failed_check(summary):
+        return [f"{run_dir}: the run failed a check ({summary.get('message', '')}); resumed, it would repeat "
+                f"the same steps bit for bit and fail there again: change the deck and run it again with "
+                f"--overwrite"]
     if not run_dir.is_dir() or not (run_dir / CHECKPOINT_FILE).is_file():
         try:
             load_checkpoint(run_dir)
@@ -109,6 +141,11 @@ def resume_problems(run_dir: Path) -> list[str]:
     except RunDirError as error:
         return error.errors
     return []
+
+
+def failed_check(summary: dict | None) -> bool:
+    """Whether a run's summary.json says it stopped on a failed check (not resumable)."""
+    return summary is not None and summary.get("status") == "failed" and summary.get("failure") == "check"
 
 
 def prepare_resume(run_dir: Path) -> RunLock:

@@ -11,7 +11,11 @@
   The kernel drops the lock when the process ends, however it ends, so a run is live exactly
   when the lock cannot be taken: a pid written in a stale lock file and reused by another
   process does not count. The file also records the pid, host and start time of the holder,
-  for the message.
+  for the message, and for the file systems that have no ``flock`` (it fails with ENOLCK or
+  EOPNOTSUPP on some network and FUSE mounts): there the record decides, and a record names
+  a live process only if that pid exists and started at the recorded time
+  (``holder_alive``): a reused pid started later. Where /proc is missing there are no start
+  times, and the pid alone decides.
 - Links are never followed out of a run directory: removal unlinks a link without touching its
   target, and ``links_in`` finds the links a resumed run would otherwise write through.
 """
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import errno
 import fcntl
 import json
 import os
@@ -108,13 +113,67 @@ def protected_reason(run_dir: Path, deck_path: Path | None = None) -> str | None
     return None
 
 
-def _process_start(pid: int) -> str | None:
-    """The start time of process ``pid`` (clock ticks since boot, /proc/PID/stat field 22)."""
+def process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (clock ticks since boot, /proc/PID/stat field 22),
+    None where /proc is missing or has no such process. The command name (field 2) may hold
+    spaces and parentheses, so the fields are counted after its last ')'."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
         return stat.rsplit(")", 1)[1].split()[19]
     except (OSError, IndexError):
         return None
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process with this id exists on this machine (a 'running' status whose process
+    is gone was killed without a chance to record it)."""
+    if pid <= 0:
+        return False                          # kill(0) and kill(-n) signal process groups
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def holder_alive(record: dict) -> bool:
+    """Whether the process a lock or status record names (``pid``, ``start``; on this host)
+    still runs: the pid exists and, where both start times are known, it started when the
+    record says, so a pid reused by a later process does not count. Without /proc (or in a
+    record without a start time) the pid alone decides."""
+    try:
+        pid = int(record.get("pid"))
+    except (TypeError, ValueError):
+        return False
+    if not process_alive(pid):
+        return False
+    recorded, current = record.get("start"), process_start(pid)
+    return recorded is None or current is None or str(recorded) == current
+
+
+NO_FLOCK = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL}
+"""Errors of ``flock`` on a file system that does not support it."""
+
+
+def _read_record(fd: int) -> dict:
+    try:
+        os.lseek(fd, 0, os.SEEK_SET)
+        record = json.loads(os.read(fd, 4096) or b"{}")
+    except (OSError, ValueError):
+        return {}
+    return record if isinstance(record, dict) else {}
+
+
+def _record_holds(record: dict) -> bool:
+    """Without flock: whether the record names a live holder (another host's cannot be told
+    apart from a dead one, so it counts as live)."""
+    if not record.get("pid"):
+        return False                          # released (emptied) or never written
+    if record.get("host", socket.gethostname()) != socket.gethostname():
+        return True
+    return holder_alive(record)
 
 
 def lock_holder(run_dir: Path) -> dict | None:
@@ -129,11 +188,12 @@ def lock_holder(run_dir: Path) -> dict | None:
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
-            try:
-                holder = json.loads(os.read(fd, 4096) or b"{}")
-            except ValueError:
-                holder = {}
-            return holder if isinstance(holder, dict) else {}
+            return _read_record(fd)
+        except OSError as error:
+            if error.errno not in NO_FLOCK:
+                raise
+            record = _read_record(fd)
+            return record if _record_holds(record) else None
         fcntl.flock(fd, fcntl.LOCK_UN)
         return None
     finally:
@@ -153,13 +213,24 @@ class RunLock:
         self.run_dir = Path(run_dir)
         path = self.run_dir / LOCK_FILE
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0), 0o644)
+        self.flock = True
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
             raise _in_use(self.run_dir, lock_holder(self.run_dir) or {}) from None
+        except OSError as error:
+            if error.errno not in NO_FLOCK:
+                os.close(fd)
+                raise
+            # no flock here: the record is the lock (a check and a write, not atomic, but a
+            # live holder's record is seen)
+            self.flock, record = False, _read_record(fd)
+            if _record_holds(record):
+                os.close(fd)
+                raise _in_use(self.run_dir, record) from None
         pid = os.getpid()
-        record = {"pid": pid, "host": socket.gethostname(), "start": _process_start(pid),
+        record = {"pid": pid, "host": socket.gethostname(), "start": process_start(pid),
                   "since": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
         os.ftruncate(fd, 0)
         os.write(fd, json.dumps(record).encode())
@@ -169,6 +240,8 @@ class RunLock:
         # the file stays: removing it would let a process that opened it before the removal
         # and one that creates a new one both hold "the" lock
         if self._fd is not None:
+            if not self.flock:
+                os.ftruncate(self._fd, 0)     # without flock an emptied record is a free lock
             os.close(self._fd)
             self._fd = None
 

@@ -163,7 +163,8 @@ def resolved_text(deck_path: Path, overrides: list[str]) -> str:
 def member_state(run_dir: Path, expected: str) -> str:
     """What ``run_dir`` holds for a member that would write ``expected`` as its resolved deck:
     "absent" (nothing, or a run that never got to its first step), "other" (a run with other
-    settings), "finished", "resumable" (a checkpoint) or "failed" (stopped without one)."""
+    settings), "finished", "resumable" (a checkpoint) or "failed" (stopped without one, or on
+    a failed check, which a resume would repeat: it is run again)."""
     from fragdem.rundir import has_started
 
     resolved = run_dir / "deck.resolved.toml"
@@ -178,7 +179,10 @@ def member_state(run_dir: Path, expected: str) -> str:
     if _finished(run_dir):
         return "finished"
     from fragdem.output.checkpoint import CHECKPOINT_FILE
+    from fragdem.run_start import failed_check
 
+    if failed_check(_summary(run_dir)):
+        return "failed"
     return "resumable" if (run_dir / CHECKPOINT_FILE).is_file() else "failed"
 
 
@@ -256,11 +260,17 @@ def directory_result(run_dir: Path, fallback: dict | None = None) -> dict:
     return dict(fallback or {"status": "pending", "error": ""})
 
 
-def _finished(run_dir: Path) -> bool:
+def _summary(run_dir: Path) -> dict | None:
+    """summary.json of ``run_dir``, None if it is missing or unreadable."""
     try:
-        return json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))["status"] == "finished"
-    except (OSError, ValueError, KeyError, TypeError):
-        return False
+        summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return summary if isinstance(summary, dict) else None
+
+
+def _finished(run_dir: Path) -> bool:
+    return (_summary(run_dir) or {}).get("status") == "finished"
 
 
 def write_sweep_csv(path: Path, grid_keys: list[str], rows: list[dict]) -> None:

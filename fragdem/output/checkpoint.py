@@ -32,6 +32,7 @@ import numpy as np
 from fragdem import __version__
 from fragdem.kernels.options import source_digest
 from fragdem.output.files import write_bytes_atomic
+from fragdem.rundir import process_start
 
 CHECKPOINT_FILE = "checkpoint.npz"
 LEGACY_CHECKPOINT_FILE = "checkpoint.pkl"
@@ -133,7 +134,9 @@ def load_checkpoint(run_dir: Path) -> tuple[dict[str, np.ndarray], dict]:
 
 
 def write_status(run_dir: Path, status: dict) -> None:
-    status = {**status, "pid": os.getpid(), "host": socket.gethostname(),
+    """status.json: ``status`` and who wrote it (pid, its start time, host: fragdem.report
+    tells a live writer from a pid reused since) and when."""
+    status = {**status, "pid": os.getpid(), "start": process_start(os.getpid()), "host": socket.gethostname(),
               "updated": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
     write_atomic(Path(run_dir) / STATUS_FILE, (json.dumps(status, indent=2) + "\n").encode("utf-8"))
 
@@ -144,14 +147,3 @@ def read_status(run_dir: Path) -> dict | None:
         return None
     return json.loads(path.read_text(encoding="utf-8"))
 
-
-def process_alive(pid: int) -> bool:
-    """Whether a process with this id exists on this machine (a 'running' status whose process
-    is gone was killed without a chance to record it)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
