@@ -238,10 +238,11 @@ class RunLock:
 
     def release(self) -> None:
         # the file stays: removing it would let a process that opened it before the removal
-        # and one that creates a new one both hold "the" lock
+        # and one that creates a new one both hold "the" lock; its record is emptied while
+        # the lock is still held (without flock, an empty record is a free lock)
         if self._fd is not None:
-            if not self.flock:
-                os.ftruncate(self._fd, 0)     # without flock an emptied record is a free lock
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, 0)
             os.close(self._fd)
             self._fd = None
 

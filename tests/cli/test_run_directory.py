@@ -154,6 +154,72 @@ def test_info_reports_a_running_status_whose_lock_is_free_as_interrupted(finishe
     assert result.exit_code == 0 and "status:     interrupted" in result.output, result.output
 
 
+def _running_status_without_lock(run_dir: Path, **record) -> None:
+    """status.json of a "running" run written by a build that kept no run.lock."""
+    status = json.loads((run_dir / "status.json").read_text())
+    status.update(status="running", **record)
+    (run_dir / "status.json").write_text(json.dumps(status))
+    (run_dir / "summary.json").unlink()
+    (run_dir / "run.lock").unlink()
+
+
+def test_info_tells_a_reused_pid_by_its_start_time(finished_run, monkeypatch):
+    """Without a lock file, the status's pid and process start time decide: this process's pid
+    with another start time is a pid reused since the run was killed; with its own start time
+    it is the live writer; where /proc gives no start times, the pid alone decides."""
+    import fragdem.rundir as rundir_module
+    from fragdem.rundir import process_start
+
+    own = process_start(os.getpid())
+    if own is None:
+        pytest.skip("no /proc start times here")
+    _running_status_without_lock(finished_run, pid=os.getpid(), start=str(int(own) + 1))
+    assert "status:     interrupted" in runner.invoke(app, ["info", str(finished_run)]).output
+    status = json.loads((finished_run / "status.json").read_text())
+    (finished_run / "status.json").write_text(json.dumps({**status, "start": own}))
+    assert "status:     running" in runner.invoke(app, ["info", str(finished_run)]).output
+    (finished_run / "status.json").write_text(json.dumps({**status, "start": "1"}))
+    monkeypatch.setattr(rundir_module, "process_start", lambda pid: None)      # no /proc
+    assert "status:     running" in runner.invoke(app, ["info", str(finished_run)]).output
+
+
+def test_status_json_records_the_writers_start_time(finished_run):
+    from fragdem.rundir import process_start
+
+    status = json.loads((finished_run / "status.json").read_text())
+    assert status["pid"] == os.getpid() and status["start"] == process_start(os.getpid())
+
+
+def test_without_flock_the_lock_record_decides_by_pid_and_start_time(finished_run, small_deck, monkeypatch):
+    """A file system without flock (ENOLCK): the record in run.lock is the lock. A live holder's
+    record (this process, its start time) refuses --overwrite; one whose start time differs (a
+    reused pid) or an emptied record (released) does not."""
+    import errno
+
+    import fragdem.rundir as rundir_module
+    from fragdem.rundir import RunDirError, RunLock, lock_holder, process_start
+
+    def no_flock(fd, operation):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(rundir_module.fcntl, "flock", no_flock)
+    lock = RunLock(finished_run)
+    assert json.loads((finished_run / "run.lock").read_text())["pid"] == os.getpid()
+    assert lock_holder(finished_run)["pid"] == os.getpid()
+    with pytest.raises(RunDirError, match="in use by process"):
+        RunLock(finished_run)
+    _refused(_run(small_deck, finished_run, "--overwrite"), "in use by process")
+    lock.release()
+    assert (finished_run / "run.lock").read_bytes() == b"" and lock_holder(finished_run) is None
+    own = process_start(os.getpid())
+    if own is not None:
+        (finished_run / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": __import__("socket").gethostname(),
+                                                           "start": str(int(own) + 1)}))
+        assert lock_holder(finished_run) is None
+    result = _run(small_deck, finished_run, "--overwrite")
+    assert result.exit_code == 0, result.output
+
+
 # 4. a history.csv shorter than the checkpoint says
 
 def test_resume_refuses_a_history_shorter_than_its_checkpoint(interrupted_run):
