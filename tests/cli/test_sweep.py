@@ -1,5 +1,6 @@
-"""``fragdem sweep`` on an embedded LocalCluster, ``fragdem plot SWEEP``, and the sweep's
-bookkeeping (failed members recorded, finished members skipped on a re-run)."""
+"""``fragdem sweep`` on an embedded LocalCluster and on a scheduler the test starts, ``fragdem
+plot SWEEP``, the sweep's bookkeeping (failed members recorded, run again on a re-run,
+finished members skipped) and the refusals of ``--grid``."""
 
 import csv
 import json
@@ -63,3 +64,112 @@ def test_sweep_arguments_are_checked_before_anything_runs(tmp_path):
     typo = runner.invoke(app, ["sweep", str(CASE), "--grid", "interface.fricton=0.3", "--out", str(tmp_path / "s")])
     assert typo.exit_code == 1 and "fricton" in typo.output and "Traceback" not in typo.output
     assert not (tmp_path / "s").exists()
+
+
+# --grid refusals: each is refused before anything runs, with its message, and creates nothing
+GRID_REFUSALS = [
+    (["interface.friction"], "--grid 'interface.friction': write dotted.key=value1,value2,..."),
+    (["=0.3,0.5"], "--grid '=0.3,0.5': write dotted.key=value1,value2,..."),
+    (["interface.friction=, ,"], "--grid 'interface.friction=, ,': write dotted.key=value1,value2,..."),
+    (["meta.seed=1,2"], "--grid 'meta.seed=1,2': give seeds with --seeds"),
+    (["interface.friction=0.3", "interface.friction=0.5"],
+     "--grid interface.friction: given twice; list all its values in one --grid"),
+    (["interface.friction=" + ",".join(str(k) for k in range(101)), "interface.adhesion=" + ",".join(
+        str(k) for k in range(100))],
+     "--grid/--seeds: 101 x 100 x 1 seeds = 10100 members; a sweep has at most 10000: split it into several sweeps"),
+    (["interface.fricton=0.3,0.5"], "interface.fricton=0.3, meta.seed=1: interface.fricton = 0.3: unknown key; did you mean 'friction'?"),
+    (["interface.friction=0.3,-1"], "interface.friction=-1, meta.seed=1: interface.friction = -1"),
+]
+
+
+@pytest.mark.parametrize("grid, message", GRID_REFUSALS, ids=["no-equals", "no-key", "no-values", "seed",
+                                                              "twice", "too-many", "typo", "out-of-range"])
+def test_each_grid_refusal_names_the_grid_and_runs_nothing(tmp_path, grid, message):
+    out = tmp_path / "sweep"
+    args = ["sweep", str(CASE), "--out", str(out), "--quiet"]
+    for entry in grid:
+        args += ["--grid", entry]
+    result = CliRunner(env={"COLUMNS": "1000"}).invoke(app, args)
+    text = " ".join(result.output.split())
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    assert message in text, text
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def thread_cluster():
+    """A Dask scheduler with one worker thread in this process (distributed.LocalCluster,
+    processes=False): what ``--scheduler ADDRESS`` connects to, without starting processes."""
+    from distributed import LocalCluster
+
+    # dashboard on a free port (with processes=False, None still takes the default 8787)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
+        yield cluster
+
+
+# the small elastic deck with an explicit exponential Perzyna flow: with a cohesion of 1 Pa the
+# state turns NaN within a few steps (tests/cli/test_run.py), with 10 MPa it never yields; a
+# time step of 1e-13 s needs more steps than a model may have (a ModelError when it is built);
+# a checkpoint at every frame gives the NaN member one before it fails
+FLOWING = ['fracture.scheme="viscoplastic"', 'material.friction_angle="30 deg"',
+           'material.viscoplastic={fluidity="1e-9 1/s", flow_function="exponential", exponent=1}',
+           "output.frames=20", "output.checkpoint_frames=1"]
+OUTCOMES = ["failed", "failed", "failed", "finished"]
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+def test_a_sweep_on_a_scheduler_records_each_failure_and_runs_failed_members_again(thread_cluster, small_deck,
+                                                                                tmp_path, monkeypatch):
+    """Four members on a scheduler this test started (--scheduler): two whose model cannot be
+    built, one whose state turns NaN, one that finishes. sweep.csv names each failure and the
+    finished member is complete; run again, the sweep runs the three failed members again
+    (the NaN one from the start: a resume would fail at the same step) and leaves the
+    finished one as it is."""
+    import fragdem.sweep as sweep_module
+
+    out, calls = tmp_path / "sweep", tmp_path / "calls.txt"
+    real_run_member = sweep_module.run_member
+
+    def logged_run_member(deck_path, overrides, run_dir, replace=False):
+        with open(calls, "a") as log:
+            log.write(Path(run_dir).name + "\n")
+        return real_run_member(deck_path, overrides, run_dir, replace)
+
+    monkeypatch.setattr(sweep_module, "run_member", logged_run_member)
+    args = ["sweep", str(small_deck), "--seeds", "1", "--grid", "solver.time_step=1e-13,auto",
+            "--grid", "material.cohesion=1 Pa,10 MPa", "--scheduler", thread_cluster.scheduler_address,
+            "--out", str(out), "--quiet"]
+    for value in FLOWING:
+        args += ["--set", value]
+    result = CliRunner(env={"COLUMNS": "1000"}).invoke(app, args)
+    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+    rows = _rows(out / "sweep.csv")
+    assert [r["status"] for r in rows] == OUTCOMES
+    assert [(r["solver.time_step"], r["material.cohesion"]) for r in rows] == [
+        ("1e-13", "1 Pa"), ("1e-13", "10 MPa"), ("auto", "1 Pa"), ("auto", "10 MPa")]
+    for row in rows[:2]:
+        assert "solver: time step 1e-13 s (limit 'deck') needs 4e+10 steps" in row["error"]
+        assert not (out / row["run_dir"]).exists()
+    assert rows[2]["error"].startswith("non-finite value (NaN or infinity) in positions, velocities or stresses at "
+                                       "step ")
+    nan_summary = json.loads((out / "member_0002" / "summary.json").read_text())
+    assert nan_summary["status"] == "failed" and nan_summary["failure"] == "check"
+    assert (out / "member_0002" / "checkpoint.npz").is_file()
+    finished = json.loads((out / "member_0003" / "summary.json").read_text())
+    assert finished["status"] == "finished" and rows[3]["error"] == "" and int(rows[3]["fragments"]) == 1
+    assert float(rows[3]["peak_indenter_force"]) > 0
+    text = " ".join(result.output.split())
+    assert "1 of 4 members finished" in text and "member_0002 (seed 1): failed: non-finite value" in text
+    assert sorted(calls.read_text().split()) == ["member_0000", "member_0001", "member_0002", "member_0003"]
+
+    calls.unlink()
+    stamps = {name: (out / name / "summary.json").stat().st_mtime_ns for name in ("member_0002", "member_0003")}
+    again = CliRunner(env={"COLUMNS": "1000"}).invoke(app, args)
+    assert again.exit_code == 1, again.output
+    assert sorted(calls.read_text().split()) == ["member_0000", "member_0001", "member_0002"]
+    assert [r["status"] for r in _rows(out / "sweep.csv")] == OUTCOMES
+    assert (out / "member_0003" / "summary.json").stat().st_mtime_ns == stamps["member_0003"]
+    rerun = json.loads((out / "member_0002" / "summary.json").read_text())
+    assert (out / "member_0002" / "summary.json").stat().st_mtime_ns != stamps["member_0002"]
+    assert rerun["resumed"] is False and rerun["message"] == nan_summary["message"]
