@@ -12,7 +12,8 @@ percentiles), rewritten atomically as members finish.
 Re-running a sweep into the same OUT reuses a member's run directory only if its
 deck.resolved.toml is the one the member would run now (the deck with the --set, grid and
 seed overrides resolved, and the fragdem version): a finished one is kept as it is, an
-unfinished one with a checkpoint is resumed from it, anything else is run again. A member
+unfinished one with a checkpoint is resumed from it (unless it failed a check, which the
+resume would repeat bit for bit), anything else is run again. A member
 directory holding a run with other settings stops the sweep before anything runs, naming it,
 unless ``--overwrite`` is given (then it is run again with the new settings).
 

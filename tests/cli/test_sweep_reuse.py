@@ -126,3 +126,46 @@ def test_a_dying_worker_does_not_rewrite_a_finished_member(tmp_path, monkeypatch
         for member in ("member_0000", "member_0001"):
             summary = json.loads((out / member / "summary.json").read_text())
             assert summary["status"] == "finished" and summary["steps"] > 0
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+def test_a_member_that_failed_a_check_is_run_again_and_one_stopped_by_a_full_disk_is_resumed(small_deck, tmp_path,
+                                                                                          monkeypatch):
+    """A re-run sweep calls run_member again on its failed members. One that failed a check (a
+    NaN) holds a checkpoint, but resuming would fail at the same step: it runs from the start.
+    One stopped by a full disk resumes from its checkpoint and ends as the uninterrupted member."""
+    import errno
+
+    import fragdem.output.frames as frames_module
+    from fragdem.sweep import member_state, resolved_text
+    from tests.cli.run_compare import assert_same_run
+
+    every_frame = ["output.frames=20", "output.checkpoint_frames=1", "meta.seed=1"]
+    nan = ['fracture.scheme="viscoplastic"', 'material.cohesion="1 Pa"', 'material.friction_angle="30 deg"',
+           'material.viscoplastic={fluidity="1e-9 1/s", flow_function="exponential", exponent=1}', *every_frame]
+    failing = tmp_path / "member_0000"
+    assert run_member(str(small_deck), nan, str(failing))["status"] == "failed"
+    assert (failing / "checkpoint.npz").is_file()
+    assert member_state(failing, resolved_text(small_deck, nan)) == "failed"
+    again = run_member(str(small_deck), nan, str(failing))
+    summary = json.loads((failing / "summary.json").read_text())
+    assert again["status"] == "failed" and summary["resumed"] is False and summary["failure"] == "check"
+
+    whole, full = tmp_path / "whole", tmp_path / "member_0001"
+    assert run_member(str(small_deck), every_frame, str(whole))["status"] == "finished"
+    real = frames_module.write_vtu
+
+    def filling(path, *args, **kwargs):
+        if path.name == "frame_0011.vtu":
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return real(path, *args, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(frames_module, "write_vtu", filling)
+        stopped = run_member(str(small_deck), every_frame, str(full))
+    assert stopped["status"] == "failed" and "No space left on device" in stopped["error"]
+    assert member_state(full, resolved_text(small_deck, every_frame)) == "resumable"
+    assert run_member(str(small_deck), every_frame, str(full))["status"] == "finished"
+    assert json.loads((full / "summary.json").read_text())["resumed"] is True
+    assert_same_run(full, whole)
