@@ -27,18 +27,21 @@ STOP = "FRAGDEM_STOP_AFTER_STEP"
 SETTINGS = [option for value in COARSE_FIG3 for option in ("--set", value)] + [
     "--set", "output.frames=10", "--set", "output.checkpoint_frames=2", "--quiet"]
 N_STEPS = 1177
+# one thread unless a test says otherwise: numba's parallel loops slow down by ten times when
+# other jobs load the cores, and the step's results do not depend on the thread count
 
 
 def _plain(text: str) -> str:
     return " ".join(text.split())
 
 
-def _run(out: Path, *options: str):
-    return runner.invoke(app, ["run", str(INDENTATION_CASE), "--out", str(out), *SETTINGS, *options])
+def _run(out: Path, *options: str, threads: int = 1):
+    return runner.invoke(app, ["run", str(INDENTATION_CASE), "--out", str(out), *SETTINGS, "--threads", str(threads),
+                               *options])
 
 
-def _resume(run_dir: Path, *options: str):
-    return runner.invoke(app, ["run", "--resume", str(run_dir), "--quiet", *options])
+def _resume(run_dir: Path, *options: str, threads: int = 1):
+    return runner.invoke(app, ["run", "--resume", str(run_dir), "--quiet", "--threads", str(threads), *options])
 
 
 def _summary(run_dir: Path) -> dict:
@@ -95,19 +98,19 @@ def test_a_run_stopped_twice_and_resumed_equals_the_uninterrupted_run(whole, tmp
 
 
 def test_a_resume_on_other_threads_is_bit_identical(whole, tmp_path, monkeypatch):
-    """Stopped on one thread, resumed on two: the reference ran on all (two) cores."""
+    """Stopped after 200 steps on two threads, resumed on one: the reference ran on one."""
     import numba
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two threads")
     out = tmp_path / "run"
-    monkeypatch.setenv(STOP, "300")
-    _stopped(_run(out, "--threads", "1"), out, 300)
-    assert _summary(out)["threads"] == 1
-    monkeypatch.delenv(STOP)
-    result = _resume(out, "--threads", "2")
-    assert result.exit_code == 0, result.output
+    monkeypatch.setenv(STOP, "200")
+    _stopped(_run(out, threads=2), out, 200)
     assert _summary(out)["threads"] == 2
+    monkeypatch.delenv(STOP)
+    result = _resume(out, threads=1)
+    assert result.exit_code == 0, result.output
+    assert _summary(out)["threads"] == 1 and _summary(whole)["threads"] == 1
     assert_same_run(out, whole)
 
 
