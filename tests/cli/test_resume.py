@@ -248,13 +248,12 @@ def test_a_second_signal_while_the_checkpoint_is_written_keeps_the_last_one(whol
             return False
 
     def interrupting_open(path, mode="r", *args, **kwargs):
-        handle = real_open(path, mode, *args, **kwargs)
         if not isinstance(path, int) and "checkpoint.npz" in Path(path).name:
             opened.append(path)
             if len(opened) == 3:                       # 235, 471, then the stop's at 600
                 kept["bytes"] = (out / "checkpoint.npz").read_bytes()
-                return SignalledHalfway(handle)
-        return handle
+                return SignalledHalfway(real_open(path, mode, *args, **kwargs))
+        return real_open(path, mode, *args, **kwargs)
 
     monkeypatch.setattr(files_module, "open", interrupting_open, raising=False)
     monkeypatch.setenv(STOP, "600")
