@@ -68,32 +68,36 @@ def test_sweep_arguments_are_checked_before_anything_runs(tmp_path):
 
 # --grid refusals: each is refused before anything runs, with its message, and creates nothing
 GRID_REFUSALS = [
-    (["interface.friction"], "--grid 'interface.friction': write dotted.key=value1,value2,..."),
-    (["=0.3,0.5"], "--grid '=0.3,0.5': write dotted.key=value1,value2,..."),
-    (["interface.friction=, ,"], "--grid 'interface.friction=, ,': write dotted.key=value1,value2,..."),
-    (["meta.seed=1,2"], "--grid 'meta.seed=1,2': give seeds with --seeds"),
-    (["interface.friction=0.3", "interface.friction=0.5"],
+    (["interface.friction"], "1", "--grid 'interface.friction': write dotted.key=value1,value2,..."),
+    (["=0.3,0.5"], "1", "--grid '=0.3,0.5': write dotted.key=value1,value2,..."),
+    (["interface.friction=, ,"], "1", "--grid 'interface.friction=, ,': write dotted.key=value1,value2,..."),
+    (["meta.seed=1,2"], "1", "--grid 'meta.seed=1,2': give seeds with --seeds"),
+    (["interface.friction=0.3", "interface.friction=0.5"], "1",
      "--grid interface.friction: given twice; list all its values in one --grid"),
-    (["interface.friction=" + ",".join(str(k) for k in range(101)), "interface.adhesion=" + ",".join(
-        str(k) for k in range(100))],
-     "--grid/--seeds: 101 x 100 x 1 seeds = 10100 members; a sweep has at most 10000: split it into several sweeps"),
-    (["interface.fricton=0.3,0.5"], "interface.fricton=0.3, meta.seed=1: interface.fricton = 0.3: unknown key; did you mean 'friction'?"),
-    (["interface.friction=0.3,-1"], "interface.friction=-1, meta.seed=1: interface.friction = -1"),
+    (["interface.friction=" + ",".join(str(k / 200) for k in range(101))], "1-100",
+     "--grid/--seeds: 101 x 100 seeds = 10100 members; a sweep has at most 10000: split it into several sweeps"),
+    (["interface.fricton=0.3,0.5"], "1",
+     "interface.fricton=0.3, meta.seed=1: interface.fricton = 0.3: unknown key; did you mean 'friction'?"),
+    (["interface.friction=0.3,-1"], "1", "interface.friction=-1, meta.seed=1: interface.friction = -1: must be at least 0"),
 ]
 
 
-@pytest.mark.parametrize("grid, message", GRID_REFUSALS, ids=["no-equals", "no-key", "no-values", "seed",
-                                                              "twice", "too-many", "typo", "out-of-range"])
-def test_each_grid_refusal_names_the_grid_and_runs_nothing(tmp_path, grid, message):
+@pytest.mark.parametrize("grid, seeds, message", GRID_REFUSALS, ids=[
+    "no-equals", "no-key", "no-values", "seed", "twice", "too-many", "typo", "out-of-range"])
+def test_each_grid_refusal_names_the_grid_and_runs_nothing(tmp_path, monkeypatch, grid, seeds, message):
+    import fragdem.sweep as sweep_module
+
+    ran = []
+    monkeypatch.setattr(sweep_module, "run_sweep", lambda *args, **kwargs: ran.append(args) or [])
     out = tmp_path / "sweep"
-    args = ["sweep", str(CASE), "--out", str(out), "--quiet"]
+    args = ["sweep", str(CASE), "--seeds", seeds, "--out", str(out), "--quiet"]
     for entry in grid:
         args += ["--grid", entry]
     result = CliRunner(env={"COLUMNS": "1000"}).invoke(app, args)
     text = " ".join(result.output.split())
     assert result.exit_code == 1 and "Traceback" not in result.output
     assert message in text, text
-    assert not out.exists()
+    assert not ran and not out.exists()
 
 
 @pytest.fixture(scope="module")
