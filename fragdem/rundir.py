@@ -213,7 +213,6 @@ class RunLock:
         self.run_dir = Path(run_dir)
         path = self.run_dir / LOCK_FILE
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0), 0o644)
-        self.flock = True
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -225,7 +224,7 @@ class RunLock:
                 raise
             # no flock here: the record is the lock (a check and a write, not atomic, but a
             # live holder's record is seen)
-            self.flock, record = False, _read_record(fd)
+            record = _read_record(fd)
             if _record_holds(record):
                 os.close(fd)
                 raise _in_use(self.run_dir, record) from None
