@@ -195,6 +195,7 @@ def test_without_flock_the_lock_record_decides_by_pid_and_start_time(finished_ru
     record (this process, its start time) refuses --overwrite; one whose start time differs (a
     reused pid) or an emptied record (released) does not."""
     import errno
+    import socket
 
     import fragdem.rundir as rundir_module
     from fragdem.rundir import RunDirError, RunLock, lock_holder, process_start
@@ -213,8 +214,8 @@ def test_without_flock_the_lock_record_decides_by_pid_and_start_time(finished_ru
     assert (finished_run / "run.lock").read_bytes() == b"" and lock_holder(finished_run) is None
     own = process_start(os.getpid())
     if own is not None:
-        (finished_run / "run.lock").write_text(json.dumps({"pid": os.getpid(), "host": __import__("socket").gethostname(),
-                                                           "start": str(int(own) + 1)}))
+        record = {"pid": os.getpid(), "host": socket.gethostname(), "start": str(int(own) + 1)}
+        (finished_run / "run.lock").write_text(json.dumps(record))
         assert lock_holder(finished_run) is None
     result = _run(small_deck, finished_run, "--overwrite")
     assert result.exit_code == 0, result.output
