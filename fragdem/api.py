@@ -151,8 +151,13 @@ class Run:
             raise RunOpenError(error.errors) from None
 
     def frame(self, index: int = -1):
-        """Frame ``index`` as a pyvista UnstructuredGrid: points at the current positions,
-        point data displacement and velocity, cell data the stresses, fragment, state, ..."""
+        """Frame ``index`` as a pyvista UnstructuredGrid in its deformed configuration: points
+        at the current positions (the file's reference positions plus its ``displacement``,
+        so a split node's copies lie apart and cracks are open), the reference positions in
+        the point data ``reference_position``; point data also ``displacement``, ``velocity``,
+        ``node_id`` and ``parent`` (the mesh vertex of each node), cell data the stresses,
+        fragment, state, ... (a frame of an earlier version, written at the current
+        positions, has no ``reference_position``)."""
         from fragdem.render import RenderError, read_frame_mesh
 
         position, frames = self._frame_index(index)

@@ -1,8 +1,9 @@
 """``fragdem run``: march a Model through time and write the run directory.
 
 Layout: deck.resolved.toml, series.pvd + frames/*.vtu,
-indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
-summary.json, status.json and checkpoint.npz. A run that stops on a failed check still
+indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, run.pvd + frames/*.vtm (each
+frame's pieces together; fragdem.run_frames), history.csv, fragments.csv, summary.json,
+status.json and checkpoint.npz. A run that stops on a failed check still
 writes summary.json with ``"status": "failed"`` and the reason.
 
 Checkpoints (fragdem.output.checkpoint) are written every ``output.checkpoint_frames``
@@ -24,17 +25,13 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
 from fragdem import __version__
-from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
-from fragdem.output.fragments import FragmentWriter
 from fragdem.output.history import HistoryWriter
-from fragdem.output.vtu import PvdSeries, write_vtu
 from fragdem.rundir import RunDirError, prepare_run_directory
+from fragdem.run_frames import FrameWriter
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
                                 numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas)
 
@@ -71,80 +68,6 @@ def _history_row(snap) -> dict:
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
     }
-
-
-def frame_fields(model, snap) -> tuple[dict, dict]:
-    """Point and cell data of one frame (see docs/contracts.md, 'Output')."""
-    n = snap.x.shape[0]
-    displacement = np.zeros((n, 3))
-    displacement[:, :2] = snap.x - snap.reference_x
-    velocity = np.zeros((n, 3))
-    velocity[:, :2] = snap.velocity
-    s_max, s_min = principal_stresses(snap.stress)
-    cell_data = {
-        "stress": stress_tensor(snap.stress),
-        "stress_xx": snap.stress[:, 0], "stress_yy": snap.stress[:, 1],
-        "stress_zz": snap.stress[:, 2], "stress_xy": snap.stress[:, 3],
-        "s_max": s_max, "s_min": s_min, "von_mises": von_mises(snap.stress),
-        "fragment": snap.fragment, "fragment_area": snap.fragment_area[snap.fragment],
-        "state": snap.element_state,
-    }
-    if model.fragmenting:
-        cell_data["tensile_strength"] = snap.tensile_strength
-        cell_data["compressive_strength"] = snap.compressive_strength
-    if model.flows:
-        cell_data["yield_function"] = snap.yield_function
-        cell_data["vp_effective_strain"] = snap.vp_effective_strain
-        cell_data["vp_strain"] = stress_tensor(snap.vp_strain)
-        cell_data["yielding"] = snap.yielding
-    return {"displacement": displacement, "velocity": velocity}, cell_data
-
-
-class _Frames:
-    """Writes frames/frame_NNNN.vtu (+ the indenter polygon) and keeps the PVD indexes current.
-
-    ``resume``: the ``positions()`` of a checkpoint, to carry on from it (frames written after
-    the checkpoint are written again under the same names)."""
-
-    def __init__(self, run_dir: Path, model, resume: dict | None = None):
-        resume = resume or {}
-        self.run_dir, self.model = run_dir, model
-        self.series = PvdSeries(run_dir / "series.pvd", resume.get("series"))
-        (run_dir / "cracks").mkdir(exist_ok=True)
-        self.crack_series = PvdSeries(run_dir / "cracks.pvd", resume.get("cracks"))
-        self.fragments = FragmentWriter(run_dir / "fragments.csv", resume.get("fragments"))
-        self.indenter_series = None
-        if model.indenter is not None:
-            (run_dir / "indenter").mkdir(exist_ok=True)
-            self.indenter_series = PvdSeries(run_dir / "indenter.pvd", resume.get("indenter"))
-
-    def positions(self) -> dict:
-        return {"series": list(self.series.entries), "cracks": list(self.crack_series.entries),
-                "fragments": self.fragments.offset(),
-                "indenter": None if self.indenter_series is None else list(self.indenter_series.entries)}
-
-    def write(self, snap, fragments: dict) -> None:
-        """Frame, crack and indenter files of ``snap``; ``fragments`` the fragment table."""
-        index = len(self.series.entries)
-        name = f"frames/frame_{index:04d}.vtu"
-        point_data, cell_data = frame_fields(self.model, snap)
-        field_data = {"time": np.array([snap.time])}
-        write_vtu(self.run_dir / name, snap.x, [("triangle", snap.triangles)], point_data,
-                  cell_data, field_data)
-        crack_name = f"cracks/cracks_{index:04d}.vtu"
-        cracks = snap.cracks
-        write_vtu(self.run_dir / crack_name, snap.x, [("line", cracks["nodes"])],
-                  cell_data={"mode": cracks["mode"], "time": cracks["time"], "misfit": cracks["misfit"]},
-                  field_data=field_data)
-        self.crack_series.add(snap.time, crack_name)
-        self.fragments.write(index, snap.time, fragments)
-        if self.indenter_series is not None:
-            ind_name = f"indenter/indenter_{index:04d}.vtu"
-            polygon = self.model.indenter.polygon(snap.indenter_travel)
-            write_vtu(self.run_dir / ind_name, polygon, [("polygon", np.arange(len(polygon))[None, :])],
-                      field_data=field_data)
-            self.indenter_series.add(snap.time, ind_name)
-        self.series.add(snap.time, name)
 
 
 def _check(model, snap) -> str | None:
@@ -304,7 +227,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool) -
     checkpoint_steps = set(int(s) for s in model.checkpoint_steps)
     events = sorted(frame_steps | history_steps)
     resuming = progress["history"] is not None
-    frames = _Frames(run_dir, model, progress["frames"])
+    frames = FrameWriter(run_dir, model, progress["frames"])
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"])
     status, message = "finished", ""
     max_error, final, checkpoint = progress["max_error"], progress["final"], progress["checkpoint"]

@@ -31,7 +31,7 @@ from pathlib import Path
 RUN_MARKERS = ("status.json", "summary.json", "deck.resolved.toml")
 LOCK_FILE = "run.lock"
 RUN_ENTRIES = frozenset({
-    "deck.resolved.toml", "series.pvd", "frames", "indenter.pvd", "indenter", "cracks.pvd", "cracks",
+    "deck.resolved.toml", "series.pvd", "run.pvd", "frames", "indenter.pvd", "indenter", "cracks.pvd", "cracks",
     "history.csv", "fragments.csv", "summary.json", "status.json", "checkpoint.npz",
     "checkpoint.pkl", LOCK_FILE, "plots"})
 """Entries ``fragdem run`` (and ``plot``, into plots/) writes in a run directory (checkpoint.pkl:

@@ -41,6 +41,7 @@ class Snapshot:
     time: float
     x: np.ndarray                 # (n, 2) [m]
     reference_x: np.ndarray       # (n, 2) [m]
+    node_origin: np.ndarray       # (n,) int64 original mesh vertex of each node (a split copy: its parent's)
     velocity: np.ndarray          # (n, 2) [m/s]
     mass: np.ndarray              # (n,) [kg/m]
     triangles: np.ndarray         # (m, 3) current node ids

@@ -301,6 +301,7 @@ class Solver:
         sc = s.scalars
         return Snapshot(
             step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
+            node_origin=topo.node_origin[:n].copy(),
             mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
             stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),

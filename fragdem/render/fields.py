@@ -17,7 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from fragdem.kernels.enumerations import CRACK_SHEAR, CRACK_TENSILE, INTACT
-from fragdem.render.series import RenderError
+from fragdem.render.series import REFERENCE_POSITION, RenderError
 
 CRACK_MODE_FIELD = "crack_mode"
 """The pseudo-field that colours the cracked edges (cracks.pvd ``mode``) instead of the elements."""
@@ -83,10 +83,13 @@ def field_style(field: str, n_components: int = 1) -> FieldStyle:
 
 def renderable_fields(mesh) -> dict[str, tuple[str, int]]:
     """Map field name -> (association "cell"/"point", number of components) for every
-    scalar (1 component) or vector (2-3 components) array of the mesh."""
+    scalar (1 component) or vector (2-3 components) array of the mesh (not the stored
+    reference positions, which are where the points were, not a field to colour by)."""
     fields: dict[str, tuple[str, int]] = {}
     for association, arrays in (("point", mesh.point_data), ("cell", mesh.cell_data)):
         for name in arrays.keys():
+            if association == "point" and name == REFERENCE_POSITION:
+                continue
             values = np.asarray(arrays[name])
             n_components = 1 if values.ndim == 1 else values.shape[1]
             if n_components <= 3 and np.issubdtype(values.dtype, np.number):

@@ -3,6 +3,12 @@
 A run directory (see ``docs/contracts.md``, section "Output") holds ``series.pvd``, a ParaView
 collection listing ``frames/frame_NNNN.vtu`` with their times, and optionally ``indenter.pvd``
 (the rigid indenter polygon per frame) and ``cracks.pvd`` (the cracked edges per frame).
+
+Frame files keep their points at the reference positions, with the point data
+``displacement`` (fragdem.output.vtu); :func:`read_frame_mesh` is the one place that adds
+the displacement, so every picture (and ``fragdem.api.Run.frame``) shows the deformed
+configuration, split nodes apart and the cracks open. Files of earlier versions, whose points
+are already the current positions, carry no POINTS_AT_REFERENCE flag and are read as they are.
 """
 
 from __future__ import annotations
@@ -15,6 +21,12 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
+from fragdem.output.vtu import POINTS_AT_REFERENCE
+
+REFERENCE_POSITION = "reference_position"
+"""Point data of a mesh read by :func:`read_frame_mesh`: the positions as stored in the file
+(the reference configuration), its points being the deformed ones."""
 
 
 class RenderError(Exception):
@@ -82,7 +94,8 @@ def resolve_frame_index(frame: int | str, n_frames: int) -> int:
 
 
 def read_frame_mesh(path: Path):
-    """Read one ``.vtu`` file with pyvista; an empty or broken file is a RenderError."""
+    """Read one ``.vtu`` file with pyvista, in its deformed configuration (:func:`deformed`);
+    an empty or broken file is a RenderError."""
     import pyvista as pv
 
     if not path.is_file():
@@ -94,6 +107,28 @@ def read_frame_mesh(path: Path):
         raise RenderError([f"cannot read frame file {path}: {error}"]) from None
     if mesh.n_cells == 0 or mesh.n_points == 0:
         raise RenderError([f"frame file {path} is empty or unreadable"])
+    return deformed(mesh, path)
+
+
+def deformed(mesh, path: Path):
+    """``mesh`` (read from ``path``) moved to its deformed configuration: a file whose field
+    data flags POINTS_AT_REFERENCE gets its points plus its point data ``displacement``, the
+    stored points kept as the point data REFERENCE_POSITION and the flag cleared (the points
+    in memory are now the current positions); any other file is returned as it is."""
+    flag = mesh.field_data[POINTS_AT_REFERENCE] if POINTS_AT_REFERENCE in mesh.field_data else None
+    if flag is None or np.asarray(flag).size == 0 or int(np.asarray(flag).ravel()[0]) != 1:
+        return mesh
+    if "displacement" not in mesh.point_data:
+        raise RenderError([f"frame file {path}: its points are reference positions ({POINTS_AT_REFERENCE} = 1) "
+                           f"but it has no point data 'displacement' to deform them; write the run again"])
+    reference = np.array(mesh.points, dtype=float)
+    displacement = np.asarray(mesh.point_data["displacement"], dtype=float)
+    if displacement.shape != reference.shape:
+        raise RenderError([f"frame file {path}: point data 'displacement' has shape {displacement.shape}, "
+                           f"not that of the points {reference.shape}; write the run again"])
+    mesh.points = reference + displacement
+    mesh.point_data[REFERENCE_POSITION] = reference
+    mesh.field_data[POINTS_AT_REFERENCE] = np.array([0], dtype=np.int64)
     return mesh
 
 
