@@ -10,6 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from fragdem.cli import app
+from fragdem.output.vtu import time_field_data, write_vtu
+from fragdem.render.draw import COLORBAR_PX, TITLE_PX
 from fragdem.render import RenderError, format_time, render_frame, resolve_frame_index
 
 runner = CliRunner()
@@ -48,14 +50,19 @@ def _pvd(path: Path, files: list[str]) -> None:
     )
 
 
-def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False) -> Path:
-    """A run directory as `fragdem run` writes it (docs/contracts.md, "Output"); ``cracks``:
-    with a cracks series (edges along the top row, alternately in tension and in shear) and
-    element states."""
+def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False, lift: float = 0.0,
+                  legacy: bool = False) -> Path:
+    """A run directory as `fragdem run` writes it (docs/contracts.md, "Output"): frames with
+    their points at the reference positions, the point data ``displacement`` and the field
+    data flag saying so. ``cracks``: with a cracks series (edges along the top row,
+    alternately in tension and in shear) and element states. ``lift``: the frames' right end
+    raised by this much more [m] (a displacement growing linearly along the layer).
+    ``legacy``: frames as earlier versions wrote them, their points at the current positions
+    (reference + displacement), without the flag."""
     (run_dir / "frames").mkdir(parents=True)
     points, triangles = _layer()
     centroids = points[triangles].mean(axis=1)
-    frame_files = []
+    frame_files, displacements = [], []
     for index, time in enumerate(FRAME_TIMES):
         load = time / FRAME_TIMES[-1]
         distance = np.hypot(centroids[:, 0] - LENGTH / 2, centroids[:, 1] - THICKNESS)
@@ -68,6 +75,8 @@ def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False) ->
         centre, radius = (stress_xx + stress_yy) / 2, np.hypot((stress_xx - stress_yy) / 2, stress_xy)
         displacement = np.zeros_like(points)
         displacement[:, 1] = -1e-3 * load * np.exp(-np.abs(points[:, 0] - LENGTH / 2)) * points[:, 1] / THICKNESS
+        displacement[:, 1] += lift * points[:, 0] / LENGTH
+        displacements.append(displacement)
         cell_data = {
             "stress": stress,
             "stress_xx": stress_xx,
@@ -80,16 +89,14 @@ def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False) ->
             "state": (np.arange(len(triangles)) % 4).astype(np.int8),
         }
         frame_file = f"frames/frame_{index:04d}.vtu"
-        meshio.write(
-            run_dir / frame_file,
-            meshio.Mesh(
-                points + displacement,
-                [("triangle", triangles)],
-                point_data={"displacement": displacement, "velocity": displacement / 0.01},
-                cell_data={name: [values] for name, values in cell_data.items()},
-                field_data={"time": np.array([time])},
-            ),
-        )
+        point_data = {"displacement": displacement, "velocity": displacement / 0.01}
+        if legacy:
+            meshio.write(run_dir / frame_file, meshio.Mesh(points + displacement, [("triangle", triangles)],
+                                                           point_data=point_data,
+                                                           cell_data={name: [values] for name, values in cell_data.items()}))
+        else:
+            write_vtu(run_dir / frame_file, points, [("triangle", triangles)], point_data, cell_data,
+                      time_field_data(time))
         frame_files.append(frame_file)
     _pvd(run_dir / "series.pvd", frame_files)
     if cracks:
@@ -99,8 +106,13 @@ def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False) ->
         crack_files = []
         for index in range(N_FRAMES):
             crack_file = f"cracks/cracks_{index:04d}.vtu"
-            meshio.write(run_dir / crack_file, meshio.Mesh(points, [("line", lines)],
-                                                           cell_data={"mode": [1 + np.arange(len(lines)) % 2]}))
+            modes = 1 + np.arange(len(lines)) % 2
+            if legacy:
+                meshio.write(run_dir / crack_file, meshio.Mesh(points + displacements[index], [("line", lines)],
+                                                               cell_data={"mode": [modes]}))
+            else:
+                write_vtu(run_dir / crack_file, points, [("line", lines)], {"displacement": displacements[index]},
+                          cell_data={"mode": modes}, field_data=time_field_data(FRAME_TIMES[index]))
             crack_files.append(crack_file)
         _pvd(run_dir / "cracks.pvd", crack_files)
 
@@ -164,6 +176,32 @@ def test_render_von_mises_last_frame(run_dir: Path, tmp_path: Path) -> None:
     assert np.any(np.all(np.abs(image - 0x40 / 255) < 0.02, axis=2))
 
 
+def test_render_draws_the_deformed_body(tmp_path: Path) -> None:
+    """A frame whose right end is lifted by twice the layer's thickness: drawn as a frame of an
+    earlier version holding the deformed points themselves is drawn, pixel for pixel, and not
+    as the reference positions alone would be (a layer 2 m thick: a picture far less high)."""
+    lift = 2 * THICKNESS
+    deformed = render_frame(write_run_dir(tmp_path / "new", cracks=True, lift=lift), field="von_mises",
+                            out=tmp_path / "new.png")
+    as_written = render_frame(write_run_dir(tmp_path / "old", cracks=True, lift=lift, legacy=True),
+                              field="von_mises", out=tmp_path / "old.png")
+    undeformed = render_frame(write_run_dir(tmp_path / "flat", cracks=True, legacy=True), field="von_mises",
+                              out=tmp_path / "flat.png")
+    image, reference, flat = (_read_png(path)[..., :3] for path in (deformed, as_written, undeformed))
+    assert np.array_equal(image, reference)
+    # the view spans x 0..10 m and y 0..6 m (the lifted end), not 0..2.5 m: in the automatic
+    # window, 1600 wide, the view (between the title and colour bar bands) is 2.4 times as high
+    bands = TITLE_PX + COLORBAR_PX
+    assert image.shape[1] == flat.shape[1] == 1600
+    assert image.shape[0] - bands == pytest.approx(2.4 * (flat.shape[0] - bands), abs=16)   # sides round to 16 px
+    # a fifth of the way down the view (y about 4.8 m): the lifted right end (x about 9.5 m,
+    # the layer between y = 3.8 and 5.8 m) is drawn there, the left end (0.2 to 2.2 m) is not
+    row = TITLE_PX + int(0.2 * (image.shape[0] - bands))
+    right_end = image[row - 5:row + 5, int(0.95 * 1600) - 5:int(0.95 * 1600) + 5]
+    left_end = image[row - 5:row + 5, int(0.05 * 1600) - 5:int(0.05 * 1600) + 5]
+    assert np.all(np.any(right_end < 0.95, axis=2)) and np.all(left_end > 0.98)
+
+
 def test_render_vector_field_with_default_output(run_dir: Path) -> None:
     code, output = _invoke("render", str(run_dir), "--field", "displacement", "--frame", "1")
     assert code == 0, output
@@ -185,6 +223,7 @@ def test_unknown_field_lists_available_names(run_dir: Path, tmp_path: Path) -> N
     assert "unknown field 'damage'" in output
     for name in ("von_mises", "stress_xx", "s_min", "displacement", "velocity"):
         assert name in output
+    assert "reference_position" not in output    # where the points were, not a field to colour by
     assert not (tmp_path / "x.png").exists()
 
 

@@ -19,8 +19,9 @@ CASE = Path(__file__).resolve().parents[2] / "cases" / "indentation.toml"
 # random shear-plane signs) within a few hundred steps
 SETTINGS = ["--set", "mesh.size=0.2", "--set", "solver.end_time=0.03", "--set", "output.frames=10",
             "--set", "output.checkpoint_frames=2", "--quiet"]
-COMPARED = ["history.csv", "fragments.csv", "series.pvd", "cracks.pvd", "indenter.pvd",
-            "frames/frame_0010.vtu", "cracks/cracks_0010.vtu", "frames/frame_0005.vtu"]
+COMPARED = ["history.csv", "fragments.csv", "series.pvd", "cracks.pvd", "indenter.pvd", "run.pvd",
+            "frames/frame_0010.vtu", "cracks/cracks_0010.vtu", "frames/frame_0005.vtu", "frames/frame_0010.vtm",
+            "indenter/indenter_0010.vtu"]
 
 
 def _fragdem(*args):

@@ -70,6 +70,22 @@ def test_frames_count_from_either_end(documented_run):
         run.fragments("last")
 
 
+def test_a_frame_is_the_deformed_mesh_with_its_reference_positions(documented_run):
+    """Run.frame: the file's points (reference positions) plus its displacement, the file's
+    points kept as reference_position."""
+    import meshio
+    import numpy as np
+
+    namespace, folder = documented_run
+    run = fragdem.open_run(folder / "runs" / "elastic-coarse")
+    mesh = run.frame(-1)
+    stored = meshio.read(run.path / "frames" / "frame_0004.vtu")
+    assert np.array_equal(mesh.point_data["reference_position"], stored.points)
+    assert np.array_equal(mesh.points, stored.points + stored.point_data["displacement"])
+    assert np.abs(stored.point_data["displacement"]).max() > 0           # the indenter has pressed in
+    assert np.array_equal(mesh.point_data["node_id"], np.arange(mesh.n_points))
+
+
 def test_open_run_refuses_what_is_not_a_run(tmp_path):
     with pytest.raises(RunOpenError, match="does not exist"):
         fragdem.open_run(tmp_path / "nowhere")
