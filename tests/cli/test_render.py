@@ -91,9 +91,9 @@ def write_run_dir(run_dir: Path, indenter: bool = True, cracks: bool = False, li
         frame_file = f"frames/frame_{index:04d}.vtu"
         point_data = {"displacement": displacement, "velocity": displacement / 0.01}
         if legacy:
+            blocks = {name: [values] for name, values in cell_data.items()}
             meshio.write(run_dir / frame_file, meshio.Mesh(points + displacement, [("triangle", triangles)],
-                                                           point_data=point_data,
-                                                           cell_data={name: [values] for name, values in cell_data.items()}))
+                                                           point_data=point_data, cell_data=blocks))
         else:
             write_vtu(run_dir / frame_file, points, [("triangle", triangles)], point_data, cell_data,
                       time_field_data(time))

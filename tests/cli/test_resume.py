@@ -109,10 +109,10 @@ def test_a_full_disk_stops_the_run_cleanly_and_keeps_what_was_written(small_deck
 
     import meshio
 
-    import fragdem.run as run_module
+    import fragdem.run_frames as frames_module
 
     calls = {"frames": 0}
-    real_write_vtu = run_module.write_vtu
+    real_write_vtu = frames_module.write_vtu
 
     def filling_write_vtu(path, *args, **kwargs):
         if path.parent.name == "frames":
@@ -121,13 +121,14 @@ def test_a_full_disk_stops_the_run_cleanly_and_keeps_what_was_written(small_deck
                 raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real_write_vtu(path, *args, **kwargs)
 
-    monkeypatch.setattr(run_module, "write_vtu", filling_write_vtu)
+    monkeypatch.setattr(frames_module, "write_vtu", filling_write_vtu)
     out = tmp_path / "run"
     result = runner.invoke(app, ["run", str(small_deck), "--out", str(out), "--quiet"])
     text = " ".join(result.output.split())
     assert result.exit_code == 1 and "No space left on device" in text and "Traceback" not in result.output
-    listed = (out / "series.pvd").read_text()
-    assert listed.count("<DataSet") == 2
+    for index in ("series.pvd", "run.pvd"):                 # both indexes list the complete frames only
+        assert (out / index).read_text().count("<DataSet") == 2
+    assert not (out / "frames" / "frame_0002.vtm").exists()
     for name in ("frame_0000.vtu", "frame_0001.vtu"):
         assert meshio.read(out / "frames" / name).points.shape[0] > 0
     lines = (out / "history.csv").read_bytes().split(b"\r\n")
