@@ -25,7 +25,8 @@ from fragdem.kernels.stress import principal_stresses, stress_tensor, von_mises
 from fragdem.output.fragments import FragmentWriter
 from fragdem.output.vtu import PvdSeries, time_field_data, write_multiblock, write_vtu
 
-SERIES_FILES = {"series": "series.pvd", "cracks": "cracks.pvd", "indenter": "indenter.pvd", "multiblock": "run.pvd"}
+SERIES_FILES = {"series": "series.pvd", "cracks": "cracks.pvd", "indenter": "indenter.pvd",
+                "multiblock": "run.pvd"}
 """The PVD collection of each series; a checkpoint records each one's entries under its key."""
 
 
@@ -39,8 +40,9 @@ def _planar_vectors(values: np.ndarray) -> np.ndarray:
 def frame_fields(model, snap) -> tuple[dict, dict]:
     """Point and cell data of one body frame (see docs/contracts.md, 'Output'): point data
     ``displacement`` (x - reference_x), ``velocity``, ``node_id`` (the solver's node index,
-    0..n-1) and ``parent`` (the mesh vertex each node comes from: itself for a vertex, the
-    vertex a split copy was split from)."""
+    0..n-1) and ``parent`` (the mesh vertex each node comes from, ``Topology.node_origin``:
+    itself for a vertex, for a split copy the original vertex, even when it was split off
+    another copy)."""
     n = snap.x.shape[0]
     point_data = {"displacement": _planar_vectors(snap.x - snap.reference_x),
                   "velocity": _planar_vectors(snap.velocity),

@@ -52,7 +52,9 @@ def frames(tmp_path_factory):
         writer.write(snap, fragment_properties(snap.fragment, snap.n_fragments, snap.triangles, snap.x,
                                                snap.velocity, snap.mass, model.area))
         snaps.append(snap)
-    return SimpleNamespace(run_dir=run_dir, snaps=snaps, n_vertices=model.n_nodes, model=model)
+    # nodes are only appended, so the first n entries hold for the last frame's n nodes
+    return SimpleNamespace(run_dir=run_dir, snaps=snaps, n_vertices=model.n_nodes, model=model,
+                           split_from=solver.topology.node_parent.copy())
 
 
 def test_points_plus_displacement_are_the_solver_positions(frames):
@@ -85,6 +87,11 @@ def test_node_id_and_parent_name_each_node_and_its_mesh_vertex(frames):
     assert np.array_equal(parent[vertices], vertices)                  # a mesh vertex is its own parent
     assert np.array_equal(parent, snap.node_origin)
     split = np.arange(frames.n_vertices, n)
+    # a second source: the chain of nodes each copy was split from ends at its parent vertex
+    ancestor = split.copy()
+    while np.any(ancestor >= frames.n_vertices):
+        ancestor = np.where(ancestor >= frames.n_vertices, frames.split_from[ancestor], ancestor)
+    assert np.array_equal(parent[split], ancestor)
     # a split copy sits, in the reference configuration, where its parent vertex does
     assert np.array_equal(frame.points[split], frame.points[parent[split]])
     assert np.array_equal(frame.points[:frames.n_vertices], np.column_stack(
