@@ -1,8 +1,9 @@
 """``fragdem run``: march a Model through time and write the run directory.
 
 Layout: deck.resolved.toml, series.pvd + frames/*.vtu,
-indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, history.csv, fragments.csv,
-summary.json, status.json and checkpoint.npz. A run that stops on a failed check still
+indenter.pvd + indenter/*.vtu, cracks.pvd + cracks/*.vtu, run.pvd + frames/*.vtm (each
+frame's pieces together; fragdem.run_frames), history.csv, fragments.csv, summary.json,
+status.json and checkpoint.npz. A run that stops on a failed check still
 writes summary.json with ``"status": "failed"`` and the reason.
 
 Checkpoints (fragdem.output.checkpoint) are written every ``output.checkpoint_frames``
@@ -28,9 +29,9 @@ from fragdem import __version__
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
-from fragdem.output.frames import Frames as _Frames
 from fragdem.output.history import CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
 from fragdem.rundir import RunDirError, prepare_run_directory
+from fragdem.run_frames import FrameWriter
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
                                 numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas,
                                 stop_after_step, STOP_AFTER_STEP_VARIABLE)
@@ -233,7 +234,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, s
     checkpoint_steps = set(int(s) for s in model.checkpoint_steps)
     events = sorted(frame_steps | history_steps)
     resuming = progress["history"] is not None
-    frames = _Frames(run_dir, model, progress["frames"])
+    frames = FrameWriter(run_dir, model, progress["frames"])
     columns = HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"], columns=columns)
     # failure: "check" (a failed check, which a resume would repeat bit for bit: refused) or

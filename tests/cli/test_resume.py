@@ -136,7 +136,7 @@ def _fill_disk_at(monkeypatch, frame: str) -> None:
     """Writing ``frame`` (e.g. frame_0005.vtu) raises ENOSPC, as on a full disk."""
     import errno
 
-    import fragdem.output.frames as frames_module
+    import fragdem.run_frames as frames_module
 
     real = frames_module.write_vtu
 
@@ -380,7 +380,7 @@ def test_a_full_disk_stops_the_run_cleanly_and_keeps_what_was_written(small_deck
 
     import meshio
 
-    import fragdem.output.frames as frames_module
+    import fragdem.run_frames as frames_module
 
     calls = {"frames": 0}
     real_write_vtu = frames_module.write_vtu

@@ -137,7 +137,7 @@ def test_a_member_that_failed_a_check_is_run_again_and_one_stopped_by_a_full_dis
     One stopped by a full disk resumes from its checkpoint and ends as the uninterrupted member."""
     import errno
 
-    import fragdem.output.frames as frames_module
+    import fragdem.run_frames as frames_module
     from fragdem.sweep import member_state, resolved_text
     from tests.cli.run_compare import assert_same_run
 
