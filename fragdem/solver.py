@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
 from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
                                         split_bodies)
@@ -157,14 +158,15 @@ class Solver:
                              s.node_elem_id, split_parents)
 
     def _incidence(self) -> None:
-        """The node -> element incidence and the loading nodes of the current topology."""
+        """The node -> element incidence of the current topology, and what follows from it
+        (``_node_bundles``)."""
         s, n = self.state, self.state.n_nodes
         ptr, s.node_elem_id, s.node_elem_corner = node_element_csr(self.topology.triangles, n)
         s.node_elem_range = np.zeros((self.topology.capacity, 2), np.int64)
         s.node_elem_range[:n, 0] = ptr[:-1]
         s.node_elem_range[:n, 1] = ptr[1:]
         s.node_elem_used = int(ptr[-1])
-        self.loading = self._loading()
+        self._node_bundles()
 
     def _incidence_after_split(self, old_n: int, parents: np.ndarray) -> None:
         """The incidence after an insertion that made the nodes old_n .. n - 1 by splitting
@@ -181,7 +183,14 @@ class Solver:
         s.node_elem_used = int(relist_node_elements(nodes, topo.node_origin, topo.triangles, topo.vertex_elem_ptr,
                                                     topo.vertex_elem_id, topo.vertex_elem_corner, s.node_elem_range,
                                                     s.node_elem_id, s.node_elem_corner, s.node_elem_used))
+        self._node_bundles()
+
+    def _node_bundles(self) -> None:
+        """The loading nodes and the boundary conditions' bundle of the current nodes."""
+        s, topo = self.state, self.topology
+        n = s.n_nodes
         self.loading = self._loading()
+        self.conditions = condition_bundle(self.model.conditions, topo.triangles, topo.node_origin[:n], s.dof_kind[:n])
 
     def _loading(self) -> Loading:
         s, ind = self.state, self.model.indenter
@@ -305,7 +314,7 @@ class Solver:
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
-                       self.contact.law, self.loading, self.fracture, s.scalars)
+                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
@@ -329,6 +338,7 @@ class Solver:
         sc = s.scalars
         return Snapshot(
             step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
+            node_origin=topo.node_origin[:n].copy(),
             mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
             stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
