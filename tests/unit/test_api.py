@@ -111,7 +111,7 @@ def test_a_script_run_holds_blas_to_one_thread(monkeypatch, small_deck, tmp_path
 
     seen = {}
 
-    def record(deck, model, run_dir, n_threads, quiet):
+    def record(deck, model, run_dir, n_threads, quiet, *stop_after):
         seen["blas"] = [pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"]
         seen["environment"] = os.environ.get("OPENBLAS_NUM_THREADS")
         raise fragdem.run.RunError(["stopped by the test"])
