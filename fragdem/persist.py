@@ -25,7 +25,7 @@ from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
                      "contact", "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
-          "contact": {"law", "candidates", "lane_force", "_undo"},
+          "contact": {"law", "candidates", "lane_force", "_undo", "row_grid"},
           "candidates": {"plan"}}
 """Attributes made again on restore (from the model or the saved state), per owner."""
 
@@ -86,6 +86,7 @@ def restore_solver(solver, arrays: dict[str, np.ndarray], values: dict) -> None:
             target[...] = arrays[f"fracture.{name}"]
     candidates = solver.contact.candidates
     candidates.plan = candidates.views() if values.get("plan") else None
+    solver.contact.remake_row_grid(solver.state.x[: solver.state.n_nodes])
     state = solver.state
     solver.loading = solver._loading()
     topology, n = solver.topology, state.n_nodes

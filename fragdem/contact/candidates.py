@@ -3,11 +3,35 @@
 A full ``build`` runs the broad phase (``fragdem.contact.grid.build_candidates``) over every
 boundary row and lays out the entered-body plan (``fragdem.contact.plan.build_entry_plan``).
 After a crack insertion ``refresh`` rebuilds the lists of the rows near the change only
-(``fragdem.contact.refresh`` says why that is exact) and keeps every other row's as it is:
+(why that is exact: below) and keeps every other row's as it is:
 faces and rows keep their ids from one insertion to the next (``fragdem.contact.lists``), so a
 kept row's list needs no translation. Each row's grouped candidates are a range
 [start, stop) of the plan's group arrays (``ranges``); a refreshed row's new list is appended
 to those arrays, its old one left in place, until a full build lays them out afresh.
+
+An insertion changes the faces, candidates and entered-body plan of the boundary nodes near
+it only (``fragdem.contact.lists.ContactLists.rows_near``: within the cutoff plus the skin plus the
+longest edge at the changed nodes). Building every list afresh after each insertion cost
+about as much as ten steps of contact at the end of the Fig. 3 case, and insertions come
+every few steps; ``fragdem.contact.candidates.CandidateList.refresh`` rebuilds the rows near
+the change and keeps the others as they are (faces and rows keep their ids).
+
+Why the kept rows stay valid: their lists were built at the last full build (time t0, the
+reference positions of the Verlet rule) and no face within their reach changed. A new face
+has an end at a changed node, so it lies farther than cutoff + skin from a kept row's node
+now, and until the next full build every node stays within skin / 2 of its reference, hence
+within one skin of where it is now: point and face come at most two skins closer, to no less
+than cutoff - skin = twice the depth limit, the narrow phase's reach.
+
+Why the rebuilt rows use a longer cutoff (cutoff + skin) and entry reach (2 skin): they are
+built now, at t1, while the rule still measures moves from t0. A node within skin / 2 of its
+t0 position has moved at most one skin since t1 (new nodes: skin / 2, from where they were
+made), so node and face come at most two skins closer, one more than a full build allows for.
+
+The narrow phase decides each contact from the candidates within its reach and the plan's
+elements that can hold the node; candidates and elements beyond those change nothing, and a
+row's candidates are in ascending face id either way, so the forces are those of a full
+build, to the bit.
 """
 
 from __future__ import annotations
@@ -17,7 +41,6 @@ import numpy as np
 
 from fragdem.contact.grid import build_candidates, moved_more_than
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, empty_entry_plan
-from fragdem.contact.refresh import faces_near
 
 ENTRY_GROWTH = 3
 """Refreshes append the rebuilt rows' plan entries and grouped candidates; beyond this many
@@ -149,12 +172,13 @@ class CandidateList:
         return ptr, face_ids, capacity
 
     def refresh(self, x, faces, face_element, face_body, triangles, node_elem_range, node_elem_id, boundary_nodes,
-                rows) -> np.ndarray | None:
+                rows, near_faces) -> np.ndarray | None:
         """After a change of the faces near the boundary rows ``rows`` (e.g. a crack insertion),
         rebuild those rows' lists and plan at x, with cutoff + skin and entry reach 2 skin
-        (``fragdem.contact.refresh``), and keep every other row's. ``boundary_nodes`` are the
+        (module docstring), and keep every other row's. ``boundary_nodes`` are the
         rows now: the rows since the last call are new (they must be among ``rows``); nodes
-        added since are watched from where they are now.
+        added since are watched from where they are now. ``near_faces``: ids of faces that
+        include every face within cutoff + skin of the rows' nodes.
 
         Returns the rows' ranges before the refresh ((len(rows), 2); [0, 0) for new rows), for
         the caller to put back while it evaluates the state before the change; or None, changing
@@ -175,7 +199,7 @@ class CandidateList:
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         nodes = np.ascontiguousarray(boundary_nodes[rows], dtype=np.int64)
         wide = self.cutoff + self.skin
-        near = faces_near(x, faces, x[nodes], wide)
+        near = np.ascontiguousarray(near_faces, dtype=np.int64)
         sub_ptr, sub_ids = self._broad_phase(x, faces[near], face_element[near],
                                              np.ascontiguousarray(triangles, dtype=np.int64), nodes, wide,
                                              16 * max(1, nodes.shape[0]))[:2]

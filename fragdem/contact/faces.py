@@ -1,15 +1,17 @@
 """Array helpers for contact faces: lengths, boundary nodes and tributary lengths, history remap.
 
 Faces are (F, 2) int64 node ids a -> b with the body on the left (local edge k of an element
-runs from corner k to corner (k + 1) % 3, triangles CCW). Plain numpy: these run when the
-face set changes (model build, crack insertion), not every step.
+runs from corner k to corner (k + 1) % 3, triangles CCW). Numpy (and one kernel, the rows-near
+test): these run when the face set changes (model build, crack insertion), not every step.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from fragdem.kernels.incidence import counting_order
+from fragdem.kernels.options import JIT_FLAGS
 
 
 def faces_from_local_edges(triangles, face_element, face_local_edge) -> np.ndarray:
@@ -143,33 +145,52 @@ def node_face_incidence(faces, boundary_nodes):
     return ptr, (order // 2).astype(np.int64)
 
 
-def rows_near(x, node_row, centers, radius: float) -> np.ndarray:
-    """Rows (ascending, int64) of the nodes within ``radius`` of any of ``centers`` (C, 2), at
-    positions x (n, 2), and possibly some up to 2 sqrt(2) radius away: ``node_row`` (n,) int64
-    is the row of each node (-1: none, e.g. an interior node). A node is taken when a center
-    lies in its own or one of the 8 neighbouring cells of a grid of that spacing (a superset is
-    all the callers need; ``fragdem.solver`` evaluates the contact energy of these rows before
-    and after a crack insertion). The box round the centers is tested on x first, so only the
-    nodes near them are gathered."""
-    node_row = np.asarray(node_row, dtype=np.int64)
-    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
-    if node_row.shape[0] == 0 or centers.shape[0] == 0:
+@njit(**JIT_FLAGS)
+def _within(points, centers, radius, keys, order, span):
+    """(P,) bool: point p lies within ``radius`` of a center (centers bucketed in cells of side
+    radius: ``keys`` their cell keys ascending, ``order`` the centers in that order)."""
+    taken = np.zeros(points.shape[0], np.bool_)
+    limit = radius * radius
+    for p in range(points.shape[0]):
+        ix = int(np.floor(points[p, 0] / radius))
+        iy = int(np.floor(points[p, 1] / radius))
+        for dx in range(-1, 2):
+            for dy in range(-1, 2):
+                key = (ix + dx) * span + (iy + dy)
+                q = np.searchsorted(keys, key)
+                while q < keys.shape[0] and keys[q] == key and not taken[p]:
+                    c = order[q]
+                    ex = points[p, 0] - centers[c, 0]
+                    ey = points[p, 1] - centers[c, 1]
+                    taken[p] = ex * ex + ey * ey <= limit
+                    q += 1
+    return taken
+
+
+def rows_near(points, ids, centers, radius: float) -> np.ndarray:
+    """The ids (ascending, int64) of the points ``points`` (P, 2) (``ids`` (P,) int64, e.g. the
+    rows of boundary nodes) within ``radius`` of any of ``centers`` (C, 2), exactly (``fragdem.
+    solver`` evaluates the contact energy of these rows before and after a crack insertion, so
+    the set must not depend on how the points were gathered). The centers are bucketed in cells
+    of side ``radius``, so each point is tested against the centers of its 3 x 3 cells only."""
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    ids = np.asarray(ids, dtype=np.int64)
+    centers = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+    if points.shape[0] == 0 or centers.shape[0] == 0:
         return np.zeros(0, np.int64)
     if not (np.isfinite(radius) and radius > 0.0):
         raise ValueError(f"rows_near: radius must be finite and > 0, got {radius}")
-    low = centers.min(axis=0) - radius
-    high = centers.max(axis=0) + radius
-    px, py = x[:, 0], x[:, 1]
-    boxed = np.flatnonzero((px >= low[0]) & (px <= high[0]) & (py >= low[1]) & (py <= high[1]))
-    boxed = boxed[node_row[boxed] >= 0]
-    # cells from ``low``: the centers' are >= 1 and the boxed nodes' >= 0, so keys are unique
-    center_cells = np.floor((centers - low) / radius).astype(np.int64)
-    row_cells = np.floor((x[boxed] - low) / radius).astype(np.int64)
-    span = int(max(center_cells[:, 1].max(), row_cells[:, 1].max(initial=0))) + 2
-    around = np.unique(np.concatenate([(center_cells[:, 0] + dx) * span + (center_cells[:, 1] + dy)
-                                       for dx in (-1, 0, 1) for dy in (-1, 0, 1)]))
-    taken = boxed[np.isin(row_cells[:, 0] * span + row_cells[:, 1], around)]
-    return np.sort(node_row[taken]).astype(np.int64)
+    # cells counted from a corner below every point and center (both shifted alike, so a
+    # point and a center in one cell get the same key)
+    corner = np.minimum(points.min(axis=0), centers.min(axis=0)) - 2.0 * radius
+    shifted_points = points - corner
+    shifted_centers = centers - corner
+    cells = np.floor(shifted_centers / radius).astype(np.int64)
+    span = int(np.floor(max(shifted_points[:, 1].max(), shifted_centers[:, 1].max()) / radius)) + 4
+    keys = cells[:, 0] * span + cells[:, 1]
+    order = np.argsort(keys, kind="stable")
+    taken = _within(shifted_points, shifted_centers, float(radius), keys[order], order.astype(np.int64), span)
+    return np.sort(ids[taken]).astype(np.int64)
 
 
 def range_rows(rows, row_range):

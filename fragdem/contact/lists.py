@@ -30,6 +30,7 @@ from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.faces import node_face_incidence, nodes_on_faces, range_rows, rows_near
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import force_quantum
+from fragdem.contact.rowgrid import RowGrid
 from fragdem.fracture.topology import contact_faces
 from fragdem.kernels.bundles import Contact, ContactLaw, EntryPlan
 from fragdem.kernels.enumerations import INTACT, N_SCALARS, SHEAR_SLOTS
@@ -83,6 +84,11 @@ class ContactLists:
         self.lane_force = contact_lanes(0, 1)
         self.bodies_touch = False
         self._undo = None
+        # the rows by cell, with every full build of the candidate lists (positions within
+        # skin / 2 of the cells', and one step's move: hence a slack of one skin), and a bound on
+        # any element edge's current length until the next full build (its length then + skin)
+        self.row_grid = RowGrid(room, slack=float(model.contact_skin))
+        self.edge_bound = 0.0
 
     # ------------------------------------------------------------------ views of the buffers
     faces = property(lambda self: self.face_buffer[: self.n_faces])
@@ -159,11 +165,25 @@ class ContactLists:
         self.rebuild_candidates(x, topo.triangles, node_elem_range, node_elem_id)
 
     def rebuild_candidates(self, x, triangles, node_elem_range, node_elem_id) -> None:
-        """Build the candidate lists afresh at positions x (nothing to do without body contact)."""
+        """Build the candidate lists afresh at positions x, and the rows' grid with them
+        (nothing to do without body contact)."""
         if not self.bodies_touch:
             return
         self.candidates.build(x, self.faces, self.face_element, triangles, self.boundary_nodes, self.face_body,
                               node_elem_range, node_elem_id)
+        corners = x[triangles]
+        self.edge_bound = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2))) + self.law.skin
+        self.row_grid.build(x, self.boundary_nodes, self.candidates.cutoff + self.law.skin + self.edge_bound)
+
+    def remake_row_grid(self, x) -> None:
+        """The rows' grid again (after a restore), at the positions the rebuild rule measures
+        from (x (n, 2) for a node it does not watch): the same rows near any change as with the
+        grid the run had (``rows_near`` is exact; the grid only gathers)."""
+        if self.bodies_touch:
+            at = np.array(x, dtype=np.float64)
+            nodes, reference = self.candidates.watched()
+            at[nodes] = reference
+            self.row_grid.build(at, self.boundary_nodes, self.candidates.cutoff + self.law.skin + self.edge_bound)
 
     # ------------------------------------------------------------------ a crack insertion
     def update(self, topo, fragment, x, reference_x, node_elem_range, node_elem_id, node_elem_corner, new_edges,
@@ -236,16 +256,25 @@ class ContactLists:
         undo["sizes"] = (first_face, first_row)
         # the candidate lists: the rows near the change refreshed, or all built afresh
         c = self.candidates
-        near = self.rows_near(x, changed, tri, node_elem_range, node_elem_id)
         undo["plan"] = (c.ranges, c.plan)       # the lists before (kept as they are by a full build)
-        before = c.refresh(x, self.faces, self.face_element, self.face_body, tri, node_elem_range, node_elem_id,
-                           self.boundary_nodes, near)
         undo["candidates"] = None
+        self._undo = undo
+        if c.needs_rebuild(x, self.law.skin):
+            self.rebuild_candidates(x, tri, node_elem_range, node_elem_id)
+            return self.rows_near(x, changed, tri, node_elem_range, node_elem_id)
+        self.row_grid.add(x, rows, joining)
+        near = self.rows_near(x, changed, tri, node_elem_range, node_elem_id)
+        nodes = self.row_node_buffer[near]
+        # every face within the refresh's cutoff of a row has an end (a row) within that plus
+        # the longest edge of it
+        around = self.row_grid.near(x[nodes], c.cutoff + self.law.skin + self.edge_bound)
+        near_faces = np.unique(self.node_face_pool[range_rows(around, self.node_face_range_buffer)[1]])
+        before = c.refresh(x, self.faces, self.face_element, self.face_body, tri, node_elem_range, node_elem_id,
+                           self.boundary_nodes, near, near_faces)
         if before is None:
             self.rebuild_candidates(x, tri, node_elem_range, node_elem_id)
         else:
             undo["candidates"] = (near[near < first_row], before[near < first_row])
-        self._undo = undo
         return near
 
     def _list_faces(self, rows, node_elem_range, node_elem_id, node_elem_corner) -> None:
@@ -321,7 +350,8 @@ class ContactLists:
         corners = x[triangles[fans]]
         longest = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
         reach = self.candidates.cutoff + self.law.skin + longest
-        rows = rows_near(x, self.node_row[: x.shape[0]], x[changed], reach)
+        around = self.row_grid.near(x[changed], reach)
+        rows = rows_near(x[self.row_node_buffer[around]], around, x[changed], reach)
         return rows[rows < n_rows]
 
     def energy(self, contact: Contact, x, travel: float, loading, rows: np.ndarray | None = None) -> float:

@@ -1180,24 +1180,21 @@ def test_contact_energy_is_continuous_round_a_vertex_of_the_target(apex_y):
 
 
 def test_rows_near_takes_every_row_within_the_radius_and_none_beyond_the_cell_reach():
-    """Reference: ``fragdem.contact.faces.rows_near`` docstring, against brute force: every
-    row whose node lies within the radius of a center is taken, none farther than 2 sqrt(2)
-    radius, for rows numbered in any order of their nodes."""
+    """Reference: ``fragdem.contact.faces.rows_near`` docstring, against brute force: exactly
+    the points within the radius of a center are taken, their ids returned (ids in any order
+    of the points)."""
     from fragdem.contact.faces import rows_near
 
     rng = np.random.default_rng(7)
-    x = rng.uniform(-3.0, 5.0, size=(6000, 2))
-    nodes = rng.choice(6000, 4000, replace=False).astype(np.int64)      # row k is node nodes[k]
-    node_row = np.full(6000, -1, np.int64)
-    node_row[nodes] = np.arange(nodes.size)
+    x = rng.uniform(-3.0, 5.0, size=(4000, 2))
+    ids = rng.permutation(4000).astype(np.int64)          # point k is row ids[k]
     for n_centers, radius in ((1, 0.3), (5, 0.2), (40, 0.05), (3, 2.0)):
         centers = rng.uniform(-1.0, 3.0, size=(n_centers, 2))
-        distance = np.linalg.norm(x[nodes][:, None, :] - centers[None, :, :], axis=2).min(axis=1)
-        taken = rows_near(x, node_row, centers, radius)
+        distance = np.linalg.norm(x[:, None, :] - centers[None, :, :], axis=2).min(axis=1)
+        taken = rows_near(x, ids, centers, radius)
         assert np.all(np.diff(taken) > 0)
-        assert set(np.flatnonzero(distance <= radius)) <= set(taken)
-        assert np.all(distance[taken] <= 2.0 * np.sqrt(2.0) * radius + 1e-12)
-    assert rows_near(x, node_row, np.zeros((0, 2)), 0.1).size == 0
+        np.testing.assert_array_equal(taken, np.sort(ids[distance <= radius]))
+    assert rows_near(x, ids, np.zeros((0, 2)), 0.1).size == 0
 
 
 def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():

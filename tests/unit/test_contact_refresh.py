@@ -1,16 +1,16 @@
-"""Local refresh of the contact candidate lists after crack insertions (fragdem.contact.refresh)."""
+"""Local refresh of the contact candidate lists after crack insertions (fragdem.contact.candidates)."""
 
 import numpy as np
 import pytest
 
-from fragdem.contact.refresh import faces_near
+from fragdem.contact.rowgrid import RowGrid
 from fragdem.kernels.enumerations import CONTACT_ENERGY, FRICTION_ENERGY, INSERTION_ENERGY
 from tests.conftest import coarse_fig3_solver
 
 
 @pytest.mark.slow
 def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh(coarse_fig3_run):
-    """Reference: ``fragdem.contact.refresh`` docstring: the rows kept after an insertion hold
+    """Reference: ``fragdem.contact.candidates`` docstring: the rows kept after an insertion hold
     every face and element that can reach their node before the next full build, and the
     rebuilt rows hold them with a longer cutoff, so the narrow phase decides every contact as
     with lists built afresh and the forces are the same to the bit. 30 ms of the Fig. 3 case on
@@ -36,19 +36,26 @@ def test_refreshed_lists_give_the_trajectory_of_lists_built_afresh(coarse_fig3_r
         assert a.scalars[index] == pytest.approx(b.scalars[index], rel=1e-9, abs=1e-9)
 
 
-def test_faces_near_takes_every_face_within_reach_of_the_box():
-    """Reference: ``faces_near`` docstring, against brute force: every face whose segment comes
-    within the reach of one of the points is taken."""
-    rng = np.random.default_rng(5)
-    x = rng.uniform(0.0, 10.0, size=(3000, 2))
-    faces = rng.integers(0, 3000, size=(2000, 2))
-    faces = faces[faces[:, 0] != faces[:, 1]]
-    points = rng.uniform(4.0, 5.0, size=(7, 2))
-    reach = 0.3
-    taken = set(faces_near(x, faces, points, reach))
-    a, b = x[faces[:, 0]], x[faces[:, 1]]
-    for p in points:
-        d = b - a
-        t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
-        close = np.linalg.norm(a + t[:, None] * d - p, axis=1) <= reach
-        assert set(np.flatnonzero(close)) <= taken
+def test_the_row_grid_finds_every_row_within_reach():
+    """Reference: ``fragdem.contact.rowgrid`` docstring, against brute force: rows built at
+    reference positions, then moved by up to the slack, and rows added later (some beyond the
+    grid's box): every row whose node now lies within the reach of a center is among those
+    ``near`` returns, each once, ascending."""
+    rng = np.random.default_rng(11)
+    capacity, slack = 3000, 0.02
+    x = rng.uniform(0.0, 4.0, size=(capacity, 2))
+    grid = RowGrid(capacity, slack)
+    built = np.arange(2000, dtype=np.int64)
+    nodes = rng.permutation(capacity)[:2500].astype(np.int64)   # row k is node nodes[k]
+    grid.build(x, nodes[:2000], 0.3)
+    x[nodes[2000:]] = rng.uniform(-2.0, 6.0, size=(500, 2))      # later rows, some outside the box
+    grid.add(x, np.arange(2000, 2500, dtype=np.int64), nodes[2000:])
+    angle = rng.uniform(0.0, 2.0 * np.pi, 2000)
+    x[nodes[built]] += 0.999 * slack * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    for n_centers, reach in ((1, 0.1), (20, 0.05), (3, 1.0), (5, 0.0)):
+        centers = rng.uniform(-1.0, 5.0, size=(n_centers, 2))
+        distance = np.linalg.norm(x[nodes][:, None, :] - centers[None, :, :], axis=2).min(axis=1)
+        found = grid.near(centers, reach)
+        assert np.all(np.diff(found) > 0)
+        assert set(np.flatnonzero(distance <= reach)) <= set(found)
+    assert not grid.seen.any()
