@@ -30,7 +30,7 @@ from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.faces import node_face_incidence, nodes_on_faces, range_rows, rows_near
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import force_quantum
-from fragdem.contact.rowgrid import RowGrid
+from fragdem.contact.rowgrid import RowGrid, longest_edge
 from fragdem.fracture.topology import contact_faces
 from fragdem.kernels.bundles import Contact, ContactLaw, EntryPlan
 from fragdem.kernels.enumerations import INTACT, N_SCALARS, SHEAR_SLOTS
@@ -171,8 +171,7 @@ class ContactLists:
             return
         self.candidates.build(x, self.faces, self.face_element, triangles, self.boundary_nodes, self.face_body,
                               node_elem_range, node_elem_id)
-        corners = x[triangles]
-        self.edge_bound = float(np.max(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2))) + self.law.skin
+        self.edge_bound = float(longest_edge(x, triangles)) + self.law.skin
         self.row_grid.build(x, self.boundary_nodes, self.candidates.cutoff + self.law.skin + self.edge_bound)
 
     def remake_row_grid(self, x) -> None:

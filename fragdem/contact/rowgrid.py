@@ -64,6 +64,20 @@ def _query(centers, reach, origin_x, origin_y, h, nx, ny, head, next_row, seen):
     return np.sort(out[:n])
 
 
+@njit(**JIT_FLAGS)
+def longest_edge(x, triangles):
+    """The longest edge [m] of the elements ``triangles`` (m, 3) at positions x."""
+    longest = 0.0
+    for e in range(triangles.shape[0]):
+        for k in range(3):
+            a = triangles[e, k]
+            b = triangles[e, (k + 1) % 3]
+            dx = x[b, 0] - x[a, 0]
+            dy = x[b, 1] - x[a, 1]
+            longest = max(longest, dx * dx + dy * dy)
+    return np.sqrt(longest)
+
+
 class RowGrid:
     """Rows by cell (module docstring): ``build`` over every row, ``add`` for rows that join,
     ``near(centers, reach)`` the rows whose node may lie within ``reach`` of a center (a
