@@ -96,13 +96,14 @@ def main() -> None:
         face_ranges = np.stack([node_face_ptr[:-1], node_face_ptr[1:]], axis=1)     # the kernel takes row ranges
         candidate_ranges = np.stack([ptr[:-1], ptr[1:]], axis=1)
         lane_force = contact_lanes(x.shape[0], numba.get_num_threads())
+        every = np.zeros(0, np.int64)       # every face and node (a call over every row)
         quantum = force_quantum(1e10, depth_limit, 0.0, float(lengths.max()))
 
         def narrow():
             force[:] = 0.0
             return face_contact(x, faces, body, nodes, face_ranges, node_face_ids, lengths, candidate_ranges, *plan,
                                 1e10, 1e10, 0.577, 0.0, depth_limit, slot_face, slot_spring, force, lane_force,
-                                quantum)
+                                quantum, every, every)
 
         t_narrow = median_time(narrow, args.repeats)
         reference = x[nodes].copy()

@@ -25,7 +25,7 @@ from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
                      "contact", "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
-          "contact": {"law", "candidates", "lane_force", "_undo", "row_grid"},
+          "contact": {"law", "candidates", "lane_force", "_undo", "row_grid", "energy_force"},
           "candidates": {"plan"}}
 """Attributes made again on restore (from the model or the saved state), per owner."""
 

@@ -43,7 +43,8 @@ def contact_forces(x, travel, contact, law, loading, contact_force, scalars, box
             contact.node_face_ids, contact.face_length, contact.candidate_range, plan.face_ids, plan.group_end,
             plan.group_start, plan.group_stop, plan.entry_corner, plan.entry_mask, law.normal_stiffness,
             law.shear_stiffness, law.friction, law.adhesion, law.depth_limit, contact.slot_face,
-            contact.slot_spring, contact_force, contact.lane_force, contact.quantum)
+            contact.slot_spring, contact_force, contact.lane_force, contact.quantum,
+            contact.faces_used, contact.nodes_used)
         stored += stored_faces
         scalars[FRICTION_ENERGY] += dissipated
     if loading.cushion_nodes.shape[0] > 0:

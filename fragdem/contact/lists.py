@@ -37,6 +37,10 @@ from fragdem.kernels.enumerations import INTACT, N_SCALARS, SHEAR_SLOTS
 from fragdem.mesh.geometry import element_edge_lengths
 
 
+EVERY = np.zeros(0, np.int64)
+"""``Contact.faces_used`` / ``nodes_used`` of a bundle over every row: every face and node."""
+
+
 class ContactLists:
     """Contact faces, boundary rows, candidate lists and histories of one model (see module).
 
@@ -89,6 +93,7 @@ class ContactLists:
         # any element edge's current length until the next full build (its length then + skin)
         self.row_grid = RowGrid(room, slack=float(model.contact_skin))
         self.edge_bound = 0.0
+        self.energy_force = np.zeros((room, 2))      # scratch forces of ``energy`` (zero between calls)
 
     # ------------------------------------------------------------------ views of the buffers
     faces = property(lambda self: self.face_buffer[: self.n_faces])
@@ -111,7 +116,7 @@ class ContactLists:
         return Contact(self.bodies_touch, self.boundary_nodes, self.node_face_range, self.node_face_ids, self.faces,
                        self.face_body, self.face_length, self.indenter_face_length, self.indenter_shear,
                        self.slot_face, self.slot_spring, c.ranges, EntryPlan(*c.plan), self.lane_force, self.quantum,
-                       watched, watched_x)
+                       watched, watched_x, EVERY, EVERY)
 
     # ------------------------------------------------------------------ the whole lists
     def rebuild(self, topo, fragment, n_fragments: int, x, reference_x, node_elem_range, node_elem_id,
@@ -364,15 +369,27 @@ class ContactLists:
         left out: a split arc node's copies keep their own elements' shares of its stiffness
         and stand where it stood, so an insertion does not change their energy."""
         n = x.shape[0]
+        force = np.zeros((n, 2))
         if rows is not None:        # the rows alone (their ranges point into the whole lists)
             contact = contact._replace(boundary_nodes=contact.boundary_nodes[rows],
                                        node_face_range=contact.node_face_range[rows],
                                        indenter_shear=contact.indenter_shear[rows],
                                        slot_face=contact.slot_face[rows], slot_spring=contact.slot_spring[rows])
+            faces = [contact.node_face_ids[range_rows(np.arange(rows.shape[0]), contact.node_face_range)[1]],
+                     contact.slot_face[contact.slot_face >= 0]]
             if contact.bodies_touch:        # (no candidate lists before the first crack)
-                contact = contact._replace(candidate_range=contact.candidate_range[rows])
+                candidate_range = contact.candidate_range[rows]
+                faces.append(contact.plan.face_ids[range_rows(np.arange(rows.shape[0]), candidate_range)[1]])
+                contact = contact._replace(candidate_range=candidate_range)
+            faces_used = np.unique(np.concatenate(faces))
+            nodes_used = np.unique(np.concatenate([contact.boundary_nodes, contact.faces[faces_used].ravel()]))
+            contact = contact._replace(faces_used=faces_used, nodes_used=nodes_used)
+            force = self.energy_force[:n]
         contact = contact._replace(indenter_shear=contact.indenter_shear.copy(), slot_face=contact.slot_face.copy(),
                                    slot_spring=contact.slot_spring.copy(), lane_force=self.lane_force)
         no_cushion = loading._replace(cushion_nodes=loading.cushion_nodes[:0], cushion=loading.cushion[:0])
-        return float(contact_forces(x, travel, contact, self.law, no_cushion, np.zeros((n, 2)),
-                                    np.zeros(N_SCALARS), np.empty(4))[2])
+        stored = float(contact_forces(x, travel, contact, self.law, no_cushion, force, np.zeros(N_SCALARS),
+                                      np.empty(4))[2])
+        if rows is not None:
+            force[contact.nodes_used] = 0.0
+        return stored

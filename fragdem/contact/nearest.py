@@ -93,7 +93,8 @@ from fragdem.kernels.options import JIT_FLAGS, PARALLEL_JIT_FLAGS
 from fragdem.kernels.options import unsigned as _u
 from fragdem.kernels.enumerations import GEO_AX, GEO_AY, GEO_LENGTH, GEO_NX, GEO_NY, N_GEO, N_OWN
 from fragdem.contact.nearest_terms import (add_depth_gradient, add_facing_gradient, add_normal_gradient,
-                                           carried_anchor, emit, face_ends, face_geometry, group_run, nearest_point,
+                                           carried_anchor, emit, face_ends, face_geometry, face_geometry_of, group_run,
+                                           nearest_point,
                                            own_faces, own_facing_length)
 
 from fragdem.contact.springs import capped_spring, smoothstep
@@ -113,13 +114,12 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                   slot_face, slot_spring, lane_force, per_quantum, row_contacts, row_bad, contact_stored,
                   contact_dissipated):
     """The contacts of the boundary rows in tasks lane, lane + n_lanes, ... of ROWS_PER_TASK
-    rows (see ``face_contact``). Zeroes lane_force (n, 2) int64, then adds the force
-    contributions to it in quanta (1 / per_quantum newtons, ``emit``). Row k writes its
+    rows (see ``face_contact``). Adds the force contributions to lane_force (n, 2) int64
+    (zeroed by the caller where they can land) in quanta (1 / per_quantum newtons, ``emit``). Row k writes its
     contacts' number, stored energy and slip dissipation to row_contacts[k],
     contact_stored[k], contact_dissipated[k], the number of contributions left out as not
     finite or too large to row_bad[k], and its new shear history to slot_face[k],
     slot_spring[k]."""
-    lane_force[:, :] = 0
     n_rows = boundary_nodes.shape[0]
     reach_sq = 4.0 * limit_sq              # faces up to 2 depth_limit away may carry weight
     n_slots = slot_face.shape[1]
@@ -346,10 +346,23 @@ def _contact_rows(lane, n_lanes, x, geo, faces, face_body, boundary_nodes, node_
                 slot_spring[k, c, 1] = new_stretch_of[c]
 
 
+@njit(inline="always", **JIT_FLAGS)
+def _add_lanes(lane_force, n_lanes, node, quantum, contact_force):
+    """Add node's fixed-point sums over the lanes to contact_force, in newtons per metre."""
+    sum_x = lane_force[0, node, 0]
+    sum_y = lane_force[0, node, 1]
+    for lane in range(1, n_lanes):
+        sum_x += lane_force[lane, node, 0]
+        sum_y += lane_force[lane, node, 1]
+    contact_force[node, 0] += sum_x * quantum
+    contact_force[node, 1] += sum_y * quantum
+
+
 @njit(**PARALLEL_JIT_FLAGS)
 def face_contact(x, faces, face_body, boundary_nodes, node_face_range, node_face_ids, face_length, candidate_range,
                  face_ids, group_end, group_start, group_stop, entry_corner, entry_mask, normal_stiffness, shear_stiffness,
-                 friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum):
+                 friction, adhesion, depth_limit, slot_face, slot_spring, contact_force, lane_force, quantum,
+                 faces_used, nodes_used):
     """Contact forces between bodies, one node-to-boundary pass per boundary node.
 
     x: (n, 2) float64 positions [m] at t_n (the springs are position-based: no velocities);
@@ -371,6 +384,11 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_range, node_face
     contact_force (n, 2) float64, ACCUMULATED (+=); the caller zeroes it once per step.
     lane_force (T, n, 2) int64 scratch (``contact_lanes``): one fixed-point force sum per lane;
     quantum [N/m] the fixed-point unit (``fragdem.contact.nearest_terms.force_quantum``).
+    faces_used, nodes_used (int64): empty for a call over every row (the step); for a call
+        over some rows (the energy of the rows near a crack insertion), the faces those rows
+        read (their own faces, candidates and the faces of their shear history) and the nodes
+        they can push (their nodes and those faces' ends): only those faces' table rows are
+        filled and only those nodes' sums zeroed and added, so the call costs what the rows do.
 
     Returns (stored_energy [J/m], dissipated [J/m]) after this step.
 
@@ -412,21 +430,29 @@ def face_contact(x, faces, face_body, boundary_nodes, node_face_range, node_face
     per_quantum = 1.0 / quantum
     n_lanes = np.int64(lane_force.shape[0])
     geo = np.empty((faces.shape[0], N_GEO))
-    face_geometry(x, faces, geo)
+    every = faces_used.shape[0] == 0
+    if every:
+        face_geometry(x, faces, geo)
+        for lane in prange(n_lanes):
+            lane_force[lane, :, :] = 0
+    else:
+        face_geometry_of(x, faces, faces_used, geo)
+        for lane in range(n_lanes):
+            for q in range(nodes_used.shape[0]):
+                lane_force[lane, nodes_used[q], 0] = 0
+                lane_force[lane, nodes_used[q], 1] = 0
     for lane in prange(n_lanes):
         _contact_rows(np.int64(lane), n_lanes, x, geo, faces, face_body, boundary_nodes, node_face_range,
                       node_face_ids, face_length, candidate_range, face_ids, group_end, group_start, group_stop, entry_corner, entry_mask,
                       kn, ks,
                       cf, friction, limit_sq, most, most_own, slot_face, slot_spring, lane_force[lane], per_quantum,
                       row_contacts, row_bad, contact_stored, contact_dissipated)
-    for node in prange(contact_force.shape[0]):
-        sum_x = lane_force[0, node, 0]
-        sum_y = lane_force[0, node, 1]
-        for lane in range(1, n_lanes):
-            sum_x += lane_force[lane, node, 0]
-            sum_y += lane_force[lane, node, 1]
-        contact_force[node, 0] += sum_x * quantum
-        contact_force[node, 1] += sum_y * quantum
+    if every:
+        for node in prange(contact_force.shape[0]):
+            _add_lanes(lane_force, n_lanes, node, quantum, contact_force)
+    else:
+        for q in range(nodes_used.shape[0]):
+            _add_lanes(lane_force, n_lanes, nodes_used[q], quantum, contact_force)
     stored = 0.0
     dissipated = 0.0
     for k in range(n_rows):

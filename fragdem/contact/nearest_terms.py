@@ -91,6 +91,26 @@ def face_geometry(x, faces, geo):
         geo[f, GEO_NY] = -dx / length
 
 
+@njit(**JIT_FLAGS)
+def face_geometry_of(x, faces, faces_used, geo):
+    """``face_geometry`` for the faces ``faces_used`` alone (the other rows are not written)."""
+    for q in range(faces_used.shape[0]):
+        f = faces_used[q]
+        a, b = face_ends(faces, f)
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dd = dx * dx + dy * dy
+        length = math.sqrt(dd)
+        geo[f, GEO_AX] = x[a, 0]
+        geo[f, GEO_AY] = x[a, 1]
+        geo[f, GEO_DX] = dx
+        geo[f, GEO_DY] = dy
+        geo[f, GEO_DD] = dd
+        geo[f, GEO_LENGTH] = length
+        geo[f, GEO_NX] = dy / length
+        geo[f, GEO_NY] = -dx / length
+
+
 @njit(inline="always", **JIT_FLAGS)
 def nearest_point(geo, x, f, i):
     """(d2, xi, xs, qx, qy) of node i against face f = (a, b), from f's row of the face table

@@ -108,6 +108,8 @@ class Contact(NamedTuple):
     quantum: float                 # their unit [N/m]
     watched_nodes: np.ndarray      # (W,) int64 nodes whose moves ask for a candidate rebuild
     watched_x: np.ndarray          # (W, 2) their positions at the build [m]
+    faces_used: np.ndarray         # int64: empty, or the faces an evaluation of some rows reads
+    nodes_used: np.ndarray         # int64: empty, or the nodes it can push (face_contact)
 
 
 class ContactLaw(NamedTuple):

@@ -20,6 +20,7 @@ from fragdem.contact.grid import brute_force_candidates, build_candidates
 from fragdem.contact.nearest import contact_lanes
 from fragdem.contact.nearest_terms import facing_length as facing_length_ranges
 from fragdem.contact.nearest_terms import force_quantum
+from fragdem.contact.lists import EVERY
 from fragdem.contact.nearest import face_contact as face_contact_lanes
 from fragdem.contact.springs import empty_shear_history
 from fragdem.contact.plan import ENTRY_MARGIN, build_entry_plan, inside_entries
@@ -124,7 +125,7 @@ def face_contact_plan(*args, plan, lanes=None, quantum=None):
     quantum = quantum_of(*args) if quantum is None else quantum
     face_body, nodes, nf_ptr, nf_ids, lengths, ptr = args[5:11]
     return face_contact_lanes(*args[:2], face_body, nodes, ranges(nf_ptr), nf_ids, lengths, ranges(ptr), *plan,
-                              *args[12:], lane_force, quantum)
+                              *args[12:], lane_force, quantum, EVERY, EVERY)
 
 
 def quantum_of(*args):
@@ -1197,7 +1198,7 @@ def test_rows_near_takes_every_row_within_the_radius_and_none_beyond_the_cell_re
     assert rows_near(x, ids, np.zeros((0, 2)), 0.1).size == 0
 
 
-def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():
+def test_a_subset_of_rows_gets_the_contacts_of_the_full_call():
     """Reference: ``fragdem.contact.nearest.face_contact`` docstring (row ranges): the narrow
     phase on a subset of the boundary rows (their ranges into the whole lists) gives those
     rows the energy and the new shear histories of the full call (its rows are independent).
@@ -1211,8 +1212,23 @@ def test_plan_rows_gives_each_row_the_contacts_of_the_full_call():
     quantum = quantum_of(*args)
 
     def call(rows, slot_face, slot_spring):
-        return face_contact_lanes(x, faces, face_body, nodes[rows], ranges(nf_ptr)[rows], nf_ids, lengths,
-                                  ranges(ptr)[rows], *plan, *interface, slot_face, slot_spring, np.zeros_like(x), lanes, quantum)[0]
+        """The rows' energy, with every face and node and with only those the rows use (as
+        ``ContactLists.energy`` lists them): the same to the bit."""
+        face_range, candidate_range = ranges(nf_ptr)[rows], ranges(ptr)[rows]
+        args = (x, faces, face_body, nodes[rows], face_range, nf_ids, lengths, candidate_range, *plan, *interface)
+        used = np.unique(np.concatenate([nf_ids[np.concatenate([np.arange(a, b) for a, b in face_range] + [[]]).astype(int)],
+                                         plan[0][np.concatenate([np.arange(a, b) for a, b in candidate_range]
+                                                                + [[]]).astype(int)],
+                                         slot_face[slot_face >= 0]]))
+        touched = np.unique(np.concatenate([nodes[rows], faces[used].ravel()]))
+        local_face, local_spring = slot_face.copy(), slot_spring.copy()
+        force, local_force = np.zeros_like(x), np.zeros_like(x)
+        whole = face_contact_lanes(*args, slot_face, slot_spring, force, lanes, quantum, EVERY, EVERY)[0]
+        local = face_contact_lanes(*args, local_face, local_spring, local_force, lanes, quantum, used, touched)[0]
+        assert local == whole
+        np.testing.assert_array_equal(local_force, force)
+        np.testing.assert_array_equal(local_face, slot_face)
+        return whole
 
     every = np.arange(nodes.size, dtype=np.int64)
     slot_face, slot_spring = empty_shear_history(nodes.size)
