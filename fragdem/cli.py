@@ -147,7 +147,7 @@ def validate(
     set_: Optional[List[str]] = SetOption,
 ) -> None:
     """Check a deck and print a summary of the model, the run's cost and any warning; nothing is run."""
-    from fragdem.model import describe
+    from fragdem.model_summary import describe
     from fragdem.preflight import validate_report
 
     deck_obj, model = _load_model(deck, set_ or [])

@@ -25,18 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
-from fragdem.conditions import BoundaryConditions, build_conditions, describe_conditions, shorthand_dof_kinds
+from fragdem.conditions import BoundaryConditions, build_conditions, shorthand_dof_kinds
 from fragdem.fracture.size_laws import StrengthLaw
+from fragdem.model_material import fracture_settings, viscoplastic_settings
 from fragdem.disc import Cushion, disc_cushion, disc_dof_kinds, disc_jaw_nodes, jaw_half_angle
-from fragdem.kernels.enumerations import (DRIVEN, FIXED, FLOW_EXPONENTIAL, FLOW_POWER, FREE, N_VP,
-                                          VP_COHESION, VP_COMPRESSIVE_ONLY, VP_COS_PHI, VP_CUTOFF, VP_EXPONENT,
-                                          VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA, VP_SIN_PHI)
+from fragdem.kernels.enumerations import DRIVEN
 from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import (Mesh, MeshError, boundary_edges, disc_mesh, layer_mesh, mesh_quality, read_mesh,
                           unique_edges)
 from fragdem.mesh.quality import MeshQuality
-from fragdem.timestep import (max_element_frequency, p_wave_speed, rayleigh_wave_speed, time_step_limits,
-                              viscoplastic_limit)
+from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
 
 CONTACT_DEPTH_LIMIT = 0.25
 """Deepest node-to-face penetration taken as contact, as a fraction of the shortest edge
@@ -239,77 +237,6 @@ def _outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[
     return boundary_nodes_and_tributary(edges, lengths, nodes.shape[0])
 
 
-def strength_law(spec) -> StrengthLaw | None:
-    """Deck size-law section -> StrengthLaw (None stays None)."""
-    if spec is None:
-        return None
-    fields = {"constant": ("value",), "inverse-area": ("coefficient", "area_limit"),
-              "power": ("reference", "reference_area", "exponent", "floor")}
-    if spec.law == "table":
-        return StrengthLaw("table", table_variable=spec.variable, table_x=tuple(x for x, _ in spec.points),
-                           table_y=tuple(y for _, y in spec.points))
-    return StrengthLaw(spec.law, **{name: getattr(spec, name) for name in fields[spec.law]})
-
-
-def viscoplastic_vector(*, fluidity: float, flow_function: str, exponent: float, omega: float, cohesion: float,
-                        friction_angle: float, tension_cutoff: float = math.inf,
-                        compressive_only: bool = False) -> np.ndarray:
-    """The (N_VP,) parameter vector of the viscoplastic kernels (fragdem.kernels.enumerations VP_*)."""
-    params = np.zeros(N_VP)
-    params[VP_FLUIDITY] = fluidity
-    params[VP_FLOW] = FLOW_POWER if flow_function == "power" else FLOW_EXPONENTIAL
-    params[VP_EXPONENT] = exponent
-    params[VP_OMEGA] = omega
-    params[VP_F0] = cohesion * math.cos(friction_angle)
-    params[VP_CUTOFF] = tension_cutoff
-    params[VP_COMPRESSIVE_ONLY] = 1.0 if compressive_only else 0.0
-    params[VP_COHESION] = cohesion
-    params[VP_SIN_PHI] = math.sin(friction_angle)
-    params[VP_COS_PHI] = math.cos(friction_angle)
-    return params
-
-
-def _viscoplastic_settings(deck) -> dict:
-    """The kernel parameter vector and softening tables of a viscoplastic scheme."""
-    if deck.fracture.scheme not in ("viscoplastic", "brittle-viscoplastic"):
-        return {}
-    mat, spec = deck.material, deck.material.viscoplastic
-    c, phi = mat.cohesion, mat.friction_angle if mat.friction_angle is not None else 0.0
-    brittle = deck.fracture.scheme == "brittle-viscoplastic"
-    # tensile states fragment in brittle-viscoplastic, so its yield surface has no cut-off
-    cutoff = spec.tension_cutoff if spec.tension_cutoff is not None and not brittle else math.inf
-    params = viscoplastic_vector(fluidity=spec.fluidity, flow_function=spec.flow_function, exponent=spec.exponent,
-                                 omega=spec.omega, cohesion=c, friction_angle=phi, tension_cutoff=cutoff,
-                                 compressive_only=brittle)
-    soft = mat.softening
-    strain = np.array(soft.strain if soft is not None else [0.0])
-    k = strain.size
-
-    def table(values, peak):
-        return np.array(values, dtype=float) if values is not None else np.full(k, peak)
-
-    tables = (strain, table(soft and soft.cohesion, c), table(soft and soft.friction_angle, phi),
-              table(soft and soft.tensile_strength_factor, 1.0))
-    return {"viscoplastic_parameters": params, "softening": tables}
-
-
-def _fracture_settings(deck) -> dict:
-    if deck.fracture.scheme not in ("brittle", "brittle-viscoplastic"):
-        return {"scheme": deck.fracture.scheme}
-    phi = deck.material.friction_angle
-    compressive = strength_law(deck.fracture.compressive_strength)
-    if compressive is None:
-        # eq 8: uniaxial compressive strength of the Mohr-Coulomb material
-        c = deck.material.cohesion
-        compressive = StrengthLaw("constant", value=2.0 * c * math.cos(phi) / (1.0 - math.sin(phi)))
-    speed = deck.fracture.max_crack_speed
-    if speed == "auto":
-        speed = rayleigh_wave_speed(deck.material.youngs_modulus, deck.material.poissons_ratio,
-                                    deck.material.density)
-    return {"scheme": deck.fracture.scheme, "tensile_strength": strength_law(deck.fracture.tensile_strength),
-            "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
-
-
 def body_labels(triangles: np.ndarray) -> np.ndarray:
     """Body (connected through shared edges, as fragments are) of each element, (m,) int64:
     min-label propagation with pointer jumping, numpy only."""
@@ -471,7 +398,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     dt = end_time / n_steps
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
-    fracture = _fracture_settings(deck)
+    fracture = fracture_settings(deck)
     # a crack crosses an element in (longest edge) / max_crack_speed at the fastest
     crack_delay = longest_edge / fracture["max_crack_speed"] if "max_crack_speed" in fracture else None
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
@@ -496,68 +423,4 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
-        cushion=cushion, conditions=conditions, **fracture, **_viscoplastic_settings(deck))
-
-
-def describe(model: Model) -> str:
-    """Short human-readable summary printed by ``fragdem validate``."""
-    quality = model.quality
-    limits = ", ".join(f"{name} {value:.3e} s" for name, value in model.dt_limits.items())
-    lines = [
-        f"Title:      {model.title or '(untitled)'}  (seed {model.seed})",
-        f"Mesh:       {model.mesh_description}: {model.n_nodes} nodes, {model.n_elements} elements, "
-        f"min angle {quality.min_angle_deg:.1f} deg, min altitude {quality.min_altitude:.4g} m",
-        f"Time step:  {model.dt:.4e} s, governed by {model.dt_governing} (safety {model.safety:g}); "
-        f"limits: {limits}",
-        f"Steps:      {model.n_steps} to t = {model.end_time:g} s; {len(model.frame_steps)} frames "
-        f"(including t = 0); history every {model.history_interval} steps",
-    ]
-    if model.indenter is not None and math.isfinite(model.indenter.jaw_radius):
-        ind = model.indenter
-        two_alpha = 2.0 * math.degrees(jaw_half_angle(2.0 * ind.jaw_radius, ind.width))
-        below = model.reference_nodes[:, 1] < ind.bottom_y - ind.jaw_radius
-        fixed = np.count_nonzero((model.dof_kind[:, 1] == FIXED) & below)
-        cushion = model.cushion
-        if cushion is None:
-            lines.append(f"Jaws:       bonded to arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the "
-                         f"vertical diameter; the upper moves {ind.speed:g} m/s down "
-                         f"({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes), the lower holds "
-                         f"({fixed} nodes)")
-        else:
-            k = cushion.node_stiffness(model.triangles, model.n_nodes)
-            on_lower = np.count_nonzero((k > 0) & below)
-            upper = (f"cushioned ({np.count_nonzero(k) - on_lower} nodes)" if ind.cushioned else
-                     f"bonded ({np.count_nonzero(model.dof_kind[:, 1] == DRIVEN)} nodes)")
-            if cushion.upper.all():
-                kind = "bonded" if np.any((model.dof_kind[:, 0] == FIXED) & below) else "on rollers"
-                lower = f"{kind} ({fixed} nodes)"
-            else:
-                lower = f"cushioned ({on_lower} nodes)"
-            lines.append(f"Jaws:       on arcs of 2 alpha = {two_alpha:.4g} deg (chord {ind.width:g} m) on the vertical "
-                         f"diameter; the upper, {upper}, moves {ind.speed:g} m/s down, the lower, {lower}, holds; "
-                         f"cushions of radial compression-only springs, k_c (1 - (s/a)^2) with "
-                         f"k_c = {cushion.stiffness:.4g} Pa/m")
-    elif model.indenter is not None:
-        ind = model.indenter
-        lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "
-                     f"{'bonded' if ind.bonded else 'penalty contact'}")
-    if model.fragmenting:
-        lines.append(f"Fracture:   scheme {model.scheme}; sigma_T(A): {model.tensile_strength.describe()}; "
-                     f"sigma_c(A): {model.compressive_strength.describe()}; "
-                     f"phi = {math.degrees(model.friction_angle):g} deg; cracks run at most "
-                     f"{model.max_crack_speed:.4g} m/s; up to {model.node_capacity} nodes")
-    else:
-        lines.append(f"Fracture:   scheme {model.scheme} (no fragmentation)")
-    if model.flows:
-        p = model.viscoplastic_parameters
-        flow = "power N" if p[VP_FLOW] == FLOW_POWER else "exponential M"
-        cutoff = f"tension cut-off {p[VP_CUTOFF]:.4g} Pa" if math.isfinite(p[VP_CUTOFF]) else "no tension cut-off"
-        where = "; flow only where both in-plane principal stresses are compressive" if p[VP_COMPRESSIVE_ONLY] else ""
-        soft = model.softening
-        softening = (f"softening over {soft[0].size} points to eps_eff = {soft[0][-1]:g}" if soft[0].size > 1
-                     else "no softening")
-        lines.append(f"Viscoplasticity: Perzyna, gamma = {p[VP_FLUIDITY]:g} 1/s, {flow} = {p[VP_EXPONENT]:g}, "
-                     f"F0 = {p[VP_F0]:.4g} Pa, Omega = {p[VP_OMEGA]:g}; {cutoff}; {softening}{where}")
-    lines += describe_conditions(model.conditions)
-    lines += [f"Note:       {note}" for note in model.notes]
-    return "\n".join(lines)
+        cushion=cushion, conditions=conditions, **fracture, **viscoplastic_settings(deck))

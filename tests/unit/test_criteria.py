@@ -56,14 +56,14 @@ def test_mohr_coulomb_surface_and_conjugate_planes():
 
 def test_eq8_default_compressive_strength():
     """sigma_c = 2 c cos(phi) / (1 - sin(phi)) (eq 8) is what build_model derives without a law."""
-    from fragdem.model import _fracture_settings
+    from fragdem.model_material import fracture_settings
     from types import SimpleNamespace as NS
 
     deck = NS(fracture=NS(scheme="brittle", compressive_strength=None, max_crack_speed="auto",
                           tensile_strength=NS(law="constant", value=0.5e6)),
               material=NS(friction_angle=PHI, cohesion=1.5e6, youngs_modulus=3500e6, poissons_ratio=0.35,
                           density=2000.0))
-    settings = _fracture_settings(deck)
+    settings = fracture_settings(deck)
     law = settings["compressive_strength"]
     # "auto" crack speed: the Rayleigh wave speed, c_s (0.862 + 1.14 nu) / (1 + nu) (Viktorov)
     c_s = math.sqrt(3500e6 / (2 * 1.35 * 2000.0))

@@ -6,7 +6,7 @@ import pytest
 
 from fragdem.kernels.enumerations import CU_NX, CU_NY, CU_OFFSET, CU_STIFFNESS, CU_UPPER, DRIVEN, FIXED, FREE
 from fragdem.disc import disc_cushion, disc_jaw_nodes
-from fragdem.model import describe
+from fragdem.model_summary import describe
 from tests.conftest import DISC_DECK, load_model
 from tests.verification.static_fe import element_frequencies
 

@@ -16,7 +16,8 @@ from fragdem.kernels.elements import viscoplastic_element_forces
 from fragdem.kernels.enumerations import N_VH, N_WORK, VH_DISSIPATION, VH_TENSILE_FACTOR, VP_F0
 from fragdem.kernels.viscoplastic import (APEX_ROUNDING, ROUNDING_LODE_ANGLE, flow_rate, mohr_coulomb,
                                           tension_cutoff)
-from fragdem.model import shape_gradients, viscoplastic_vector
+from fragdem.model import shape_gradients
+from fragdem.model_material import viscoplastic_vector
 from fragdem.solver import Solver
 from tests.conftest import SMALL_DECK, load_model
 
