@@ -183,19 +183,26 @@ class Solver:
         s.node_elem_used = int(relist_node_elements(nodes, topo.node_origin, topo.triangles, topo.vertex_elem_ptr,
                                                     topo.vertex_elem_id, topo.vertex_elem_corner, s.node_elem_range,
                                                     s.node_elem_id, s.node_elem_corner, s.node_elem_used))
-        self._node_bundles()
+        self._node_bundles(old_n)
 
-    def _node_bundles(self) -> None:
-        """The loading nodes and the boundary conditions' bundle of the current nodes."""
+    def _node_bundles(self, first_new: int = 0) -> None:
+        """The loading nodes and the boundary conditions' bundle of the current nodes (the
+        nodes from ``first_new`` on new since the last call)."""
         s, topo = self.state, self.topology
         n = s.n_nodes
-        self.loading = self._loading()
+        self.loading = self._loading(first_new)
         self.conditions = condition_bundle(self.model.conditions, topo.triangles, topo.node_origin[:n], s.dof_kind[:n])
 
-    def _loading(self) -> Loading:
+    def _loading(self, first_new: int = 0) -> Loading:
+        """The loading bundle of the current nodes; ``first_new``: only the nodes from there on
+        are new since the last bundle (a split copies its parent's dof kinds and changes no
+        old node's, so the driven nodes, ascending, are the old ones and the new driven)."""
         s, ind = self.state, self.model.indenter
         n = s.n_nodes
-        driven = np.flatnonzero((s.dof_kind[:n, 0] == DRIVEN) | (s.dof_kind[:n, 1] == DRIVEN)).astype(np.int64)
+        kinds = s.dof_kind[first_new:n]
+        driven = first_new + np.flatnonzero((kinds[:, 0] == DRIVEN) | (kinds[:, 1] == DRIVEN)).astype(np.int64)
+        if first_new > 0:
+            driven = np.concatenate([self.loading.driven_nodes, driven])
         # a split arc node's copies keep the cushion shares of their own elements' arc edges
         if self.model.cushion is None:
             cushion_nodes, cushion = np.zeros(0, np.int64), np.zeros((0, N_CUSHION))

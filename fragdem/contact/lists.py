@@ -369,8 +369,9 @@ class ContactLists:
         left out: a split arc node's copies keep their own elements' shares of its stiffness
         and stand where it stood, so an insertion does not change their energy."""
         n = x.shape[0]
-        force = np.zeros((n, 2))
-        if rows is not None:        # the rows alone (their ranges point into the whole lists)
+        if rows is None:
+            force = np.zeros((n, 2))
+        else:                       # the rows alone (their ranges point into the whole lists)
             contact = contact._replace(boundary_nodes=contact.boundary_nodes[rows],
                                        node_face_range=contact.node_face_range[rows],
                                        indenter_shear=contact.indenter_shear[rows],
