@@ -1,7 +1,8 @@
 """Cost of crack insertion against mesh size: the Fig. 3 case's first stretch on several meshes.
 
 Runs cases/indentation.toml (or --deck) to --end-time on each mesh size of --sizes and prints
-elements, steps, insertions (one per step that cracked elements, all its cracks at once), the
+elements, steps, insertions (one per step that cracked elements, all its cracks at once) and
+the cracks each put in on average, the
 mean wall time per insertion (``Solver.stage_time["insertion"]`` over ``Solver.insertions``)
 with its parts (contact lists, insertion energy), the compiled loop's time per step, and each
 mesh's time per insertion over the first mesh's, measured in the same run. The peak resident
@@ -33,8 +34,8 @@ def main() -> None:
     parser.add_argument("--end-time", type=float, default=0.012)
     args = parser.parse_args()
     print(f"{args.deck.name} to {args.end_time} s")
-    print(f"{'size [m]':>8} {'elements':>9} {'steps':>6} {'insertions':>10} {'ms/insert':>9} {'lists':>6} "
-          f"{'energy':>6} {'ms/step':>8} {'wall [s]':>8} {'vs first':>8}")
+    print(f"{'size [m]':>8} {'elements':>9} {'steps':>6} {'insertions':>10} {'cracks/ins':>10} {'ms/insert':>9} "
+          f"{'lists':>6} {'energy':>6} {'ms/step':>8} {'wall [s]':>8} {'vs first':>8}")
     first = None
     for size in (float(s) for s in args.sizes.split(",")):
         deck = load_deck(args.deck, [f"mesh.size={size}", f"solver.end_time={args.end_time}"])
@@ -47,7 +48,7 @@ def main() -> None:
         per_insertion = spent["insertion"] / count * 1e3
         first = per_insertion if first is None else first
         print(f"{size:>8.3f} {solver.model.n_elements:>9} {solver.model.n_steps:>6} {solver.insertions:>10} "
-              f"{per_insertion:>9.2f} {spent['lists'] / count * 1e3:>6.2f} {spent['energy'] / count * 1e3:>6.2f} "
+              f"{solver.crack_count / count:>10.2f} {per_insertion:>9.2f} {spent['lists'] / count * 1e3:>6.2f} {spent['energy'] / count * 1e3:>6.2f} "
               f"{spent['step'] / solver.model.n_steps * 1e3:>8.2f} {wall:>8.1f} {per_insertion / first:>8.2f}")
     print(f"peak resident memory: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
