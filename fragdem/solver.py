@@ -305,14 +305,10 @@ class Solver:
             if reason == ELEMENTS_FAILED:
                 self.pending_failures = True
             elif reason == CONTACT_REBUILD:
-                # the whole lists afresh, faces by edge and rows by node again: the insertions
-                # since appended theirs, and the narrow phase reads the face table and the
-                # rows' nodes in that order, so the renumbering keeps its memory access local
                 s = self.state
                 started = time.perf_counter()
-                n = s.n_nodes
-                self.contact.rebuild(self.topology, self.fragment, self.n_fragments, s.x[:n], s.reference_x[:n],
-                                     s.node_elem_range, s.node_elem_id)
+                self.contact.rebuild_candidates(s.x[: s.n_nodes], self.topology.triangles, s.node_elem_range,
+                                                s.node_elem_id)
                 self.stage_time["rebuild"] += time.perf_counter() - started
 
     def step_kernel(self, n_steps: int):
