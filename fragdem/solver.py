@@ -5,7 +5,8 @@ Fragmentation happens between steps: when the compiled loop reports failing elem
 solver inserts cracks (node splitting) for all of them at once, gives the parts that broke
 off a body new fragment labels (``fragdem.fracture.fragments.split_bodies``: labels are kept,
 not renumbered, so the work is local to the change; snapshots number fragments canonically),
-updates their strengths and rebuilds the node incidence and the contact lists. Splitting copies
+updates their strengths, and updates the node incidence and the contact lists where it
+cracked (``relist_node_elements``, ``ContactLists.update``). Splitting copies
 positions and velocities and partitions masses, so it changes no energy; the contact energy
 it changes at fixed positions is booked as insertion energy.
 """
