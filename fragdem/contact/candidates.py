@@ -47,7 +47,7 @@ ENTRY_GROWTH = 3
 times those of the last full build, the lists are built afresh instead (which compacts them)."""
 
 
-def _grown(array: np.ndarray, need: int) -> np.ndarray:
+def with_room(array: np.ndarray, need: int) -> np.ndarray:
     """``array`` with room for at least ``need`` rows (doubling), its rows kept."""
     if need <= array.shape[0]:
         return array
@@ -180,17 +180,15 @@ class CandidateList:
         added since are watched from where they are now. ``near_faces``: ids of faces that
         include every face within cutoff + skin of the rows' nodes.
 
-        Returns the rows' ranges before the refresh ((len(rows), 2); [0, 0) for new rows), for
-        the caller to put back while it evaluates the state before the change; or None, changing
-        nothing, when the lists cannot be refreshed: no skin, no valid lists, a node already
-        beyond the rebuild rule, wider masks, or more entries or grouped candidates than
+        The caller has checked the rebuild rule (``needs_rebuild``: no node beyond it). Returns
+        the rows' ranges before the refresh ((len(rows), 2); [0, 0) for new rows), for the
+        caller to put back while it evaluates the state before the change; or None, changing
+        nothing, when the lists cannot be refreshed: no skin, no valid lists, wider masks, or more entries or grouped candidates than
         ENTRY_GROWTH times the last build's: the caller then builds every list afresh."""
         if self.skin is None or self.plan is None or not self._valid:
             return None
         n_old_rows = self.ranges.shape[0]
-        if (self._n_watched > x.shape[0] or boundary_nodes.shape[0] < n_old_rows
-                or moved_more_than(x, self.watched_nodes[: self._n_watched], self.reference_x[: self._n_watched],
-                                   0.5 * self.skin)):
+        if self._n_watched > x.shape[0] or boundary_nodes.shape[0] < n_old_rows:
             return None
         rows = np.asarray(rows, dtype=np.int64)
         new_rows = boundary_nodes.shape[0] - n_old_rows
@@ -218,22 +216,22 @@ class CandidateList:
         # the rows' new lists after the used parts of the buffers (views of the old buffers,
         # an earlier plan, stay valid when a buffer grows)
         start, first_entry = self._n_grouped, self._n_entries
-        faces_buffer, end_buffer, start_buffer, stop_buffer = (_grown(b, grouped) for b in self._group_buffers())
+        faces_buffer, end_buffer, start_buffer, stop_buffer = (with_room(b, grouped) for b in self._group_buffers())
         (self.group_faces_buffer, self.group_end_buffer, self.group_start_buffer,
          self.group_stop_buffer) = faces_buffer, end_buffer, start_buffer, stop_buffer
         faces_buffer[start:grouped] = sub[0]
         end_buffer[start:grouped] = sub[1] + start      # positions in the grouped candidates
         start_buffer[start:grouped] = sub[2] + first_entry
         stop_buffer[start:grouped] = sub[3] + first_entry
-        self.corner_buffer = _grown(self.corner_buffer, entries)
-        self.mask_buffer = _grown(self.mask_buffer, entries)
+        self.corner_buffer = with_room(self.corner_buffer, entries)
+        self.mask_buffer = with_room(self.mask_buffer, entries)
         self.corner_buffer[first_entry:entries] = sub[4]
         self.mask_buffer[first_entry:entries] = sub[5]
         self._n_grouped, self._n_entries = grouped, entries
         before = np.zeros((rows.shape[0], 2), np.int64)
         old = rows < n_old_rows
         before[old] = self.ranges[rows[old]]
-        self.range_buffer = _grown(self.range_buffer, boundary_nodes.shape[0])
+        self.range_buffer = with_room(self.range_buffer, boundary_nodes.shape[0])
         self.n_ranges = boundary_nodes.shape[0]
         self.ranges[rows, 0] = sub_ptr[:-1] + start
         self.ranges[rows, 1] = sub_ptr[1:] + start
@@ -242,8 +240,8 @@ class CandidateList:
         # nodes made since the last call are watched from where they are now
         n = x.shape[0]
         if n > self._n_watched:
-            self.watched_nodes = _grown(self.watched_nodes, n)
-            self.reference_x = _grown(self.reference_x, n)
+            self.watched_nodes = with_room(self.watched_nodes, n)
+            self.reference_x = with_room(self.reference_x, n)
             self.watched_nodes[self._n_watched:n] = np.arange(self._n_watched, n)
             self.reference_x[self._n_watched:n] = x[self._n_watched:n]
             self._n_watched = n

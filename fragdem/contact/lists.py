@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from fragdem.contact.carry import carry_histories, dense_face_map
-from fragdem.contact.candidates import CandidateList, _grown
+from fragdem.contact.candidates import CandidateList, with_room
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.faces import node_face_incidence, nodes_on_faces, range_rows, rows_near
 from fragdem.contact.nearest import contact_lanes
@@ -296,7 +296,7 @@ class ContactLists:
         both, owner = both[order], owner[order]
         counts = np.bincount(owner, minlength=rows.shape[0])
         start = self.n_pool
-        self.node_face_pool = _grown(self.node_face_pool, start + both.shape[0])
+        self.node_face_pool = with_room(self.node_face_pool, start + both.shape[0])
         self.node_face_pool[start:start + both.shape[0]] = both
         self.n_pool = start + both.shape[0]
         offsets = start + np.concatenate([[0], np.cumsum(counts)])

@@ -67,6 +67,24 @@ def face_ends(faces, f):
 # (-N_y, N_x), to the bit).
 
 
+@njit(inline="always", **JIT_FLAGS)
+def _face_row(x, faces, f, geo):
+    """Face f's row of the face table at positions x (``face_geometry``)."""
+    a, b = face_ends(faces, f)
+    dx = x[b, 0] - x[a, 0]
+    dy = x[b, 1] - x[a, 1]
+    dd = dx * dx + dy * dy
+    length = math.sqrt(dd)
+    geo[f, GEO_AX] = x[a, 0]
+    geo[f, GEO_AY] = x[a, 1]
+    geo[f, GEO_DX] = dx
+    geo[f, GEO_DY] = dy
+    geo[f, GEO_DD] = dd
+    geo[f, GEO_LENGTH] = length
+    geo[f, GEO_NX] = dy / length
+    geo[f, GEO_NY] = -dx / length
+
+
 @njit(**PARALLEL_JIT_FLAGS)
 def face_geometry(x, faces, geo):
     """Fill geo (F, N_GEO) with every face's row of the face table at positions x (GEO_*);
@@ -76,39 +94,14 @@ def face_geometry(x, faces, geo):
     of the distance loop, and the square roots and divisions are done once per face and
     step."""
     for f in prange(faces.shape[0]):
-        a, b = face_ends(faces, f)
-        dx = x[b, 0] - x[a, 0]
-        dy = x[b, 1] - x[a, 1]
-        dd = dx * dx + dy * dy
-        length = math.sqrt(dd)
-        geo[f, GEO_AX] = x[a, 0]
-        geo[f, GEO_AY] = x[a, 1]
-        geo[f, GEO_DX] = dx
-        geo[f, GEO_DY] = dy
-        geo[f, GEO_DD] = dd
-        geo[f, GEO_LENGTH] = length
-        geo[f, GEO_NX] = dy / length
-        geo[f, GEO_NY] = -dx / length
+        _face_row(x, faces, f, geo)
 
 
 @njit(**JIT_FLAGS)
 def face_geometry_of(x, faces, faces_used, geo):
     """``face_geometry`` for the faces ``faces_used`` alone (the other rows are not written)."""
     for q in range(faces_used.shape[0]):
-        f = faces_used[q]
-        a, b = face_ends(faces, f)
-        dx = x[b, 0] - x[a, 0]
-        dy = x[b, 1] - x[a, 1]
-        dd = dx * dx + dy * dy
-        length = math.sqrt(dd)
-        geo[f, GEO_AX] = x[a, 0]
-        geo[f, GEO_AY] = x[a, 1]
-        geo[f, GEO_DX] = dx
-        geo[f, GEO_DY] = dy
-        geo[f, GEO_DD] = dd
-        geo[f, GEO_LENGTH] = length
-        geo[f, GEO_NX] = dy / length
-        geo[f, GEO_NY] = -dx / length
+        _face_row(x, faces, faces_used[q], geo)
 
 
 @njit(inline="always", **JIT_FLAGS)

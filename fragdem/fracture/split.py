@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from fragdem.kernels.enumerations import INTACT
+from fragdem.kernels.incidence import node_fan
 from fragdem.kernels.options import JIT_FLAGS
 
 
@@ -98,14 +99,7 @@ def _split_vertex(e, corner, x, v, reference_x, mass, dof_kind, area, density, t
     # The elements that hold this node, ascending element id (the CSR is sorted).
     elems = np.empty(degree, dtype=np.int64)
     corners = np.empty(degree, dtype=np.int64)
-    n = 0
-    for j in range(start, start + degree):
-        el = vertex_elem_id[j]
-        c = vertex_elem_corner[j]
-        if triangles[el, c] == node:
-            elems[n] = el
-            corners[n] = c
-            n += 1
+    n = node_fan(node, vertex, triangles, vertex_elem_ptr, vertex_elem_id, vertex_elem_corner, elems, corners, 0)
     # Union through uncracked interior edges containing the vertex: local edges c (c -> c+1)
     # and c+2 (c+2 -> c) of each element. Linking the larger root under the smaller makes every
     # root the fan's member with the lowest element id.

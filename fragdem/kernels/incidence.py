@@ -54,6 +54,21 @@ def counting_order(keys, n_keys):
     return order
 
 
+@njit(inline="always", **JIT_FLAGS)
+def node_fan(node, vertex, triangles, vertex_elem_ptr, vertex_elem_id, vertex_elem_corner, elements, corners, at):
+    """Write the (element, corner) pairs of ``vertex``'s fan (``Topology.vertex_elem_*``) whose
+    corner is now ``node`` to elements / corners from position ``at``, ascending element;
+    return the position after them."""
+    for r in range(vertex_elem_ptr[vertex], vertex_elem_ptr[vertex + 1]):
+        e = vertex_elem_id[r]
+        c = vertex_elem_corner[r]
+        if triangles[e, c] == node:
+            elements[at] = e
+            corners[at] = c
+            at += 1
+    return at
+
+
 @njit(**JIT_FLAGS)
 def relist_node_elements(nodes, node_origin, triangles, vertex_elem_ptr, vertex_elem_id, vertex_elem_corner,
                          node_elem_range, node_elem_id, node_elem_corner, used):
@@ -66,14 +81,8 @@ def relist_node_elements(nodes, node_origin, triangles, vertex_elem_ptr, vertex_
     replace stay unused. Returns the new ``used``."""
     for k in range(nodes.shape[0]):
         i = nodes[k]
-        v = node_origin[i]
         node_elem_range[i, 0] = used
-        for r in range(vertex_elem_ptr[v], vertex_elem_ptr[v + 1]):
-            e = vertex_elem_id[r]
-            c = vertex_elem_corner[r]
-            if triangles[e, c] == i:
-                node_elem_id[used] = e
-                node_elem_corner[used] = c
-                used += 1
+        used = node_fan(i, node_origin[i], triangles, vertex_elem_ptr, vertex_elem_id, vertex_elem_corner,
+                        node_elem_id, node_elem_corner, used)
         node_elem_range[i, 1] = used
     return used
