@@ -152,6 +152,8 @@ class Model:
     friction_angle: float = 0.0                     # phi [rad] of the shear planes (eqs 7, 9)
     max_crack_speed: float = math.inf               # [m/s] (fracture.max_crack_speed)
     crack_delay: np.ndarray | None = None           # (m,) [s] longest edge / max_crack_speed
+    strength_factor: np.ndarray | None = None       # (m,) Weibull factors on sigma_T, sigma_c (None: uniform)
+    heterogeneity: dict | None = None               # the factors' distribution, modulus, reference area, seed
     contact_depth_limit: float = 0.0                # deepest accepted node-to-face penetration [m]
     contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
     viscoplastic_parameters: np.ndarray | None = None  # (N_VP,) fragdem.kernels.enumerations VP_* slots
@@ -398,7 +400,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     dt = end_time / n_steps
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
-    fracture = fracture_settings(deck)
+    fracture = fracture_settings(deck, area)
     # a crack crosses an element in (longest edge) / max_crack_speed at the fastest
     crack_delay = longest_edge / fracture["max_crack_speed"] if "max_crack_speed" in fracture else None
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from fragdem.fracture.heterogeneity import weibull_factors
 from fragdem.fracture.size_laws import StrengthLaw
 from fragdem.kernels.enumerations import (FLOW_EXPONENTIAL, FLOW_POWER, N_VP, VP_COHESION, VP_COMPRESSIVE_ONLY,
                                           VP_COS_PHI, VP_CUTOFF, VP_EXPONENT, VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA,
@@ -69,7 +70,9 @@ def viscoplastic_settings(deck) -> dict:
     return {"viscoplastic_parameters": params, "softening": tables}
 
 
-def fracture_settings(deck) -> dict:
+def fracture_settings(deck, area: np.ndarray) -> dict:
+    """The Model's fracture fields of the deck's [fracture] section, for elements of reference
+    areas ``area`` [m^2] (the heterogeneity factors depend on them)."""
     if deck.fracture.scheme not in ("brittle", "brittle-viscoplastic"):
         return {"scheme": deck.fracture.scheme}
     phi = deck.material.friction_angle
@@ -82,5 +85,12 @@ def fracture_settings(deck) -> dict:
     if speed == "auto":
         speed = rayleigh_wave_speed(deck.material.youngs_modulus, deck.material.poissons_ratio,
                                     deck.material.density)
-    return {"scheme": deck.fracture.scheme, "tensile_strength": strength_law(deck.fracture.tensile_strength),
-            "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
+    settings = {"scheme": deck.fracture.scheme, "tensile_strength": strength_law(deck.fracture.tensile_strength),
+                "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
+    spread = deck.fracture.heterogeneity
+    if spread is not None:
+        seed = deck.meta.seed if spread.seed is None else spread.seed
+        settings["strength_factor"] = weibull_factors(seed, spread.modulus, area, spread.reference_area)
+        settings["heterogeneity"] = {"distribution": spread.distribution, "modulus": spread.modulus,
+                                     "reference_area": spread.reference_area, "seed": seed}
+    return settings

@@ -59,6 +59,12 @@ def describe(model) -> str:
                      f"sigma_c(A): {model.compressive_strength.describe()}; "
                      f"phi = {math.degrees(model.friction_angle):g} deg; cracks run at most "
                      f"{model.max_crack_speed:.4g} m/s; up to {model.node_capacity} nodes")
+        if model.heterogeneity is not None:
+            spread, factors = model.heterogeneity, model.strength_factor
+            scaling = (f"mean (A_0 / A)^(1/m), A_0 = {spread['reference_area']:g} m^2"
+                       if spread["reference_area"] is not None else "mean 1")
+            lines.append(f"Strengths:  x Weibull factors, m = {spread['modulus']:g}, {scaling}, seed "
+                         f"{spread['seed']}: {factors.min():.3g} to {factors.max():.3g} over the elements")
     else:
         lines.append(f"Fracture:   scheme {model.scheme} (no fragmentation)")
     if model.flows:

@@ -26,8 +26,10 @@ from fragdem.output.checkpoint import CheckpointError
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
                      "contact", "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
           "contact": {"law", "candidates", "lane_force", "_undo", "row_grid", "energy_force"},
-          "candidates": {"plan"}}
-"""Attributes made again on restore (from the model or the saved state), per owner."""
+          "candidates": {"plan"},
+          "fracture": {"strength_factor"}}
+"""Attributes made again on restore (from the model or the saved state), per owner (the
+fracture bundle's strength factors are the model's, drawn from the deck's seed)."""
 
 
 
@@ -61,7 +63,7 @@ def solver_arrays(solver) -> tuple[dict[str, np.ndarray], dict]:
                                 f"or list it among the attributes made again (fragdem.persist.REMADE)")
     for name in Fracture._fields:
         value = getattr(solver.fracture, name)
-        if isinstance(value, np.ndarray):
+        if isinstance(value, np.ndarray) and name not in REMADE["fracture"]:
             arrays[f"fracture.{name}"] = value
     values["plan"] = solver.contact.candidates.plan is not None
     return arrays, values
@@ -82,7 +84,7 @@ def restore_solver(solver, arrays: dict[str, np.ndarray], values: dict) -> None:
     # the fracture bundle's arrays are filled in place: the bundle is a tuple
     for name in Fracture._fields:
         target = getattr(solver.fracture, name)
-        if isinstance(target, np.ndarray):
+        if isinstance(target, np.ndarray) and name not in REMADE["fracture"]:
             target[...] = arrays[f"fracture.{name}"]
     candidates = solver.contact.candidates
     candidates.plan = candidates.views() if values.get("plan") else None

@@ -60,6 +60,8 @@ def frame_fields(model, snap) -> tuple[dict, dict]:
     if model.fragmenting:
         cell_data["tensile_strength"] = snap.tensile_strength
         cell_data["compressive_strength"] = snap.compressive_strength
+    if snap.strength_factor is not None:
+        cell_data["strength_factor"] = snap.strength_factor
     if model.flows:
         cell_data["yield_function"] = snap.yield_function
         cell_data["vp_effective_strain"] = snap.vp_effective_strain

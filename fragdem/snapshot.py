@@ -81,6 +81,7 @@ class Snapshot:
     load_work: float = 0.0        # work of the tractions and pressures (part of external_work)
     velocity_work: float = 0.0    # work of the prescribed velocities (part of external_work)
     absorbed_energy: float = 0.0  # taken out by the absorbing dashpots
+    strength_factor: np.ndarray | None = None   # (m,) Weibull factors on the strengths (None: uniform)
 
 
 def energy_floor(model) -> float:

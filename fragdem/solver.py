@@ -65,6 +65,7 @@ class Solver:
             shear_offset=0.25 * math.pi - 0.5 * phi if model.fragmenting else 0.0, seed=int(model.seed),
             tensile_states_only=bool(model.fragmenting and model.flows), fragment=np.zeros(m, np.int64),
             tensile_strength=np.full(m, np.nan), compressive_strength=np.full(m, np.nan), crack_after=np.full(m, np.inf),
+            strength_factor=np.ones(m) if model.strength_factor is None else model.strength_factor,
             mode=np.zeros(m, dtype=np.int8), ratio=np.zeros(m), plane_angle=np.zeros(m))
         if model.flows:
             self.vp_params = model.viscoplastic_parameters
@@ -351,7 +352,8 @@ class Solver:
             stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
             fragment=fragment, n_fragments=int(self.n_fragments), fragment_area=self.fragment_area[order],
-            tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR],
-            compressive_strength=fr.compressive_strength[labels],
+            tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
+            compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
+            strength_factor=m.strength_factor,
             **balance, **crack_fields(topo, m.n_elements),
             **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))

@@ -204,6 +204,29 @@ class MaterialSection(BaseModel):
     )
 
 
+class HeterogeneitySection(BaseModel):
+    """Strength heterogeneity: each element's sigma_T and sigma_c times a factor drawn from a
+    Weibull distribution (fragdem.fracture.heterogeneity; docs/model.md)."""
+
+    model_config = SECTION_CONFIG
+
+    distribution: Literal["weibull"] = Field(
+        "weibull", description='Distribution of the factors: "weibull" (the only one).'
+    )
+    modulus: float = Field(
+        gt=0, le=100, description="Weibull modulus m: the spread of the factors (coefficient of variation "
+        "about 1.2 / m for m > 2; rocks about 5-20)."
+    )
+    reference_area: Optional[Quantity("m^2", gt=0)] = Field(
+        None, description="Reference area A_0 of Weibull's size scaling: an element of area A has mean "
+        "factor (A_0 / A)^(1/m). Omit: mean 1 for every element."
+    )
+    seed: Optional[int] = Field(
+        None, ge=0, lt=2 ** 64, description="Seed of the factors (counter-based: each element's factor depends "
+        "on the seed and its number only). Omit: meta.seed."
+    )
+
+
 class FractureSection(BaseModel):
     """Fragmentation scheme (section 3.1) and size-dependent strengths (sections 4.1, 7)."""
 
@@ -230,6 +253,17 @@ class FractureSection(BaseModel):
         'so the stress can redistribute. "auto" is the Rayleigh wave speed, the limit of a running '
         'crack (Freund 1990).',
     )
+    heterogeneity: Optional[HeterogeneitySection] = Field(
+        None, description="Per-element Weibull factors on sigma_T and sigma_c. Omit: uniform strengths."
+    )
+
+    @model_validator(mode="after")
+    def _heterogeneity_needs_fracture(self) -> "FractureSection":
+        if self.heterogeneity is not None and self.scheme not in ("brittle", "brittle-viscoplastic"):
+            raise_problems([("heterogeneity", f'varies the fracture strengths, which scheme "{self.scheme}" does '
+                             'not use; set fracture.scheme = "brittle" or "brittle-viscoplastic", or remove '
+                             '[fracture.heterogeneity]')])
+        return self
 
 
 class InterfaceSection(BaseModel):

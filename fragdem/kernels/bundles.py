@@ -150,6 +150,7 @@ class Fracture(NamedTuple):
     tensile_strength: np.ndarray     # (m,) sigma_T(A) of each fragment label [Pa] (capacity m)
     compressive_strength: np.ndarray  # (m,) sigma_c(A) of each fragment label [Pa] (capacity m)
     crack_after: np.ndarray          # (m,) earliest time each element may crack [s]
+    strength_factor: np.ndarray      # (m,) each element's factor on both strengths (ones: uniform)
     mode: np.ndarray                 # (m,) int8 out: failure mode of the last step
     ratio: np.ndarray                # (m,) out: overstress
     plane_angle: np.ndarray          # (m,) out: failure plane angle [rad]

@@ -48,16 +48,18 @@ def random_sign(seed, element, step):
 
 
 @njit(**PARALLEL_JIT_FLAGS)
-def evaluate_criteria(stress, fragment, tensile_strength, tensile_factor, compressive_strength, crack_after, time, kp,
-                      shear_offset, use_tension, use_shear, tensile_states_only, seed, step, mode, ratio,
-                      plane_angle):
+def evaluate_criteria(stress, fragment, tensile_strength, tensile_factor, compressive_strength, strength_factor,
+                      crack_after, time, kp, shear_offset, use_tension, use_shear, tensile_states_only, seed, step,
+                      mode, ratio, plane_angle):
     """Evaluate the active criteria for every crackable element.
 
     stress: (m, 4) float64 (xx, yy, zz, xy) [Pa]; fragment (m,) int64 each element's fragment
     label; tensile_strength, compressive_strength: float64 sigma_T(A), sigma_c(A) of each
     fragment label [Pa] (per fragment: a body that loses a part changes one value, not one per
     element); tensile_factor: (m,) float64
-    softening factor on sigma_T; crack_after: (m,) float64
+    softening factor on sigma_T; strength_factor: (m,) float64 each element's factor on sigma_T
+    and sigma_c (``fragdem.fracture.heterogeneity``; ones for uniform strengths, which leave
+    the ratios unchanged to the bit: x * 1.0 == x); crack_after: (m,) float64
     the earliest time [s] the element may crack (inf once it has no uncracked interior edge;
     later than now just after it or a neighbour cracked); time: [s] of the stress;
     kp: tan^2(pi/4 + phi/2); shear_offset: pi/4 - phi/2 [rad]; use_tension, use_shear: bool;
@@ -84,9 +86,10 @@ def evaluate_criteria(stress, fragment, tensile_strength, tensile_factor, compre
         if tensile_states_only and not s_max > 0.0:
             continue
         body = fragment[e]
-        tension_ratio = s_max / (tensile_strength[body] * tensile_factor[e]) if use_tension else 0.0
+        factor = strength_factor[e]
+        tension_ratio = s_max / (tensile_strength[body] * tensile_factor[e] * factor) if use_tension else 0.0
         # paper sigma_1 = -s_min, sigma_3 = -s_max
-        shear_ratio = (-s_min + kp * s_max) / compressive_strength[body] if use_shear else 0.0
+        shear_ratio = (-s_min + kp * s_max) / (compressive_strength[body] * factor) if use_shear else 0.0
         if tension_ratio < 1.0 and shear_ratio < 1.0:
             continue
         # direction of the most compressive principal stress (s_min)

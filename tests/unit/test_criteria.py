@@ -14,12 +14,13 @@ KP = math.tan(math.pi / 4 + PHI / 2) ** 2
 OFFSET = math.pi / 4 - PHI / 2
 
 
-def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0, tensile_factor=1.0, tensile_states_only=False):
+def evaluate(stress, sigma_t=0.5e6, sigma_c=1.5e6, seed=1, step=0, tensile_factor=1.0, tensile_states_only=False,
+             strength_factor=1.0):
     stress = np.atleast_2d(np.asarray(stress, dtype=float))
     m = stress.shape[0]
     mode, ratio, angle = np.zeros(m, np.int8), np.zeros(m), np.zeros(m)
     n = evaluate_criteria(stress, np.arange(m), np.full(m, sigma_t), np.full(m, tensile_factor), np.full(m, sigma_c),
-                          np.zeros(m), 0.0, KP, OFFSET, True, True, tensile_states_only, seed, step, mode, ratio,
+                          np.full(m, strength_factor), np.zeros(m), 0.0, KP, OFFSET, True, True, tensile_states_only, seed, step, mode, ratio,
                           angle)
     return n, mode, ratio, angle
 
@@ -59,11 +60,11 @@ def test_eq8_default_compressive_strength():
     from fragdem.model_material import fracture_settings
     from types import SimpleNamespace as NS
 
-    deck = NS(fracture=NS(scheme="brittle", compressive_strength=None, max_crack_speed="auto",
+    deck = NS(fracture=NS(scheme="brittle", compressive_strength=None, max_crack_speed="auto", heterogeneity=None,
                           tensile_strength=NS(law="constant", value=0.5e6)),
               material=NS(friction_angle=PHI, cohesion=1.5e6, youngs_modulus=3500e6, poissons_ratio=0.35,
                           density=2000.0))
-    settings = fracture_settings(deck)
+    settings = fracture_settings(deck, np.ones(1))
     law = settings["compressive_strength"]
     # "auto" crack speed: the Rayleigh wave speed, c_s (0.862 + 1.14 nu) / (1 + nu) (Viktorov)
     c_s = math.sqrt(3500e6 / (2 * 1.35 * 2000.0))
@@ -102,7 +103,8 @@ def test_an_element_waits_until_its_crack_after_time():
     crack_after = np.array([0.0, 2e-3, np.inf])
     for time, expected in ((1e-3, [FAIL_TENSILE, NO_FAILURE, NO_FAILURE]),
                            (2e-3, [FAIL_TENSILE, FAIL_TENSILE, NO_FAILURE])):
-        n = evaluate_criteria(stress, np.arange(3), np.full(3, 0.5e6), np.ones(3), np.full(3, 1.5e6), crack_after, time, KP,
+        n = evaluate_criteria(stress, np.arange(3), np.full(3, 0.5e6), np.ones(3), np.full(3, 1.5e6), np.ones(3),
+                              crack_after, time, KP,
                               OFFSET, True, True, False, 1, 0, mode, ratio, angle)
         assert n == sum(1 for m in expected if m != NO_FAILURE)
         np.testing.assert_array_equal(mode, expected)
