@@ -57,7 +57,7 @@ class MetaSection(BaseModel):
 
     title: str = Field("", description="Free text shown in summaries and written to the run directory.")
     seed: int = Field(
-        0, ge=0, description="Seed of the random generator (e.g. the sign of shear fracture planes, eq 9)."
+        0, ge=0, lt=2 ** 63, description="Seed of the random generator (e.g. the sign of shear fracture planes, eq 9)."
     )
     fragdem_version: str = Field(
         default_factory=lambda: fragdem.__version__,
@@ -214,15 +214,15 @@ class HeterogeneitySection(BaseModel):
         "weibull", description='Distribution of the factors: "weibull" (the only one).'
     )
     modulus: float = Field(
-        gt=0, le=100, description="Weibull modulus m: the spread of the factors (coefficient of variation "
-        "about 1.2 / m for m > 2; rocks about 5-20)."
+        gt=0, le=100, description="Weibull modulus m: the smaller, the wider the spread of the factors "
+        "(coefficient of variation 0.36 at m = 3, 0.12 at m = 10; rocks about 5-20)."
     )
     reference_area: Optional[Quantity("m^2", gt=0)] = Field(
         None, description="Reference area A_0 of Weibull's size scaling: an element of area A has mean "
         "factor (A_0 / A)^(1/m). Omit: mean 1 for every element."
     )
     seed: Optional[int] = Field(
-        None, ge=0, lt=2 ** 64, description="Seed of the factors (counter-based: each element's factor depends "
+        None, ge=0, lt=2 ** 63, description="Seed of the factors (counter-based: each element's factor depends "
         "on the seed and its number only). Omit: meta.seed."
     )
 

@@ -62,7 +62,7 @@ def weibull_scale(modulus: float, area: np.ndarray, reference_area: float | None
 
 def weibull_factors(seed: int, modulus: float, area: np.ndarray, reference_area: float | None = None) -> np.ndarray:
     """(m,) float64 strength factors f_e of the elements of reference areas ``area`` [m^2]
-    (module docstring). ``seed`` a non-negative integer below 2^64."""
+    (module docstring). ``seed`` a non-negative integer below 2^63."""
     if not modulus > 0.0:
         raise ValueError(f"Weibull modulus must be > 0, not {modulus}")
     area = np.asarray(area, dtype=np.float64)

@@ -92,8 +92,8 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         if fracture.active:
             failing = evaluate_criteria(elements.stress, fracture.fragment, fracture.tensile_strength,
                                         viscoplastic.tensile_factor, fracture.compressive_strength,
-                                        fracture.strength_factor, fracture.crack_after, scalars[TIME] - dt, fracture.kp, fracture.shear_offset,
-                                        True, True,
+                                        fracture.strength_factor, fracture.crack_after, scalars[TIME] - dt,
+                                        fracture.kp, fracture.shear_offset, True, True,
                                         fracture.tensile_states_only, fracture.seed, first_step + step,
                                         fracture.mode, fracture.ratio, fracture.plane_angle)
             if failing > 0:
