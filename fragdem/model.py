@@ -154,6 +154,7 @@ class Model:
     crack_delay: np.ndarray | None = None           # (m,) [s] longest edge / max_crack_speed
     strength_factor: np.ndarray | None = None       # (m,) Weibull factors on sigma_T, sigma_c (None: uniform)
     heterogeneity: dict | None = None               # the factors' distribution, modulus, reference area, seed
+    cohesive: "CohesiveLaw | None" = None           # [fracture.cohesive] (None: the paper's scheme)
     contact_depth_limit: float = 0.0                # deepest accepted node-to-face penetration [m]
     contact_skin: float = 0.0                       # Verlet skin of the contact candidate lists [m]
     viscoplastic_parameters: np.ndarray | None = None  # (N_VP,) fragdem.kernels.enumerations VP_* slots
@@ -355,6 +356,13 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         corner_mass = float(np.min(density * area / 3.0))
         contact_omega_sq = max(contact_omega_sq, CONTACT_MULTIPLICITY * 2.0 * deck.interface.normal_stiffness
                                * max_edge / corner_mass)
+        bond = deck.fracture.cohesive
+        if bond is not None and deck.fracture.scheme in ("brittle", "brittle-viscoplastic"):
+            # a cohesive crack holds each end's two nodes by up to K L / 2 (fragdem.fracture.cohesive);
+            # a corner is an end of its element's two edges, so it feels two such springs, added
+            # to the contact springs that act with them where a crack closes
+            stiffness = deck.interface.normal_stiffness if bond.stiffness is None else bond.stiffness
+            contact_omega_sq += 2.0 * (stiffness * 0.5 * max_edge) * 2.0 / corner_mass
     if cushion is not None and cushion.element.size:
         # a cushioned node may also be pressed by contact springs: the stiffnesses add
         fragmenting = deck.fracture.scheme in ("brittle", "brittle-viscoplastic")

@@ -8,8 +8,10 @@ import math
 
 import numpy as np
 
+from fragdem.fracture.cohesive import CohesiveLaw, softening_area
 from fragdem.fracture.heterogeneity import weibull_factors
 from fragdem.fracture.size_laws import StrengthLaw
+from fragdem.kernels.enumerations import COHESIVE_LINEAR, COHESIVE_MUNJIZA
 from fragdem.kernels.enumerations import (FLOW_EXPONENTIAL, FLOW_POWER, N_VP, VP_COHESION, VP_COMPRESSIVE_ONLY,
                                           VP_COS_PHI, VP_CUTOFF, VP_EXPONENT, VP_F0, VP_FLOW, VP_FLUIDITY, VP_OMEGA,
                                           VP_SIN_PHI)
@@ -87,6 +89,14 @@ def fracture_settings(deck, area: np.ndarray) -> dict:
                                     deck.material.density)
     settings = {"scheme": deck.fracture.scheme, "tensile_strength": strength_law(deck.fracture.tensile_strength),
                 "compressive_strength": compressive, "friction_angle": phi, "max_crack_speed": float(speed)}
+    bond = deck.fracture.cohesive
+    if bond is not None:
+        code = COHESIVE_LINEAR if bond.law == "linear" else COHESIVE_MUNJIZA
+        settings["cohesive"] = CohesiveLaw(
+            law=code, tensile_energy=bond.tensile_energy,
+            shear_energy=bond.tensile_energy if bond.shear_energy is None else bond.shear_energy, beta=bond.beta,
+            stiffness=deck.interface.normal_stiffness if bond.stiffness is None else bond.stiffness,
+            area=softening_area(code))
     spread = deck.fracture.heterogeneity
     if spread is not None:
         seed = deck.meta.seed if spread.seed is None else spread.seed

@@ -59,6 +59,10 @@ def describe(model) -> str:
                      f"sigma_c(A): {model.compressive_strength.describe()}; "
                      f"phi = {math.degrees(model.friction_angle):g} deg; cracks run at most "
                      f"{model.max_crack_speed:.4g} m/s; up to {model.node_capacity} nodes")
+        if model.cohesive is not None:
+            bond = model.cohesive
+            lines.append(f"Cohesive:   {bond.name} law, G_I = {bond.tensile_energy:g} J/m^2, G_II = "
+                         f"{bond.shear_energy:g} J/m^2, beta = {bond.beta:g}, K = {bond.stiffness:g} Pa/m")
         if model.heterogeneity is not None:
             spread, factors = model.heterogeneity, model.strength_factor
             scaling = (f"mean (A_0 / A)^(1/m), A_0 = {spread['reference_area']:g} m^2"

@@ -24,10 +24,11 @@ from fragdem.kernels.bundles import Fracture
 from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
-                     "contact", "fracture", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
+                     "contact", "fracture", "cohesive", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
           "contact": {"law", "candidates", "lane_force", "_undo", "row_grid", "energy_force"},
           "candidates": {"plan"},
-          "fracture": {"strength_factor"}}
+          "fracture": {"strength_factor"},
+          "cohesive": {"law", "corners", "softening"}}
 """Attributes made again on restore (from the model or the saved state), per owner (the
 fracture bundle's strength factors are the model's, drawn from the deck's seed)."""
 
@@ -35,7 +36,7 @@ fracture bundle's strength factors are the model's, drawn from the deck's seed).
 
 def _owners(solver) -> dict:
     return {"solver": solver, "state": solver.state, "topology": solver.topology, "contact": solver.contact,
-            "candidates": solver.contact.candidates}
+            "candidates": solver.contact.candidates, "cohesive": solver.cohesive}
 
 
 def _plain(value) -> bool:

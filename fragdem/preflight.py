@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fragdem.fracture.cohesive import cohesive_warnings
+
 RATES = {"fragmenting": 5e6, "elastic": 20e6}
 """Element-steps per second on 2 threads, measured on a 2-core machine (docs/performance.md):
 the Fig. 3 case (brittle, 38,400 elements) runs at 3.6-5.9 M, the elastic step at 16-30 M;
@@ -117,4 +119,4 @@ def extent_warnings(width: float, height: float, length: float | None, thickness
 def validate_report(deck, model) -> tuple[list[str], list[str]]:
     """(lines, warnings) that ``fragdem validate`` prints after the model summary."""
     lines, warnings = mesh_file_report(deck, model)
-    return [cost_line(model), *lines], [*warnings, *load_warnings(model)]
+    return [cost_line(model), *lines], [*warnings, *load_warnings(model), *cohesive_warnings(model)]

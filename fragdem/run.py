@@ -29,7 +29,7 @@ from fragdem import __version__
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
-from fragdem.output.history import CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
+from fragdem.output.history import COHESIVE_COLUMNS, CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
 from fragdem.rundir import RunDirError, prepare_run_directory
 from fragdem.run_frames import FrameWriter
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
@@ -69,6 +69,7 @@ def _history_row(snap) -> dict:
         "fragments": snap.n_fragments, "largest_fragment_area": float(snap.fragment_area.max()),
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
         "load_work": snap.load_work, "velocity_work": snap.velocity_work, "absorbed_energy": snap.absorbed_energy,
+        "cohesive_energy": snap.cohesive_energy, "fracture_energy": snap.fracture_energy,
     }
 
 
@@ -235,7 +236,8 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, s
     events = sorted(frame_steps | history_steps)
     resuming = progress["history"] is not None
     frames = FrameWriter(run_dir, model, progress["frames"])
-    columns = HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+    columns = (HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+               + (COHESIVE_COLUMNS if model.cohesive is not None else ()))
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"], columns=columns)
     # failure: "check" (a failed check, which a resume would repeat bit for bit: refused) or
     # "write" (the disk or the directory: resumable from the last checkpoint once fixed)

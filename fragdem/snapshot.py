@@ -82,6 +82,8 @@ class Snapshot:
     velocity_work: float = 0.0    # work of the prescribed velocities (part of external_work)
     absorbed_energy: float = 0.0  # taken out by the absorbing dashpots
     strength_factor: np.ndarray | None = None   # (m,) Weibull factors on the strengths (None: uniform)
+    cohesive_energy: float = 0.0  # stored in the cohesive cracks' springs
+    fracture_energy: float = 0.0  # dissipated by the cohesive cracks' softening
 
 
 def energy_floor(model) -> float:
@@ -89,11 +91,13 @@ def energy_floor(model) -> float:
     return 0.5 * model.youngs_modulus * ROUNDOFF_STRAIN ** 2 * float(np.sum(model.area))
 
 
-def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: float) -> dict:
+def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: float,
+                   cohesive_energy: np.ndarray | None = None) -> dict:
     """The energy terms of the balance at t_s (module docstring), after step s: ``x_n``,
     ``v_before`` the positions x_s and velocities v_{s-1/2} copied before it, ``state`` the
     State after it (v_{s+1/2}, the running scalars), ``initial_energy`` the kinetic energy
-    given at t = 0 and ``floor`` the round-off scale (``energy_floor``). Returns the
+    given at t = 0 and ``floor`` the round-off scale (``energy_floor``), ``cohesive_energy``
+    the cohesive cracks' stored and dissipated energy after step s (None without). Returns the
     Snapshot's energy fields, ``velocity`` v_s and ``finite``."""
     m, s = model, state
     n = x_n.shape[0]
@@ -124,6 +128,10 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
                   "absorbed_energy": float(book[ABSORBED_ENERGY] - half * book[ABSORBED_POWER_PLUS])}
         external += ledger["load_work"] + ledger["velocity_work"]
         held += ledger["absorbed_energy"]
+    if cohesive_energy is not None:
+        ledger["cohesive_energy"] = float(cohesive_energy[0])
+        ledger["fracture_energy"] = float(cohesive_energy[1])
+        held += ledger["cohesive_energy"] + ledger["fracture_energy"]
     error = external - held
     scale = max(abs(external), held)
     relative = abs(error) / scale if scale > floor else 0.0

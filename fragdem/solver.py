@@ -20,6 +20,7 @@ import numpy as np
 
 from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
+from fragdem.fracture.cohesive_cracks import CohesiveCracks
 from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
                                         split_bodies)
 from fragdem.fracture.split import insert_cracks_into, processing_order
@@ -74,6 +75,7 @@ class Solver:
             self.vp_params = np.zeros(N_VP)
             self.softening = tuple(np.zeros(1) for _ in range(3)) + (np.ones(1),)
         self.contact = ContactLists(model)
+        self.cohesive = CohesiveCracks(model, self.topology)
         self.pending_failures = False
         # wall time [s] of the solver's stages so far (read by the benches): the compiled loop,
         # crack insertion in all (of it, the contact lists and the insertion energy), and the
@@ -245,6 +247,7 @@ class Solver:
         touched = np.unique(np.concatenate([sides, around[around >= 0]]))
         self.locked_until[touched] = np.maximum(self.locked_until[touched], now + model.crack_delay[touched])
         s.n_nodes = topo.n_nodes
+        self.cohesive.open(new_edges, s, topo)
         moved = self._split_fragments(new_edges, sides, touched)
         parents = self.split_parents(old_n)
         changed = self._changed_nodes(sides, old_n, parents, moved)
@@ -323,7 +326,8 @@ class Solver:
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
-                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
+                       self.contact.law, self.loading, self.fracture, self.cohesive.bundle(self.topology),
+                       self.conditions, s.scalars, s.ledger)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
@@ -341,7 +345,8 @@ class Solver:
     def _snapshot(self, step: int, x_n: np.ndarray, v_before: np.ndarray) -> Snapshot:
         m, s, topo = self.model, self.state, self.topology
         n = x_n.shape[0]
-        balance = energy_balance(m, s, x_n, v_before, self.initial_energy, self.energy_floor)
+        balance = energy_balance(m, s, x_n, v_before, self.initial_energy, self.energy_floor,
+                                 self.cohesive.energy if m.cohesive is not None else None)
         fr, labels = self.fracture, self.fracture.fragment
         fragment, order = canonical_labels(labels, self.n_fragments)
         sc = s.scalars

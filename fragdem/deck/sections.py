@@ -227,6 +227,32 @@ class HeterogeneitySection(BaseModel):
     )
 
 
+class CohesiveSection(BaseModel):
+    """Cohesive cracks: a cracked edge's faces stay bound by a traction that starts at the
+    failure traction and softens to zero as the crack opens, dissipating the fracture energy
+    (fragdem.fracture.cohesive; docs/model.md). Without the section: the paper's scheme (a
+    crack releases its traction at once)."""
+
+    model_config = SECTION_CONFIG
+
+    law: Literal["linear", "munjiza"] = Field(
+        "linear", description='Softening curve: "linear" (Camacho-Ortiz) or "munjiza" (the Evans-Marathe '
+        "curve of Y2D), each scaled to dissipate exactly the fracture energy.",
+    )
+    tensile_energy: Quantity("J/m^2", gt=0) = Field(description="Mode I fracture energy G_I.")
+    shear_energy: Optional[Quantity("J/m^2", gt=0)] = Field(
+        None, description="Mode II fracture energy G_II. Omit: G_I."
+    )
+    beta: float = Field(
+        1.0, ge=0, le=10, description="Weight of the sliding in the effective opening "
+        "sqrt(delta_n^2 + beta^2 delta_t^2) (Camacho-Ortiz); 0: the normal opening only.",
+    )
+    stiffness: Optional[Quantity("Pa/m", gt=0)] = Field(
+        None, description="Slope K of the law below its peak (unloading and the faces' pre-stretch "
+        "sigma_c / K); it enters the stable time step. Omit: interface.normal_stiffness.",
+    )
+
+
 class FractureSection(BaseModel):
     """Fragmentation scheme (section 3.1) and size-dependent strengths (sections 4.1, 7)."""
 
@@ -256,6 +282,9 @@ class FractureSection(BaseModel):
     heterogeneity: Optional[HeterogeneitySection] = Field(
         None, description="Per-element Weibull factors on sigma_T and sigma_c. Omit: uniform strengths."
     )
+    cohesive: Optional[CohesiveSection] = Field(
+        None, description="Cohesive cracks with a fracture energy. Omit: the paper's scheme."
+    )
 
     @model_validator(mode="after")
     def _heterogeneity_needs_fracture(self) -> "FractureSection":
@@ -263,6 +292,10 @@ class FractureSection(BaseModel):
             raise_problems([("heterogeneity", f'varies the fracture strengths, which scheme "{self.scheme}" does '
                              'not use; set fracture.scheme = "brittle" or "brittle-viscoplastic", or remove '
                              '[fracture.heterogeneity]')])
+        if self.cohesive is not None and self.scheme not in ("brittle", "brittle-viscoplastic"):
+            raise_problems([("cohesive", f'binds the faces of cracks, which scheme "{self.scheme}" does not make; '
+                             'set fracture.scheme = "brittle" or "brittle-viscoplastic", or remove '
+                             '[fracture.cohesive]')])
         return self
 
 

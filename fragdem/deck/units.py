@@ -25,6 +25,7 @@ UNITS: dict[str, tuple[str, str]] = {
     "Pa": ("a stress", "3500 MPa"),
     "Pa/m": ("a stiffness per unit area", "1e10 Pa/m"),
     "Pa*m^2": ("a stress times an area", "0.3125 MPa*m^2"),
+    "J/m^2": ("an energy per unit area", "100 J/m^2"),
     "m": ("a length", "0.25 m"),
     "m^2": ("an area", "0.625 m^2"),
     "rad": ("an angle", "30 deg"),

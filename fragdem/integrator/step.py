@@ -5,7 +5,8 @@ Per step n (state x_n, v_{n-1/2}):
      schemes the viscoplastic strain advanced from t_{n-1} to t_n first); gather to nodes;
   2. contact at x_n (fragdem.contact.dispatch.contact_forces): rigid indenter, node-to-face
      contact between bodies, the cushion springs of a disc's cushioned jaws (the upper
-     jaw's springs give the indenter force);
+     jaw's springs give the indenter force); the cohesive cracks' tractions
+     (fragdem.fracture.cohesive), with the contact forces;
   3. boundary conditions (fragdem.kernels.conditions): tractions and pressures at t_n added to
      the nodal forces, the prescribed velocities of the step;
   4. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs; the
@@ -24,6 +25,7 @@ from numba import njit
 
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.grid import moved_more_than
+from fragdem.fracture.cohesive import cohesive_forces
 from fragdem.kernels.conditions import (apply_loads, correct_dashpots, history_factors, keep_dashpot_velocities,
                                         ledger_after_update, prescribe_velocities)
 from fragdem.kernels.criteria import evaluate_criteria
@@ -36,14 +38,14 @@ from fragdem.kernels.options import JIT_FLAGS
 
 
 @njit(**JIT_FLAGS)
-def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, conditions,
-            scalars, ledger):
+def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, cohesive,
+            conditions, scalars, ledger):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason): RAN_ALL_STEPS,
     ELEMENTS_FAILED or CONTACT_REBUILD (fragdem.kernels.enumerations).
 
     ``first_step`` is the number of the first step (it seeds the random sign of the shear
     planes); the bundles (fragdem.kernels.bundles) are StepParameters, Nodes, Elements,
-    Viscoplastic, Contact, ContactLaw, Loading, Fracture and Conditions; ``scalars``
+    Viscoplastic, Contact, ContactLaw, Loading, Fracture, Cohesive and Conditions; ``scalars``
     (N_SCALARS,) the running scalars (TIME, TRAVEL, the energies and the indenter force);
     ``ledger`` (N_LEDGER,) the energy terms of the boundary conditions.
     """
@@ -62,6 +64,12 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
             contact_force[i, 1] = 0.0
         fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars, box)
         scalars[CONTACT_ENERGY] = stored
+        if cohesive.active:
+            held, spent = cohesive_forces(nodes.x, elements.triangles, cohesive.edges, cohesive.elements,
+                                          cohesive.corners, cohesive.table, cohesive.law, cohesive.stiffness,
+                                          cohesive.beta, cohesive.softening, contact_force)
+            cohesive.energy[0] = held
+            cohesive.energy[1] = spent
         c = conditions
         history_factors(c, scalars[TIME], c.factor_now)
         history_factors(c, scalars[TIME] + 0.5 * dt, c.factor_mid)

@@ -156,6 +156,23 @@ class Fracture(NamedTuple):
     plane_angle: np.ndarray          # (m,) out: failure plane angle [rad]
 
 
+class Cohesive(NamedTuple):
+    """Cohesive cracks ([fracture.cohesive], fragdem.fracture.cohesive): the law, and per edge
+    (rows by edge id, capacity every edge of the mesh) where its two sides' nodes are and the
+    state of its traction-separation law."""
+
+    active: bool                 # the deck has cohesive cracks
+    law: int                     # COHESIVE_LINEAR / COHESIVE_MUNJIZA
+    stiffness: float             # K [Pa/m]: the slope of the law below its peak
+    beta: float                  # weight of the sliding in the effective opening
+    edges: np.ndarray            # (C,) int64 the cracked edges, in the order they cracked
+    elements: np.ndarray         # (E, 2) int64 the elements on each edge (Topology.edge_elements)
+    corners: np.ndarray          # (E, 4) int64 corners of ends a, b in the first element, then in the second
+    table: np.ndarray            # (E, N_COH) float64 the law's state per edge (COH_* columns)
+    softening: np.ndarray        # (S + 1,) the law's cumulative softening integral on [0, 1] (munjiza)
+    energy: np.ndarray           # (2,) out: stored [J/m] and dissipated [J/m] after the step
+
+
 class Conditions(NamedTuple):
     """The boundary conditions on groups (fragdem.conditions) as the step applies them
     (fragdem.kernels.conditions): entries per current node, made again after every crack

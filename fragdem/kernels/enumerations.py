@@ -120,3 +120,17 @@ N_GEO = 8
 # Columns of a contact row's own-face table (fragdem.contact.nearest)
 OWN_LENGTH, OWN_REFERENCE, OWN_NX, OWN_NY, OWN_UX, OWN_UY = range(6)
 N_OWN = 6
+
+# Cohesive laws of [fracture.cohesive] (fragdem.fracture.cohesive)
+COHESIVE_LINEAR = 0
+"""Linear softening from the failure traction (Camacho & Ortiz 1996)."""
+COHESIVE_MUNJIZA = 1
+"""The Evans-Marathe softening curve of Munjiza's Y2D joint elements."""
+
+# Columns of the per-edge cohesive table (Cohesive.table)
+COH_STRENGTH = 0      # sigma_c, the effective traction at failure [Pa]
+COH_WIDTH = 1         # the softening width w: opening from the peak to zero traction [m]
+COH_PEAK_A = 2        # largest effective opening s_max reached at end a [m]
+COH_PEAK_B = 3        # the same at end b [m]
+COH_LENGTH = 4        # reference length of the edge [m]
+N_COH = 5

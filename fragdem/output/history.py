@@ -42,6 +42,13 @@ CONDITION_COLUMNS = (
 """Columns after HISTORY_COLUMNS in the history of a model with boundary conditions (the
 history of one without keeps exactly HISTORY_COLUMNS)."""
 
+COHESIVE_COLUMNS = (
+    ("cohesive_energy", "J/m", "energy stored in the cohesive cracks' tractions ([fracture.cohesive])"),
+    ("fracture_energy", "J/m", "energy dissipated by the cohesive cracks' softening (a term of the balance; "
+     "a fully softened crack has dissipated G per unit length)"),
+)
+"""Columns after those in the history of a model with cohesive cracks."""
+
 
 class RowFile:
     """An append-only text file of whole rows: each ``append`` is written unbuffered in one go

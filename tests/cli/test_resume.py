@@ -484,3 +484,24 @@ def test_resume_of_a_crafted_checkpoint_runs_no_code(small_deck, tmp_path, name,
     output = " ".join(refused.output.split())
     assert refused.exit_code == 1 and name in output and "Traceback" not in output
     assert not marker.exists()
+
+
+def test_a_cohesive_run_stopped_and_resumed_equals_the_uninterrupted_run(tmp_path, monkeypatch):
+    """The coarse Fig. 3 case with cohesive cracks ([fracture.cohesive]): the law's per-edge
+    state (strength, width, the ends' largest openings) and its list of edges go into the
+    checkpoint, so a run stopped after step 400 and resumed is byte for byte the
+    uninterrupted one, history.csv's cohesive_energy and fracture_energy columns included."""
+    bond = ["--set", "fracture.cohesive.tensile_energy=100 J/m^2"]
+    whole_run = tmp_path / "whole"
+    result = _run(whole_run, *bond)
+    assert result.exit_code == 0, result.output
+    header = (whole_run / "history.csv").read_text().splitlines()[0]
+    assert header.endswith("cohesive_energy,fracture_energy")
+    assert _summary(whole_run)["final"]["fragments"] > 10
+    out = tmp_path / "run"
+    monkeypatch.setenv(STOP, "400")
+    _stopped(_run(out, *bond), out, 400)
+    monkeypatch.delenv(STOP)
+    finished = _resume(out)
+    assert finished.exit_code == 0, finished.output
+    assert_same_run(out, whole_run)

@@ -51,11 +51,11 @@ WIDTH, HEIGHT = 1.0, 2.0
 CRACKS_PER_SEED = 10
 
 
-def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5, pin_x=None):
+def driven_plate(tmp_path, speed, seed=1, mesh="crossed", size=0.1, sigma_c=1.5, pin_x=None, extra=""):
     """Plate whose top nodes move at ``speed`` downwards (negative: pulled up). One base node is
     pinned horizontally so that the plate cannot drift sideways: the first of the base group,
-    or with ``pin_x`` the base node nearest x = pin_x [m]."""
-    _, model = load_model(PLATE.format(seed=seed, mesh=mesh, size=size, sigma_c=sigma_c), tmp_path)
+    or with ``pin_x`` the base node nearest x = pin_x [m]. ``extra``: deck text appended."""
+    _, model = load_model(PLATE.format(seed=seed, mesh=mesh, size=size, sigma_c=sigma_c) + extra, tmp_path)
     dof_kind = model.dof_kind.copy()
     dof_kind[model.mesh.groups["top"], 1] = DRIVEN
     base = model.mesh.groups["base"]
