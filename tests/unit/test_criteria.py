@@ -61,6 +61,7 @@ def test_eq8_default_compressive_strength():
     from types import SimpleNamespace as NS
 
     deck = NS(fracture=NS(scheme="brittle", compressive_strength=None, max_crack_speed="auto", heterogeneity=None,
+                          cohesive=None,
                           tensile_strength=NS(law="constant", value=0.5e6)),
               material=NS(friction_angle=PHI, cohesion=1.5e6, youngs_modulus=3500e6, poissons_ratio=0.35,
                           density=2000.0))
