@@ -1,14 +1,20 @@
 """What ``fragdem validate`` reports beyond the model summary: the cost of the run, the node
 groups of a file mesh, and warnings about a deck that is valid but probably not meant.
 
-- Cost: element-steps = elements x steps, and the wall time at a stated rate (RATES), one
-  measured on a 2-core machine (docs/performance.md), so the estimate is of the order of
-  the run, not a promise: a loaded machine or a run that fragments early and much is slower.
+- Cost: element-steps = elements x steps, and the wall time of the step loop at a stated rate
+  (RATES), one measured on a 2-core machine (docs/performance.md), so the estimate is of the
+  order of the run, not a promise: a loaded machine is slower. A deck that can fracture gets
+  a range: crack insertion costs milliseconds per insertion whatever the mesh, which on a
+  small mesh that breaks much is most of the run, and how many insertions a run makes is not
+  known before it runs; the range ends where the run has as many as it can have
+  (``max_insertions``), each at INSERTION_SECONDS.
 - Loads: a model with no indenter and no gravity has nothing that moves it; it runs to the
   end at rest.
 - A file mesh: its groups (from the file or from its bounding box, fragdem.mesh.read_mesh_file),
-  and its extent against ``[geometry]`` (if given there) and against millimetres, the unit
-  CAD and Gmsh files often use: fragdem reads mesh coordinates as metres.
+  and its extent against the sizes ``[geometry]`` gives for its kind (a layer's length and
+  thickness, a block's width and height: ``EXTENT_KEYS``; a disc takes no mesh file, the deck
+  refuses it) and against millimetres, the unit CAD and Gmsh files often use: fragdem reads
+  mesh coordinates as metres.
 
 Only numpy and the mesh reader are used, so validate stays fast.
 """
@@ -22,6 +28,13 @@ RATES = {"fragmenting": 5e6, "elastic": 20e6}
 the Fig. 3 case (brittle, 38,400 elements) runs at 3.6-5.9 M, the elastic step at 16-30 M;
 these are round figures at the slow end of both."""
 RATE_BASIS = "2 threads, measured on a 2-core machine"
+INSERTION_SECONDS = 10e-3
+"""Wall time of one crack insertion on 2 threads, measured on a 2-core machine: medians of
+1.7-11 ms on the 362 elements of cases/file-mesh.toml and the 2,400 of the Fig. 3 case at
+mesh.size = 0.2, means of 2.5-6.6 ms on 9,600-153,600 elements (docs/performance.md); the
+first insertions of a process take more (loading compiled code). A round figure at the slow
+end."""
+INSERTION_BASIS = "measured on 362 to 153,600 elements"
 EXTENT_TOLERANCE = 1e-3
 """Relative difference between a file mesh's extent and [geometry] that is reported."""
 MILLIMETRE_SPAN = 1000.0
@@ -38,17 +51,38 @@ def _duration(seconds: float) -> str:
     return f"about {seconds / 3600.0:.1f} h"
 
 
+def max_insertions(model) -> int:
+    """The most crack insertions a run can make: one per step at most (an insertion puts in
+    every crack of its step at once), and each cracks at least one interior edge, which
+    stays cracked."""
+    triangles = np.asarray(model.triangles)
+    edges = np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int(min(model.n_steps, np.count_nonzero(counts == 2)))
+
+
 def cost_line(model) -> str:
-    """Element-steps of the run and its time at the rate of its kind (RATES)."""
+    """Element-steps of the run and its time at the rate of its kind (RATES); for a deck that
+    can fracture, a range up to the time of the most insertions it can make (``max_insertions``
+    at INSERTION_SECONDS each)."""
     element_steps = model.n_elements * model.n_steps
     kind = "fragmenting" if model.fragmenting else "elastic"
     rate = RATES[kind]
+    stepping = element_steps / rate
     what = "a fragmenting run" if model.fragmenting else "a run that does not fragment"
-    return (f"Cost:       {model.n_elements} elements x {model.n_steps} steps = {element_steps:.3g} element-steps; "
-            f"{_duration(element_steps / rate)} at {rate / 1e6:g} M element-steps/s ({what}, {RATE_BASIS}; "
-            f"more on a loaded machine, plus about a minute the first time, to compile the kernels)"
-            + ("; each crack insertion adds milliseconds whatever the mesh, so a small mesh that breaks "
-               "much takes longer" if model.fragmenting else ""))
+    text = (f"Cost:       {model.n_elements} elements x {model.n_steps} steps = {element_steps:.3g} element-steps; "
+            f"{_duration(stepping)} at {rate / 1e6:g} M element-steps/s ({what}, {RATE_BASIS}")
+    if model.fragmenting:
+        insertions = max_insertions(model)
+        inserting = insertions * INSERTION_SECONDS
+        text += (f"), plus up to {_duration(inserting).removeprefix('about ')} of crack insertions (at most "
+                 f"{insertions}, as many as the interior edges or the steps, whichever are fewer, at about {INSERTION_SECONDS * 1e3:g} ms "
+                 f"each, {INSERTION_BASIS}): in all from {_duration(stepping).removeprefix('about ')} to "
+                 f"{_duration(stepping + inserting).removeprefix('about ')}, nearer the first on a large mesh and "
+                 f"the second on a small one that breaks much (")
+    else:
+        text += "; "
+    return text + "more on a loaded machine, plus about a minute the first time, to compile the kernels)"
 
 
 def load_warnings(model) -> list[str]:
@@ -91,24 +125,34 @@ def mesh_file_report(deck, model) -> tuple[list[str], list[str]]:
     width, height = (float(v) for v in np.ptp(nodes, axis=0))
     lines.append(f"Extent:     {width:g} m x {height:g} m (x from {nodes[:, 0].min():g} to {nodes[:, 0].max():g} m, "
                  f"y from {nodes[:, 1].min():g} to {nodes[:, 1].max():g} m)")
-    warnings += extent_warnings(width, height, deck.geometry.length, deck.geometry.thickness)
+    warnings += extent_warnings(width, height, geometry_extent(deck.geometry))
     return lines, warnings
 
 
-def extent_warnings(width: float, height: float, length: float | None, thickness: float | None) -> list[str]:
-    """A file mesh of ``width`` x ``height`` m against [geometry] length and thickness (None:
-    not given): a mismatch, or a size that looks like millimetres read as metres."""
+EXTENT_KEYS = {"layer": ("length", "thickness"), "block": ("width", "height")}
+"""The [geometry] keys of the x and y sizes of each kind that can take a mesh file."""
+
+
+def geometry_extent(geometry) -> dict[str, float | None]:
+    """{"geometry.<key>": size or None} of the x then the y size [geometry] gives its kind."""
+    return {f"geometry.{key}": getattr(geometry, key) for key in EXTENT_KEYS[geometry.kind]}
+
+
+def extent_warnings(width: float, height: float, given: dict[str, float | None]) -> list[str]:
+    """A file mesh of ``width`` x ``height`` m against the x and y sizes of [geometry]
+    (``geometry_extent``; None: not given): a mismatch, or a size that looks like millimetres
+    read as metres."""
     warnings = []
     millimetres = ("; the file looks like it is in millimetres: fragdem reads mesh coordinates as metres, so "
                    "scale the mesh by 0.001 (in Gmsh: Mesh.ScalingFactor = 0.001, or gmsh -scale 0.001)")
-    for key, given, found in (("geometry.length", length, width), ("geometry.thickness", thickness, height)):
-        if given is None or abs(found - given) <= EXTENT_TOLERANCE * given:
+    for (key, size), found in zip(given.items(), (width, height)):
+        if size is None or abs(found - size) <= EXTENT_TOLERANCE * size:
             continue
-        ratio = found / given
+        ratio = found / size
         hint = millimetres if abs(ratio / 1000.0 - 1.0) < 0.02 else (
             f"; the mesh sets the body, so correct {key} or the mesh file")
-        warnings.append(f"{key} = {given:g} m but the mesh file spans {found:g} m ({ratio:.4g} times){hint}")
-    if length is None and thickness is None and max(width, height) >= MILLIMETRE_SPAN:
+        warnings.append(f"{key} = {size:g} m but the mesh file spans {found:g} m ({ratio:.4g} times){hint}")
+    if all(size is None for size in given.values()) and max(width, height) >= MILLIMETRE_SPAN:
         warnings.append(f"the mesh file spans {width:g} m x {height:g} m{millimetres}; ignore this if the body "
                         f"really is {max(width, height) / 1000.0:g} km across")
     return warnings
