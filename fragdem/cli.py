@@ -1,7 +1,8 @@
 """Command-line interface: ``fragdem run | validate | info | sweep | schema | render | plot``.
 
 Exit codes: 0 success, 1 user error (bad deck, failed run), 2 usage error (typer),
-3 run interrupted by Ctrl-C / SIGTERM after writing a checkpoint (``fragdem run --resume RUN``).
+3 interrupted by Ctrl-C / SIGTERM: a run after writing a checkpoint (``fragdem run --resume
+RUN``), a sweep with its finished members kept (the same command again finishes it).
 Heavy modules (numba kernels, pyvista) are imported inside the command that needs them,
 so ``--help`` and ``validate`` stay fast.
 """
@@ -40,11 +41,17 @@ class _Group(TyperGroup):
 EXIT_CODES = "Exit codes: 0 success, 1 user error ({}), 2 usage error"
 
 
-def _epilog(examples: list[str], errors: str, interrupted: bool = False) -> str:
-    """The end of a command's --help: examples, one a line, and the exit codes."""
+INTERRUPTED = {"run": "3 interrupted by Ctrl-C or SIGTERM after writing a checkpoint",
+               "sweep": "3 interrupted by Ctrl-C or SIGTERM (the same command again finishes the sweep)"}
+"""The commands that exit with code 3, and what it means for each."""
+
+
+def _epilog(examples: list[str], errors: str, interrupted: str | None = None) -> str:
+    """The end of a command's --help: examples, one a line, and the exit codes (``interrupted``:
+    what exit code 3 means, for a command that can be interrupted)."""
     codes = EXIT_CODES.format(errors)
     if interrupted:
-        codes += ", 3 interrupted by Ctrl-C or SIGTERM after writing a checkpoint"
+        codes += f", {interrupted}"
     lines = "\n".join(f"  $ {example}" for example in examples)
     return f"Examples:\n\n{lines}\n\n{codes}."
 
@@ -58,7 +65,8 @@ app = typer.Typer(
     help="fragdem: 2-D deformable discrete elements for fragmenting geomaterials.",
     epilog=_epilog(["fragdem validate cases/indentation.toml", "fragdem run cases/indentation.toml",
                     "fragdem render runs/indentation --field fragment", "fragdem run -h"],
-                   "invalid deck, failed run, unreadable run directory", interrupted=True),
+                   "invalid deck, failed run, unreadable run directory",
+                   interrupted="3 interrupted by Ctrl-C or SIGTERM (run, sweep)"),
 )
 console = Console()
 err_console = Console(stderr=True)
@@ -110,7 +118,7 @@ HELP_ENDS = {
 
 def _help_end(command: str) -> str:
     examples, errors = HELP_ENDS[command]
-    return _epilog(examples, errors, interrupted=command == "run")
+    return _epilog(examples, errors, interrupted=INTERRUPTED.get(command))
 
 
 def _fail(messages: list[str], header: str) -> None:
@@ -169,7 +177,10 @@ def schema(
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.write_text(text, encoding="utf-8")
+        try:
+            out.write_text(text, encoding="utf-8")
+        except OSError as error:
+            _fail([f"--out {out}: {error.strerror or error}; give a writable file path"], "Cannot write the schema:")
         console.print(f"Schema written to {out}")
 
 
@@ -278,11 +289,21 @@ def sweep(
     if problems:
         _fail(problems, f"Invalid deck {deck} for the sweep:")
     target = out if out is not None else Path("sweeps") / deck.stem
+    from fragdem.run_start import sigterm_interrupts
+
     try:
-        rows = run_sweep(deck, seed_list, grid_list, target, fixed=fixed, workers=workers, scheduler=scheduler,
-                         quiet=quiet, overwrite=overwrite)
+        with sigterm_interrupts():
+            rows = run_sweep(deck, seed_list, grid_list, target, fixed=fixed, workers=workers,
+                             scheduler=scheduler, quiet=quiet, overwrite=overwrite)
     except SweepError as error:
         _fail(error.errors, f"Cannot run the sweep into {target}:")
+    except KeyboardInterrupt:
+        # sweep.csv holds the members that finished; each member's run directory is its result
+        err_console.print(f"[bold yellow]Sweep interrupted:[/bold yellow] {escape(str(target / 'sweep.csv'))} "
+                          f"lists the members that finished; run the same command again to finish the sweep "
+                          f"(finished members are kept; unfinished ones resume from their checkpoints or run again)",
+                          highlight=False, soft_wrap=True)
+        raise typer.Exit(code=3)
     finished = sum(row["status"] == "finished" for row in rows)
     console.print(f"{finished} of {len(rows)} members finished; {target / 'sweep.csv'}")
     if finished < len(rows):

@@ -67,9 +67,10 @@ def kernels_cached() -> bool:
 
 
 @contextlib.contextmanager
-def _sigterm_interrupts():
-    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) while the kernels compile; handlers
-    can only be set in the main thread (not in a sweep's worker)."""
+def sigterm_interrupts():
+    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) inside the block: while the kernels
+    compile, and while a sweep waits for its members. Handlers can only be set in the main
+    thread (not in a sweep's worker), so elsewhere the block runs as it is."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -93,7 +94,7 @@ def compile_kernels(make_solver, run_dir: Path, model, quiet: bool, resumed: boo
         Console(stderr=True).print(COMPILING, highlight=False)
     start = time.perf_counter()
     try:
-        with _sigterm_interrupts():
+        with sigterm_interrupts():
             solver = make_solver()
             solver.warm_up()
     except KeyboardInterrupt:

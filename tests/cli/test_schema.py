@@ -29,3 +29,14 @@ def test_schema_command_writes_a_file(tmp_path):
     result = CliRunner().invoke(app, ["schema", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert json.loads(out.read_text(encoding="utf-8")) == deck_json_schema()
+
+
+def test_schema_to_an_unwritable_path_is_one_clear_message(tmp_path):
+    """The exit code 1 `fragdem schema --help` lists: a path that cannot be written (here a
+    folder that does not exist) is named, with no traceback."""
+    target = tmp_path / "missing" / "deck.schema.json"
+    result = CliRunner().invoke(app, ["schema", "--out", str(target)])
+    assert result.exit_code == 1, result.output
+    text = " ".join(result.output.split())
+    assert f"Cannot write the schema: - --out {target}: No such file or directory; give a writable file path" in text
+    assert result.exception is None or isinstance(result.exception, SystemExit)
