@@ -119,29 +119,60 @@ def coarse_fig3_solver():
     return Solver(build_model(deck, deck_path=INDENTATION_CASE))
 
 
+def _rows_within(lists, x, changed, triangles, n_rows):
+    """The rows (of the first ``n_rows``) whose node lies within cutoff + skin + L of a node of
+    ``changed``, L the longest current edge of the elements with a corner in ``changed``, and
+    each row's distance to the nearest changed node: the reach of
+    ``ContactLists.rows_near``'s docstring, by brute force over every row and element."""
+    nodes = lists.row_node_buffer[:n_rows]
+    at = np.isin(triangles, changed).any(axis=1)
+    corners = x[triangles[at]]
+    longest = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max()
+    reach = lists.candidates.cutoff + lists.law.skin + longest
+    distance = np.linalg.norm(x[nodes][:, None, :] - x[changed][None, :, :], axis=2).min(axis=1)
+    return np.flatnonzero(distance <= reach), distance
+
+
 @pytest.fixture(scope="session")
 def coarse_fig3_run():
     """The coarse Fig. 3 case run to its end once per test session, shared by the tests that
-    look at it (it takes a while): ``.solver`` at the end (do not step it further) and
+    look at it (it takes a while): ``.solver`` at the end (do not step it further);
     ``.insertions``, one row per crack insertion: (insertion energy over the rows near the
-    change, the same over all rows, rows near, all rows), from the contact energy evaluated
-    before and after each insertion both ways (the run itself uses the first)."""
+    change, the same over all rows, rows near, all rows, the same over the changed nodes' own
+    rows alone), from the contact energy evaluated before and after each insertion in those
+    ways (the run itself uses the first); ``.energies`` the contact energies evaluated
+    (near, all); ``.reach``, one row per call of ``rows_near``: (rows it returned, rows
+    within its documented reach by brute force (``_rows_within``), whether the two sets are
+    equal)."""
     from types import SimpleNamespace
 
     solver = coarse_fig3_solver()
-    local_energy = solver.contact.energy
-    evaluations = []
+    lists = solver.contact
+    local_energy, rows_near = lists.energy, lists.rows_near
+    evaluations, reach, distances = [], [], {}
+
+    def near_and_brute_force(x, changed, triangles, node_elem_range, node_elem_id, n_rows=None):
+        rows = rows_near(x, changed, triangles, node_elem_range, node_elem_id, n_rows)
+        expected, distance = _rows_within(lists, x, changed, triangles, lists.n_rows if n_rows is None else n_rows)
+        reach.append((rows.size, expected.size, np.array_equal(rows, expected)))
+        distances[id(rows)] = (rows, distance[rows])    # rows kept alive: the id is not reused
+        return rows
 
     def local_and_full(contact, x, travel, loading, rows=None):
         local = local_energy(contact, x, travel, loading, rows)
         everything = contact.boundary_nodes.size
-        evaluations.append((local, local_energy(contact, x, travel, loading), rows.size, everything))
+        kept, distance = distances.pop(id(rows))
+        assert kept is rows
+        own = rows[distance == 0.0]        # rows at a changed node (or a copy of one)
+        evaluations.append((local, local_energy(contact, x, travel, loading), rows.size, everything,
+                            local_energy(contact, x, travel, loading, own) if own.size else 0.0))
         return local
 
-    solver.contact.energy = local_and_full
+    lists.energy, lists.rows_near = local_and_full, near_and_brute_force
     solver.advance(solver.model.n_steps)
-    del solver.contact.energy
+    del lists.energy, lists.rows_near
     record = np.array(evaluations)
     before, after = record[0::2], record[1::2]
-    insertions = np.column_stack([before[:, 0] - after[:, 0], before[:, 1] - after[:, 1], before[:, 2], before[:, 3]])
-    return SimpleNamespace(solver=solver, insertions=insertions, energies=record[:, :2])
+    insertions = np.column_stack([before[:, 0] - after[:, 0], before[:, 1] - after[:, 1], before[:, 2], before[:, 3],
+                                  before[:, 4] - after[:, 4]])
+    return SimpleNamespace(solver=solver, insertions=insertions, energies=record[:, :2], reach=np.array(reach))

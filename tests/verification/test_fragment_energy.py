@@ -109,23 +109,52 @@ def test_shattered_band_between_intact_blocks_keeps_its_energy_balance(tmp_path,
 
 @pytest.mark.slow
 def test_insertion_energy_of_the_rows_near_each_change_is_that_of_all_rows(coarse_fig3_run):
-    """Reference: ``Solver._rows_near`` docstring: an insertion leaves the contact data of the
-    boundary rows beyond its reach (cutoff + skin + the longest edge at the changed nodes)
+    """Reference: ``ContactLists.rows_near`` docstring: an insertion leaves the contact data of
+    the boundary rows beyond its reach (cutoff + skin + the longest edge at the changed nodes)
     as they were, so the contact energy difference booked as insertion energy, taken over
     the rows near the change, equals the difference over all rows up to round-off (the
     unchanged rows' sums are added in another order when face and body ids are renumbered).
-    The shipped Fig. 3 case on a 0.2 m mesh for 30 ms (the session's ``coarse_fig3_run``): some 175 insertions, single-element
-    fragments splitting off the layer and each other, each energy evaluated both ways. The
-    tolerance, 1e-10 of the largest stored energy, is round-off with room to spare (the
-    differences reach 1e1 J/m; a row left out that loses a contact of 1 mm depth changes it
-    by ~1e2 J/m x 1e-4)."""
+    The shipped Fig. 3 case on a 0.2 m mesh for 30 ms (the session's ``coarse_fig3_run``):
+    some 170 insertions, single-element fragments splitting off the layer and each other,
+    each energy evaluated both ways. The tolerance, 1e-10 of the largest stored energy
+    (4e-8 J/m), is round-off with room to spare (measured 1.2e-13 J/m; the differences reach
+    25 J/m).
+
+    That the comparison sees a row left out: taken over the changed nodes' own rows alone
+    (a reach of zero), the change misses the energy of rows around them, by up to 25 J/m in
+    about half of the insertions (measured 99 of 168), far beyond the tolerance. In this run
+    no row farther than 1.7 mm from a changed node changes its energy, so a reach shrunk to a
+    fraction of the cutoff still matches here: the test of the reach itself is
+    ``test_the_rows_near_each_change_are_those_within_the_documented_reach``."""
     solver = coarse_fig3_run.solver
-    local_change, full_change, near, everything = coarse_fig3_run.insertions.T
+    local_change, full_change, near, everything, own_change = coarse_fig3_run.insertions.T
     error = np.abs(local_change - full_change)
+    tolerance = 1e-10 * np.abs(coarse_fig3_run.energies).max()
     share = np.median(near / everything)
+    missed = np.abs(own_change - full_change)
     print(f"{local_change.size} insertions, {solver.n_fragments} fragments; rows evaluated: median share "
-          f"{share:.2f}; largest change {np.abs(full_change).max():.3g} J/m, largest error {error.max():.3g} J/m")
+          f"{share:.2f}; largest change {np.abs(full_change).max():.3g} J/m, largest error {error.max():.3g} J/m "
+          f"(tolerance {tolerance:.3g}); over the changed nodes' rows alone: {np.sum(missed > tolerance)} "
+          f"insertions off, by up to {missed.max():.3g} J/m")
     assert local_change.size >= 100 and solver.n_fragments >= 50
     assert np.abs(full_change).max() > 1.0
-    assert error.max() <= 1e-10 * np.abs(coarse_fig3_run.energies).max()
+    assert error.max() <= tolerance
     assert share < 0.25
+    assert np.sum(missed > tolerance) >= 0.2 * local_change.size and missed.max() > 1.0
+
+
+@pytest.mark.slow
+def test_the_rows_near_each_change_are_those_within_the_documented_reach(coarse_fig3_run):
+    """Reference: ``ContactLists.rows_near`` docstring, by brute force: at every call in the
+    coarse Fig. 3 run (the rows whose candidate lists an insertion refreshes, and those whose
+    energy it compares before and after), the rows returned are exactly those whose node lies
+    within cutoff + skin + L of a changed node, L the longest current edge of the elements at
+    the changed nodes, measured here over every row and every element (``_rows_within`` in
+    tests/conftest.py). A reach shrunk by any amount (the skin or L left out, a factor below
+    one) leaves rows out and fails this at once; exact: both sides take the same distances."""
+    returned, expected, equal = coarse_fig3_run.reach.T
+    print(f"{returned.size} calls; rows returned per call: median {np.median(returned):.0f}, "
+          f"largest {returned.max():.0f}; calls that differ from brute force: {np.sum(equal == 0)}")
+    assert returned.size >= 200
+    assert np.all(equal == 1), np.flatnonzero(equal == 0)
+    assert np.array_equal(returned, expected)
