@@ -43,49 +43,65 @@ def run_case(deck_path: Path, run_dir: Path, overrides: list[str]) -> str:
     return ""
 
 
-def side_by_side(images: list[Path], titles: list[str], out: Path) -> Path:
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, out: Path, dpi: int) -> Path:
+    fig.savefig(out, dpi=dpi)
+    _pyplot().close(fig)
+    return out
+
+
+def side_by_side_figure(images: list[Path], titles: list[str]):
+    """The renders ``images``, one above the other, each under its title."""
+    plt = _pyplot()
     fig, axes = plt.subplots(len(images), 1, figsize=(12, 4.6 * len(images)), layout="constrained")
     for ax, image, title in zip(np.atleast_1d(axes), images, titles):
         ax.imshow(plt.imread(image))
         ax.set_title(title, fontsize=11)
         ax.axis("off")
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return fig
 
 
-def misfit_histogram(runs: list[RunData], out: Path) -> Path:
+def side_by_side(images: list[Path], titles: list[str], out: Path) -> Path:
+    return _save(side_by_side_figure(images, titles), out, dpi=120)
+
+
+MISFIT_BINS = np.linspace(0.0, 90.0, 31)
+"""Bins of the misfit histogram [deg]: 3 degrees wide."""
+
+
+def misfit_figure(runs: list[RunData]):
     """Distribution of the mesh misfit of the cracked edges (angle between each cracked edge and
     its ideal plane, eqs 9 and 11) at the last frame, by mode, from cracks/*.vtu."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import meshio
 
+    plt = _pyplot()
     fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.8), layout="constrained", squeeze=False)
     for ax, run in zip(axes[0], runs):
         cracks = meshio.read(sorted((run.run_dir / "cracks").glob("*.vtu"))[-1])
         misfit = np.degrees(np.abs(cracks.cell_data["misfit"][0]))
         mode = cracks.cell_data["mode"][0]
-        bins = np.linspace(0.0, 90.0, 31)
         for value, name in ((1, "tension"), (2, "shear")):
             chosen = misfit[mode == value]
-            ax.hist(chosen, bins=bins, histtype="step", lw=1.4,
+            ax.hist(chosen, bins=MISFIT_BINS, histtype="step", lw=1.4,
                     label=f"{name}: {chosen.size} edges, median {np.median(chosen) if chosen.size else float('nan'):.1f} deg")
         ax.set_xlabel("misfit between cracked edge and ideal plane [deg]")
         ax.set_ylabel("cracked edges")
         ax.set_title(run.label)
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
-    return out
+    return fig
+
+
+def misfit_histogram(runs: list[RunData], out: Path) -> Path:
+    return _save(misfit_figure(runs), out, dpi=130)
 
 
 def final_table(runs: list[RunData]) -> str:
@@ -105,13 +121,13 @@ def final_table(runs: list[RunData]) -> str:
     return header + "".join(f"| {name} | " + " | ".join(value(r) for r in runs) + " |\n" for name, value in rows)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh-size", type=float, default=0.05)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--end-time", type=float, default=0.12)
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "study")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     overrides = [f"mesh.size={args.mesh_size}", f"meta.seed={args.seed}", f"solver.end_time={args.end_time}"]
     args.out.mkdir(parents=True, exist_ok=True)
     run_dirs, messages, renders = [], [], []
