@@ -29,11 +29,11 @@ the Fig. 3 case (brittle, 38,400 elements) runs at 3.6-5.9 M, the elastic step a
 these are round figures at the slow end of both."""
 RATE_BASIS = "2 threads, measured on a 2-core machine"
 INSERTION_SECONDS = 10e-3
-"""Wall time of one crack insertion on 2 threads, measured on a 2-core machine: medians of
-1.7-11 ms on the 362 elements of cases/file-mesh.toml and the 2,400 of the Fig. 3 case at
-mesh.size = 0.2, means of 2.5-6.6 ms on 9,600-153,600 elements (docs/performance.md); the
-first insertions of a process take more (loading compiled code). A round figure at the slow
-end."""
+"""Wall time of one crack insertion on 2 threads, measured on a shared 2-core machine
+(docs/performance.md, "Crack insertion on small meshes"): medians of 1.7-11 ms on the 362
+elements of cases/file-mesh.toml and the 2,400 of the Fig. 3 case at mesh.size = 0.2, means
+of 2.5-6.6 ms on 9,600-153,600 elements; the first insertions of a process take more (loading
+compiled code), and a loaded machine several times more."""
 INSERTION_BASIS = "measured on 362 to 153,600 elements"
 EXTENT_TOLERANCE = 1e-3
 """Relative difference between a file mesh's extent and [geometry] that is reported."""
@@ -75,11 +75,11 @@ def cost_line(model) -> str:
     if model.fragmenting:
         insertions = max_insertions(model)
         inserting = insertions * INSERTION_SECONDS
+        low, high = (_duration(t).removeprefix("about ") for t in (stepping, stepping + inserting))
         text += (f"), plus up to {_duration(inserting).removeprefix('about ')} of crack insertions (at most "
-                 f"{insertions}, as many as the interior edges or the steps, whichever are fewer, at about {INSERTION_SECONDS * 1e3:g} ms "
-                 f"each, {INSERTION_BASIS}): in all from {_duration(stepping).removeprefix('about ')} to "
-                 f"{_duration(stepping + inserting).removeprefix('about ')}, nearer the first on a large mesh and "
-                 f"the second on a small one that breaks much (")
+                 f"{insertions}, as many as the interior edges or the steps, whichever are fewer, at about "
+                 f"{INSERTION_SECONDS * 1e3:g} ms each, {INSERTION_BASIS}): in all from {low} to {high}, nearer "
+                 f"the first on a large mesh and the second on a small one that breaks much (")
     else:
         text += "; "
     return text + "more on a loaded machine, plus about a minute the first time, to compile the kernels)"
