@@ -53,3 +53,12 @@ def test_no_document_cites_a_file_outside_the_repository():
     for document in DOCUMENTS:
         text = document.read_text(encoding="utf-8")
         assert "DESIGN.md" not in text, document
+
+
+def test_the_docs_site_lists_every_page():
+    """mkdocs.yml (the site `.ci/run` builds with --strict) has every page of docs/ in its
+    navigation, so none is built unreachable."""
+    text = (REPOSITORY / "mkdocs.yml").read_text(encoding="utf-8")
+    listed = set(re.findall(r"^\s+- [^:]+: (\S+\.md)$", text, flags=re.MULTILINE))
+    pages = {path.relative_to(REPOSITORY / "docs").as_posix() for path in (REPOSITORY / "docs").rglob("*.md")}
+    assert listed == pages

@@ -1,0 +1,31 @@
+site_name: fragdem
+site_description: 2-D plane-strain deformable discrete elements for fragmenting geomaterials
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+exclude_docs: |
+  study/make_study.py
+nav:
+  - Home: index.md
+  - Using fragdem: usage.md
+  - Run directories, checkpoints, sweeps: runs.md
+  - Python API: api.md
+  - Mesh files: meshes.md
+  - The Brazilian disc: brazilian-disc.md
+  - Model and numerical choices: model.md
+  - Verification: verification.md
+  - Performance: performance.md
+  - The Figs 3 and 4 study: study/study.md
+  - Study notes: study/notes.md
+  - Internal contracts: contracts.md
