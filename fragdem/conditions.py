@@ -6,7 +6,11 @@ What holds, and why:
   the outer boundary edges whose two end nodes are both in the group.
 - A traction t (per unit length) on an edge of length L gives t L / 2 to each end node: for
   a linear element this is the consistent load of a uniform traction, so a uniform stress
-  field is in equilibrium with it to round-off (the patch test). Normal and tangent are those
+  field is in equilibrium with it to round-off (the patch test). The traction of the initial
+  stress (``initial_traction``) is linear along an edge, t_a = sigma0(x_a) n at its end nodes,
+  and gives L/6 (2 t_a + t_b) and L/6 (t_a + 2 t_b): for a stress linear in space these are
+  exact, and so are the CST's internal forces of its centroid value and the lumped gravity
+  forces, so an in-situ stress in equilibrium with gravity is held to round-off. Normal and tangent are those
   of the reference configuration (dead loads): n = (dy, -dx) / L for an edge a -> b of a
   counter-clockwise element, the tangent (dx, dy) / L counter-clockwise around the body.
 - Constraints act on global x and y: "fixed" holds a dof at zero velocity (FIXED), a velocity
@@ -51,7 +55,8 @@ class BoundaryConditions:
     history_factor: np.ndarray    # (P,)
     load_element: np.ndarray      # (K,) int64 element of each loaded edge
     load_edge: np.ndarray         # (K,) int64 its local edge (corner k to k + 1)
-    load_force: np.ndarray        # (K, 2) force on each end node at factor 1 [N/m]
+    load_force: np.ndarray        # (K, 2) force on the edge's first end node (corner k) at factor 1 [N/m]
+    load_force_next: np.ndarray   # (K, 2) force on its second end node (corner k + 1) at factor 1 [N/m]
     load_history: np.ndarray      # (K,) int64
     velocity_vertex: np.ndarray   # (J,) int64 mesh vertex of each prescribed dof
     velocity_dof: np.ndarray      # (J,) int64 0 = x, 1 = y
@@ -170,10 +175,25 @@ def _where(mesh, nodes: np.ndarray) -> str:
     return f"node {i} at ({x:g}, {y:g}) m{more}"
 
 
-def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: float, mu: float):
+def _initial_traction_forces(nodes, a, b, length, normal, stress_at):
+    """(first, second) end-node forces (k, 2) of the linear traction sigma0 n along edges a -> b
+    (module docstring); ``stress_at`` maps (k, 2) points to (k, 4) stresses (xx, yy, zz, xy)."""
+
+    def traction(points):
+        s = stress_at(points)
+        return np.column_stack([s[:, 0] * normal[:, 0] + s[:, 3] * normal[:, 1],
+                                s[:, 3] * normal[:, 0] + s[:, 1] * normal[:, 1]])
+
+    t_a, t_b = traction(nodes[a]), traction(nodes[b])
+    sixth = length[:, None] / 6.0
+    return sixth * (2.0 * t_a + t_b), sixth * (t_a + 2.0 * t_b)
+
+
+def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: float, mu: float, stress_at=None):
     """(BoundaryConditions or None, errors): the deck's conditions on ``mesh``. ``dof_kind``
     (n, 2) holds the shorthand supports and the indenter's dofs on entry and takes the
-    conditions' constraints (FIXED, PRESCRIBED) in place."""
+    conditions' constraints (FIXED, PRESCRIBED) in place. ``stress_at``: the initial stress
+    at (k, 2) points, (k, 4), for ``initial_traction`` (None without an initial stress)."""
     specs = deck.boundary.condition
     if not specs:
         return None, []
@@ -240,7 +260,19 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
                 traction = (-value if kind == "pressure" else value) * normal[on_group]
             else:
                 traction = value * tangent[on_group]
-            loads.append((on_group, 0.5 * length[on_group, None] * traction, histories.add(prescription.history)))
+            share = 0.5 * length[on_group, None] * traction
+            loads.append((on_group, share, share, histories.add(prescription.history)))
+        if spec.initial_traction is not None:
+            parts.append("the initial stress's traction")
+            if stress_at is None:
+                errors.append(f"{where}.initial_traction: the model has no initial stress ([initial.stress])")
+            elif on_group.size == 0:
+                errors.append(f"{where}: group {spec.group.describe()} has no boundary edge (an outer edge with "
+                              "both end nodes in the group) for the initial traction to act on")
+            else:
+                first, second = _initial_traction_forces(mesh.nodes, a[on_group], b[on_group], length[on_group],
+                                                         normal[on_group], stress_at)
+                loads.append((on_group, first, second, histories.add(spec.initial_traction_history())))
         if spec.absorbing:
             parts.append(f"absorbing (rho c_p = {density * c_p:.4g}, rho c_s = {density * c_s:.4g} Pa s/m)")
             if on_group.size == 0:
@@ -280,13 +312,15 @@ def _assemble(element, edge, histories, loads, velocities, dashpots, summary) ->
         return element[rows], edge[rows], np.concatenate([p[1] for p in parts])
 
     load_element, load_edge, load_force = stacked(loads, 2)
-    load_history = (np.concatenate([np.full(p[0].size, p[2], np.int64) for p in loads]) if loads
+    load_force_next = np.concatenate([p[2] for p in loads]) if loads else np.zeros((0, 2))
+    load_history = (np.concatenate([np.full(p[0].size, p[3], np.int64) for p in loads]) if loads
                     else np.zeros(0, np.int64))
     dashpot_element, dashpot_edge, dashpot_matrix = stacked(dashpots, 3)
     keys = sorted(velocities)
     return BoundaryConditions(
         history_ptr=ptr, history_time=times, history_factor=factors,
-        load_element=load_element, load_edge=load_edge, load_force=load_force, load_history=load_history,
+        load_element=load_element, load_edge=load_edge, load_force=load_force, load_force_next=load_force_next,
+        load_history=load_history,
         velocity_vertex=np.array([i for i, _ in keys], np.int64), velocity_dof=np.array([d for _, d in keys], np.int64),
         velocity_value=np.array([velocities[key][0] for key in keys], np.float64),
         velocity_history=np.array([velocities[key][1] for key in keys], np.int64),
@@ -315,12 +349,12 @@ def condition_bundle(conditions: BoundaryConditions | None, triangles: np.ndarra
     c = conditions
     h = c.history_ptr.size - 1
 
-    def ends(element, edge, values):
+    def ends(element, edge, values, values_next=None):
         a = triangles[element, edge]
         b = triangles[element, (edge + 1) % 3]
-        return np.concatenate([a, b]), np.concatenate([values, values])
+        return np.concatenate([a, b]), np.concatenate([values, values if values_next is None else values_next])
 
-    load_nodes, load_values = ends(c.load_element, c.load_edge, c.load_force)
+    load_nodes, load_values = ends(c.load_element, c.load_edge, c.load_force, c.load_force_next)
     load_node, load_history, load_force = _per_node(load_nodes, load_values, np.tile(c.load_history, 2), max(h, 1))
     dashpot_nodes, dashpot_values = ends(c.dashpot_element, c.dashpot_edge, c.dashpot_matrix)
     dashpot_node, _, dashpot_matrix = _per_node(dashpot_nodes, dashpot_values)

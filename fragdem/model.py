@@ -27,12 +27,14 @@ import numpy as np
 
 from fragdem.conditions import BoundaryConditions, build_conditions, shorthand_dof_kinds
 from fragdem.fracture.size_laws import StrengthLaw
+from fragdem.initial import (describe_initial, element_initial_stress, initial_strain_energy, stress_field,
+                             velocity_field)
 from fragdem.model_material import fracture_settings, viscoplastic_settings
-from fragdem.disc import Cushion, disc_cushion, disc_dof_kinds, disc_jaw_nodes, jaw_half_angle
+from fragdem.model_mesh import build_mesh
+from fragdem.disc import Cushion, disc_cushion, disc_dof_kinds, disc_jaw_nodes
 from fragdem.kernels.enumerations import DRIVEN
 from fragdem.contact.faces import boundary_nodes_and_tributary
-from fragdem.mesh import (Mesh, MeshError, boundary_edges, disc_mesh, layer_mesh, mesh_quality, read_mesh,
-                          unique_edges)
+from fragdem.mesh import Mesh, MeshError, boundary_edges, mesh_quality, unique_edges
 from fragdem.mesh.quality import MeshQuality
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
 
@@ -62,9 +64,6 @@ DT_INPUTS = {
 WAVE_SPEED_RANGE = (1e-3, 1e6)
 """P-wave speeds [m/s] a deck may give (geomaterials: 1-7 km/s): outside, a unit slip is far
 likelier than a material, and the stiffness or the time step would leave floating point."""
-MAX_ELEMENTS = 20_000_000
-"""A generated mesh may not have more elements than this (about 10 GB of state): a larger one
-is almost always a unit slip in mesh.size or the geometry, refused before any memory is taken."""
 GROUP_TOLERANCE = 1e-9
 """Relative tolerance (of the layer length) for selecting nodes under the indenter."""
 
@@ -158,6 +157,10 @@ class Model:
     softening: tuple[np.ndarray, ...] | None = None    # (k,) x 4: eps_eff, c [Pa], phi [rad], sigma_T factor
     cushion: "Cushion | None" = None                   # springs of a disc's cushioned jaws
     conditions: BoundaryConditions | None = None       # [[boundary.condition]] (fragdem.conditions)
+    initial_stress: np.ndarray | None = None           # (m, 4) in-situ stress S0 of each element [Pa] (fragdem.initial)
+    initial_strain_energy: float = 0.0                 # its strain energy E0 [J/m], given at t = 0
+    initial_velocity: np.ndarray | None = None         # (n, 2) velocity of the free dofs at t = 0 [m/s]
+    initial_summary: list[str] = field(default_factory=list)   # lines of ``fragdem validate``
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -173,6 +176,11 @@ class Model:
     def node_capacity(self) -> int:
         """Nodes preallocated: every corner its own node once fully fragmented (3m)."""
         return 3 * self.n_elements if self.fragmenting else self.n_nodes
+
+    @property
+    def element_initial_stress(self) -> np.ndarray:
+        """(m, 4) the elements' initial stress, or (0, 4) without one (for the step's bundle)."""
+        return self.initial_stress if self.initial_stress is not None else np.zeros((0, 4))
 
     @property
     def n_nodes(self) -> int:
@@ -194,39 +202,6 @@ def shape_gradients(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarra
         grad[:, a, 0] = (y[:, b] - y[:, c]) / two_area
         grad[:, a, 1] = (x[:, c] - x[:, b]) / two_area
     return 0.5 * two_area, grad
-
-
-def _generated_elements(deck) -> float:
-    """About how many elements mesh.size gives the geometry (checked before generating it)."""
-    size = deck.mesh.size
-    if deck.geometry.kind == "disc":
-        return math.pi * deck.geometry.diameter ** 2 / 4.0 / (math.sqrt(3.0) / 4.0 * size ** 2)
-    per_cell = {"right": 2.0, "crossed": 4.0}.get(deck.mesh.kind, 2.0 / math.sqrt(3.0))
-    along_x, along_y = deck.geometry.extent()
-    return per_cell * max(1.0, along_x / size) * max(1.0, along_y / size)
-
-
-def _build_mesh(deck, deck_path: Path | None) -> tuple[Mesh, str]:
-    spec = deck.mesh
-    if spec.kind == "file":
-        return read_mesh(spec.file), f"file {spec.file}"
-    expected = _generated_elements(deck)
-    if expected > MAX_ELEMENTS:
-        keys = {"disc": ("diameter",), "block": ("width", "height")}.get(deck.geometry.kind, ("length", "thickness"))
-        dims = ", ".join(f"geometry.{key} = {getattr(deck.geometry, key):g} m" for key in keys)
-        raise MeshError([f"size = {spec.size:g} m on {dims} gives about {expected:.3g} "
-                         f"elements (more than {MAX_ELEMENTS:.0e}); check the units of mesh.size and of the "
-                         f"geometry, or coarsen the mesh"])
-    if deck.geometry.kind == "disc":
-        diameter = deck.geometry.diameter
-        # the loaded arcs end on polygon vertices, so the jaws hold exactly the arc of the deck
-        half_angle = jaw_half_angle(diameter, deck.indenter.width) if deck.indenter is not None else 0.0
-        return (disc_mesh(diameter, spec.size, min_angle_deg=math.degrees(spec.min_angle), arc_half_angle=half_angle),
-                f"disc of diameter {diameter:g} m, unstructured, size {spec.size:g} m")
-    along_x, along_y = deck.geometry.extent()
-    block = f"block {along_x:g} m x {along_y:g} m, " if deck.geometry.kind == "block" else ""
-    return (layer_mesh(along_x, along_y, spec.size, spec.kind, min_angle_deg=math.degrees(spec.min_angle)),
-            f"{block}{spec.kind}, size {spec.size:g} m")
 
 
 def _outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -275,7 +250,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     ``mesh``: the (mesh, description) to use instead of the deck's (a resumed run's, from its
     checkpoint, so that it needs no mesh file)."""
     try:
-        mesh, mesh_description = _build_mesh(deck, deck_path) if mesh is None else mesh
+        mesh, mesh_description = build_mesh(deck) if mesh is None else mesh
     except MeshError as error:
         raise ModelError([f"mesh: {message}" for message in error.errors]) from None
     nodes, triangles = mesh.nodes, mesh.triangles
@@ -325,7 +300,11 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
             contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
 
-    conditions, condition_errors = build_conditions(deck, mesh, dof_kind, density, lam, mu)
+    initial = deck.initial
+    stress_at = None
+    if initial is not None and initial.stress is not None:
+        stress_at = stress_field(initial.stress, density, deck.solver.gravity, nu)
+    conditions, condition_errors = build_conditions(deck, mesh, dof_kind, density, lam, mu, stress_at)
     errors += condition_errors
 
     cushion = None
@@ -408,6 +387,10 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
 
     from fragdem.deck import unused_keys
 
+    initial_stress = element_initial_stress(stress_at, nodes, triangles) if stress_at is not None else None
+    initial_velocity = (velocity_field(initial.velocity, nodes, dof_kind)
+                        if initial is not None and initial.velocity is not None else None)
+
     return Model(
         title=deck.meta.title, seed=deck.meta.seed, mesh=mesh, mesh_description=mesh_description,
         reference_nodes=nodes, triangles=triangles, area=area, grad_n=grad_n, mass=mass,
@@ -423,4 +406,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
-        cushion=cushion, conditions=conditions, **fracture, **viscoplastic_settings(deck))
+        cushion=cushion, conditions=conditions, initial_stress=initial_stress, initial_velocity=initial_velocity,
+        initial_strain_energy=(initial_strain_energy(initial_stress, area, e_mod, nu) if initial_stress is not None
+                               else 0.0), initial_summary=describe_initial(deck),
+        **fracture, **viscoplastic_settings(deck))

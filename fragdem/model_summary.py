@@ -72,5 +72,6 @@ def describe(model) -> str:
         lines.append(f"Viscoplasticity: Perzyna, gamma = {p[VP_FLUIDITY]:g} 1/s, {flow} = {p[VP_EXPONENT]:g}, "
                      f"F0 = {p[VP_F0]:.4g} Pa, Omega = {p[VP_OMEGA]:g}; {cutoff}; {softening}{where}")
     lines += describe_conditions(model.conditions)
+    lines += model.initial_summary
     lines += [f"Note:       {note}" for note in model.notes]
     return "\n".join(lines)

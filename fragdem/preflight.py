@@ -53,9 +53,12 @@ def cost_line(model) -> str:
 
 def load_warnings(model) -> list[str]:
     """Why nothing would move the model, if nothing does."""
-    if model.indenter is None and not any(model.gravity):
-        return ["nothing loads the model: there is no [indenter] and solver.gravity is 0, so the body stays "
-                "at rest for the whole run; add an [indenter] (width, velocity) or set solver.gravity"]
+    c = model.conditions
+    loaded = c is not None and (c.has_loads or c.has_velocities)
+    if model.indenter is None and not any(model.gravity) and not loaded and model.initial_velocity is None:
+        return ["nothing loads the model: there is no [indenter], no load or velocity in [[boundary.condition]], no "
+                "initial velocity and solver.gravity is 0, so the body stays at rest for the whole run; add an "
+                "[indenter] (width, velocity), a condition, an [initial] velocity or set solver.gravity"]
     return []
 
 

@@ -33,8 +33,14 @@ def _deck_lines(run_dir: Path) -> list[str]:
         raise InfoError([f"{path}: damaged ({error}); remove it or run the deck again"]) from None
     meta, geometry, mesh = deck.get("meta", {}), deck.get("geometry", {}), deck.get("mesh", {})
     fracture, solver = deck.get("fracture", {}), deck.get("solver", {})
-    shape = (f"disc D = {geometry.get('diameter')}" if geometry.get("kind") == "disc"
-             else f"layer {geometry.get('length')} x {geometry.get('thickness')}")
+    kind = geometry.get("kind")
+    if kind == "disc":
+        shape = f"disc D = {geometry.get('diameter')}"
+    elif kind in ("block", "plate"):
+        hole = f" with a hole of radius {geometry.get('hole', {}).get('radius')}" if kind == "plate" else ""
+        shape = f"{kind} {geometry.get('width')} x {geometry.get('height')}{hole}"
+    else:
+        shape = f"layer {geometry.get('length')} x {geometry.get('thickness')}"
     return [f"deck:       {path.name}: {meta.get('title', '')!s} (seed {meta.get('seed')})",
             f"            {shape}, mesh {mesh.get('kind')} {mesh.get('size')}, scheme {fracture.get('scheme')}, "
             f"end time {solver.get('end_time')}"]

@@ -3,7 +3,7 @@
 A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
-    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities]
+    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities] [+ E_strain(t = 0)]
     error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion
                      [+ D_absorbed])
 
@@ -11,7 +11,10 @@ v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 upper jaw's travel; the bracketed terms are those of the boundary conditions, fragdem.conditions:
 the work of the tractions and pressures, of the prescribed velocities, and the energy the
 absorbing dashpots took out, formed only for a model with conditions so that the balance of
-one without is summed exactly as before), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
+one without is summed exactly as before; E_strain(t = 0) the strain energy of an initial
+stress, fragdem.initial, added only for a model with one, whose relative error is then
+formed against the energy exchanged since t = 0: the larger of the two sides less E_strain(t = 0),
+or E_kinetic), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
 the form for which central differences conserve the energy of a linear system exactly (it
 differs from |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near
 the limit). Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver
@@ -112,6 +115,8 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
     gravity_work = float(np.sum(mass[:, None] * (x_n - s.reference_x[:n]) * np.asarray(m.gravity)))
     indenter_work = float(sc[EXTERNAL_WORK] - 0.5 * m.dt * sc[POWER_PLUS])
     external = indenter_work + gravity_work + initial_energy
+    if m.initial_stress is not None:
+        external += m.initial_strain_energy
     insertion = float(sc[INSERTION_ENERGY])
     held = kinetic + strain + contact + damping + friction + viscoplastic + insertion
     ledger = {}
@@ -125,6 +130,9 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
         held += ledger["absorbed_energy"]
     error = external - held
     scale = max(abs(external), held)
+    if m.initial_stress is not None:
+        # against the energy exchanged since t = 0: E0 of a deep in-situ stress can dwarf it
+        scale = max(abs(external - m.initial_strain_energy), abs(held - m.initial_strain_energy), kinetic)
     relative = abs(error) / scale if scale > floor else 0.0
     velocity = 0.5 * (v_before + v_after)
     finite = bool(np.isfinite(x_n).all() and np.isfinite(velocity).all() and np.isfinite(s.stress).all()

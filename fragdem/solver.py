@@ -48,7 +48,7 @@ class Solver:
         self.params = StepParameters(dt=float(model.dt), lam=float(model.lam), mu=float(model.mu),
                                      alpha=float(model.alpha), beta=float(model.beta),
                                      gravity_x=float(model.gravity[0]), gravity_y=float(model.gravity[1]),
-                                     flows=bool(model.flows))
+                                     flows=bool(model.flows), prestressed=model.initial_stress is not None)
         m = model.n_elements
         self.topology = build_topology(model.triangles, model.n_nodes)
         # earliest time each element may crack: inf without an uncracked interior edge, and
@@ -320,7 +320,7 @@ class Solver:
                       s.reaction[:n], s.node_damping[:n])
         elements = Elements(self.topology.triangles, self.model.grad_n, self.model.area, s.node_elem_range[:n],
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
-                            s.damping_stress)
+                            s.damping_stress, self.model.element_initial_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
                        self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
 

@@ -57,8 +57,9 @@ class State:
 
     @classmethod
     def initial(cls, model) -> "State":
-        """At rest in the reference configuration; nodes tied to the indenter move with it, and
-        prescribed dofs at their velocity at t = 0."""
+        """In the reference configuration, at rest or with the deck's initial velocity on the free
+        dofs; nodes tied to the indenter move with it, and prescribed dofs at their velocity at
+        t = 0."""
         n, m, cap = model.n_nodes, model.n_elements, model.node_capacity
 
         def nodal(values, dtype=np.float64):
@@ -66,7 +67,7 @@ class State:
             array[:n] = values
             return array
 
-        v = np.zeros((n, 2))
+        v = np.zeros((n, 2)) if model.initial_velocity is None else model.initial_velocity.copy()
         scalars = np.zeros(N_SCALARS)
         if model.indenter is not None:
             scalars[INDENTER_SPEED] = model.indenter.speed

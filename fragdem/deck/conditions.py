@@ -6,7 +6,8 @@ what holds there: ``x`` and ``y`` may be "fixed", "free", a prescribed ``velocit
 ``traction``; ``normal`` and ``tangential`` (the outward normal and the tangent
 counter-clockwise around the body, in the reference configuration) a ``traction``, and
 ``normal`` a ``pressure`` (positive pushing in). Each load or velocity has a time history.
-``absorbing = true`` puts Lysmer-Kuhlemeyer dashpots on the group's edges. Which groups exist
+``initial_traction`` applies the traction of the initial stress ([initial.stress]) with a
+history (to hold the in-situ stress on a cut boundary, or to release it). ``absorbing = true`` puts Lysmer-Kuhlemeyer dashpots on the group's edges. Which groups exist
 and whether two conditions fight over a degree of freedom depend on the mesh, so they are
 checked when the model is built (fragdem.conditions).
 """
@@ -90,6 +91,20 @@ HistoryField = Annotated[
     Optional[History],
     BeforeValidator(_constant_is_none, json_schema_input_type=Union[Literal["constant"], History]),
 ]
+
+
+
+def _constant_or_table(value: Any) -> Any:
+    if isinstance(value, str) and value != "constant":
+        raise value_error('must be "constant" or a table: { table = [[0, 1], ["5 ms", 0]] } or { ramp = "1 ms" }')
+    return value
+
+
+InitialTractionField = Annotated[
+    Optional[Union[Literal["constant"], History]],
+    BeforeValidator(_constant_or_table, json_schema_input_type=Union[Literal["constant"], History]),
+]
+"""An initial traction's history: "constant" (given, factor 1) or a History; None when not given."""
 
 DIRECTION_WORDS = ("fixed", "free")
 
@@ -207,8 +222,8 @@ class Condition(BaseModel):
     model_config = SECTION_CONFIG
 
     group: Annotated[Group, BeforeValidator(_name_to_table, json_schema_input_type=Union[str, Group])] = Field(
-        description='The group: a mesh group by name ("base", "top", "left", "right" of a layer or block, '
-        '"boundary" of a disc, the physical lines of a Gmsh file) or { box = [x0, x1, y0, y1] }.')
+        description='The group: a mesh group by name ("base", "top", "left", "right" of a layer, block or '
+        'plate, "hole" of a plate, "boundary" of a disc, the physical lines of a Gmsh file) or { box = [x0, x1, y0, y1] }.')
     x: PrescriptionField = Field(
         None, description='x direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
     y: PrescriptionField = Field(
@@ -219,6 +234,12 @@ class Condition(BaseModel):
     tangential: PrescriptionField = Field(
         None, description="Tangent of each edge, counter-clockwise around the body (the body on its left), in the "
         "reference configuration: { traction }; omitted: no load.")
+    initial_traction: InitialTractionField = Field(
+        None, description='The traction sigma0 n of the initial stress (initial.stress) on the group\'s edges, '
+        'sigma0 at each end node (a linear traction along an edge, whose consistent nodal loads hold a linear '
+        'stress field in equilibrium to round-off), n the outward normal in the reference configuration, times a '
+        'history: "constant" holds the in-situ stress there; { table = [[0, 1], ["5 ms", 0]] } releases it (an '
+        'excavation). Adds to the other loads; on a constrained dof it goes into the reaction.')
     absorbing: bool = Field(
         False, description="Viscous dashpots of Lysmer & Kuhlemeyer on the group's edges: normal rho c_p v_n, "
         "tangential rho c_s v_t per unit length (c_p, c_s the plane-strain wave speeds of the material), each "
@@ -241,11 +262,16 @@ class Condition(BaseModel):
             if self.absorbing and spec.kind in ("fixed", "velocity"):
                 problems.append(("absorbing", f"dashpots act on free degrees of freedom, and {key} is "
                                  f"{'fixed' if spec.kind == 'fixed' else 'a prescribed velocity'} here: remove one"))
-        if not self.absorbing and all(getattr(self, key) is None for key in ("x", "y", "normal", "tangential")):
-            problems.append(("x", "the condition prescribes nothing: give x, y, normal, tangential or "
-                             "absorbing = true"))
+        if (not self.absorbing and self.initial_traction is None
+                and all(getattr(self, key) is None for key in ("x", "y", "normal", "tangential"))):
+            problems.append(("x", "the condition prescribes nothing: give x, y, normal, tangential, "
+                             "initial_traction or absorbing = true"))
         raise_problems(problems)
         return self
+
+    def initial_traction_history(self) -> Optional[History]:
+        """The history of the initial traction (None: constant); read when it is given."""
+        return None if self.initial_traction == "constant" else self.initial_traction
 
     def directions(self) -> list[tuple[str, Prescription]]:
         """(direction, prescription) of the directions given, in the order x, y, normal, tangential."""
@@ -261,7 +287,7 @@ class BoundarySection(BaseModel):
     base: Literal["bonded", "roller", "free", "cushioned"] = Field(
         "bonded",
         description='Base y = 0 of a layer or block: "bonded" (fixed), "roller" (v_y = 0) or "free" (a layer '
-        'defaults to "bonded", a block to "free"). On a disc, the '
+        'defaults to "bonded", a block or plate to "free"). On a disc, the '
         'lower jaw: the arc mirroring the indenter\'s at the bottom (|x - D/2| <= indenter.width/2) is '
         '"bonded" (fixed), on a "roller" (v_y = 0) or "cushioned" (disc only: a fixed jaw pressing through a '
         'cushion of indenter.cushion_stiffness, see indenter.contact); "free" (no lower jaw) only without an '
@@ -270,7 +296,7 @@ class BoundarySection(BaseModel):
     sides: Literal["free", "roller", "fixed"] = Field(
         "roller",
         description='Sides x = 0 and x = length of a layer or block: "free", "roller" (v_x = 0) or "fixed" (a '
-        'layer defaults to "roller", a block to "free"). A disc has no sides: omit the key. Shorthand for '
+        'layer defaults to "roller", a block or plate to "free"). A disc has no sides: omit the key. Shorthand for '
         'conditions on the groups "left" and "right".',
     )
     condition: list[Condition] = Field(
@@ -281,15 +307,16 @@ class BoundarySection(BaseModel):
 
 
 BLOCK_SUPPORT_DEFAULTS = {"base": "free", "sides": "free"}
-"""A block (a lab specimen) is held only by what the deck says: its shorthand supports default to free."""
+"""A block (a lab specimen) or a plate is held only by what the deck says: its shorthand
+supports default to free."""
 
 
 def block_support_defaults(data: Any) -> Any:
-    """Deck data with a block's unset shorthand supports set to free (BLOCK_SUPPORT_DEFAULTS),
-    so that the resolved deck states them."""
+    """Deck data with a block's or a plate's unset shorthand supports set to free
+    (BLOCK_SUPPORT_DEFAULTS), so that the resolved deck states them."""
     if not isinstance(data, dict) or not isinstance(data.get("geometry"), dict):
         return data
-    if data["geometry"].get("kind") != "block":
+    if data["geometry"].get("kind") not in ("block", "plate"):
         return data
     boundary = data.get("boundary", {})
     if not isinstance(boundary, dict):

@@ -10,7 +10,8 @@ from pydantic import BaseModel, Field, model_validator
 
 from fragdem.deck.base import SECTION_CONFIG, raise_problems
 from fragdem.deck.conditions import BoundarySection, block_support_defaults
-from fragdem.deck.geometry import GeometrySection
+from fragdem.deck.geometry import GeometrySection, plate_problems
+from fragdem.deck.initial import InitialSection, initial_problems
 from fragdem.deck.sections import (
     DampingSection,
     FractureSection,
@@ -41,6 +42,8 @@ class Deck(BaseModel):
     indenter: Optional[IndenterSection] = Field(None, description="Rigid indenter; omit for none.")
     boundary: BoundarySection = Field(default_factory=BoundarySection,
                                       description="Supports and conditions on groups.")
+    initial: Optional[InitialSection] = Field(None, description="The state at t = 0 (velocity, in-situ stress); "
+                                              "omit to start at rest and unstressed.")
     damping: DampingSection = Field(default_factory=DampingSection, description="Rayleigh damping.")
     solver: SolverSection = Field(description="Time integration.")
     output: OutputSection = Field(default_factory=OutputSection, description="Output cadence.")
@@ -56,7 +59,7 @@ class Deck(BaseModel):
         if geometry.kind == "disc":
             problems += _disc_problems(self)
         elif mesh.kind != "file":
-            along_x, along_y = ("width", "height") if geometry.kind == "block" else ("length", "thickness")
+            along_x, along_y = ("width", "height") if geometry.kind in ("block", "plate") else ("length", "thickness")
             for key in (along_x, along_y):
                 if getattr(geometry, key) is None:
                     problems.append(
@@ -67,10 +70,14 @@ class Deck(BaseModel):
                 problems.append(
                     ("mesh.size", f"must be smaller than geometry.{along_y} ({extent_y:g} m)")
                 )
+        if geometry.kind == "plate":
+            problems += plate_problems(geometry, mesh)
         extent_x = geometry.extent()[0] if geometry.kind != "disc" else None
         if self.indenter is not None and extent_x is not None:
-            problems += _indenter_problems(self.indenter, extent_x, "width" if geometry.kind == "block" else "length")
+            problems += _indenter_problems(self.indenter, extent_x,
+                                           "width" if geometry.kind in ("block", "plate") else "length")
         problems += _cushion_problems(self)
+        problems += initial_problems(self)
         problems += _fracture_problems(self)
         raise_problems(problems)
         return self

@@ -27,7 +27,8 @@ from fragdem.contact.grid import moved_more_than
 from fragdem.kernels.conditions import (apply_loads, correct_dashpots, history_factors, keep_dashpot_velocities,
                                         ledger_after_update, prescribe_velocities)
 from fragdem.kernels.criteria import evaluate_criteria
-from fragdem.kernels.elements import element_forces, gather_node_forces, viscoplastic_element_forces
+from fragdem.kernels.elements import (element_forces, gather_node_forces, prestressed_element_forces,
+                                      viscoplastic_element_forces)
 from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_ENERGY, CONTACT_REBUILD, DRIVEN,
                                           ELEMENTS_FAILED, EXTERNAL_WORK, INDENTER_FX, INDENTER_FY, INDENTER_SPEED,
                                           NO_INDENTER, POWER_PLUS, RAN_ALL_STEPS, TIME, TRAVEL)
@@ -109,8 +110,9 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
 # old and new loop alternating in one session), the same on one thread.
 @njit(inline="always", **JIT_FLAGS)
 def element_step(params, nodes, elements, viscoplastic):
-    """Element forces and stress at x_n (the elastic or the elastic-viscoplastic kernel, as
-    ``params.flows`` says), gathered to the nodes' internal forces."""
+    """Element forces and stress at x_n (the elastic-viscoplastic kernel, the elastic one with
+    an initial stress or the elastic one, as ``params.flows`` and ``params.prestressed`` say),
+    gathered to the nodes' internal forces."""
     e, vp = elements, viscoplastic
     if params.flows:
         viscoplastic_element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu,
@@ -118,6 +120,10 @@ def element_step(params, nodes, elements, viscoplastic):
                                     vp.soft_friction, vp.soft_tensile, vp.strain, vp.vp_strain, vp.vp_rate,
                                     vp.vp_history, vp.vp_work, e.stress, e.elem_force, e.elem_damping,
                                     e.damping_stress)
+    elif params.prestressed:
+        prestressed_element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu,
+                                   params.beta, params.dt, e.initial_stress, e.stress, e.elem_force, e.elem_damping,
+                                   e.damping_stress)
     else:
         element_forces(nodes.x, nodes.v, e.triangles, e.grad_n, e.area0, params.lam, params.mu, params.beta,
                        params.dt, e.stress, e.elem_force, e.elem_damping, e.damping_stress)

@@ -45,6 +45,7 @@ class Elements(NamedTuple):
     elem_force: np.ndarray       # (m, 3, 2) out: corner forces [N/m]
     elem_damping: np.ndarray     # (m,) in/out: stiffness-damping dissipation [J/m]
     damping_stress: np.ndarray   # (m, 5) in/out: last rotation (cos, sin) and damping stress
+    initial_stress: np.ndarray   # (m, 4) in-situ stress S0 of each element [Pa] ((0, 4) without one)
 
 
 class StepParameters(NamedTuple):
@@ -58,6 +59,7 @@ class StepParameters(NamedTuple):
     gravity_x: float       # [m/s^2]
     gravity_y: float
     flows: bool            # elastic-viscoplastic element kernel (else the elastic one)
+    prestressed: bool      # the elastic kernel with an initial stress (Elements.initial_stress)
 
 
 class Viscoplastic(NamedTuple):

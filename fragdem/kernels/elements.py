@@ -146,6 +146,25 @@ def element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, stress, el
 
 
 @njit(**PARALLEL_JIT_FLAGS)
+def prestressed_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, initial_stress, stress,
+                               elem_force, damping_energy, damping_stress):
+    """element_forces for elements that start with an in-situ stress: S = S0 + C : eps in the
+    rotated frame, so at zero displacement the stress is S0 and a rigid rotation carries it
+    along (fragdem.initial says how it enters the energy).
+
+    initial_stress: (m, 4) float64 S0 (xx, yy, zz, xy) [Pa]. Other arguments as element_forces,
+    which is kept free of this array so that the step of a model without one reads nothing more.
+    """
+    for e in prange(triangles.shape[0]):
+        c, s, exx, eyy, exy, d00, d01, d10, d11 = deformation(x, v, triangles, grad_n, e)
+        trace = exx + eyy
+        finish_element(e, c, s, initial_stress[e, 0] + lam * trace + 2.0 * mu * exx,
+                       initial_stress[e, 1] + lam * trace + 2.0 * mu * eyy, initial_stress[e, 2] + lam * trace,
+                       initial_stress[e, 3] + 2.0 * mu * exy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt,
+                       stress, elem_force, damping_energy, damping_stress)
+
+
+@njit(**PARALLEL_JIT_FLAGS)
 def viscoplastic_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt, params, soft_strain,
                                 soft_cohesion, soft_friction, soft_tensile, strain, vp_strain, vp_rate,
                                 vp_history, vp_work, stress, elem_force, damping_energy, damping_stress):

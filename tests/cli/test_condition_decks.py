@@ -89,8 +89,8 @@ BAD = [
     pytest.param('[[boundary.condition]]\ngroup = "top"\ny = 1\n',
                  'boundary.condition[0].y = 1: must be "fixed", "free" or a table such as', id="direction-number"),
     pytest.param('[[boundary.condition]]\ngroup = "top"\n',
-                 "boundary.condition[0].x: the condition prescribes nothing: give x, y, normal, tangential or "
-                 "absorbing = true", id="nothing"),
+                 "boundary.condition[0].x: the condition prescribes nothing: give x, y, normal, tangential, "
+                 "initial_traction or absorbing = true", id="nothing"),
     pytest.param('[[boundary.condition]]\ngroup = "top"\nabsorbing = true\ny = "fixed"\n',
                  "boundary.condition[0].absorbing = true: dashpots act on free degrees of freedom, and y is fixed "
                  "here: remove one", id="absorbing-fixed"),

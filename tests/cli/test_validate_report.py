@@ -47,9 +47,17 @@ def test_nothing_loading_the_model_is_warned(tmp_path):
     path = tmp_path / "unloaded.toml"
     path.write_text(unloaded, encoding="utf-8")
     text = validate(path)
-    assert "Warning: nothing loads the model: there is no [indenter] and solver.gravity is 0" in text
+    assert ("Warning: nothing loads the model: there is no [indenter], no load or velocity in [[boundary.condition]], "
+            "no initial velocity and solver.gravity is 0") in text
     assert "Deck is valid." in text
     assert "nothing loads" not in validate(path, "--set", "solver.gravity=9.81")
+    pushed = tmp_path / "pushed.toml"
+    pushed.write_text(unloaded + '[[boundary.condition]]\ngroup = "top"\nnormal = { pressure = "1 MPa" }\n',
+                      encoding="utf-8")
+    assert "nothing loads" not in validate(pushed)
+    moving = tmp_path / "moving.toml"
+    moving.write_text(unloaded + '[initial.velocity]\nuniform = ["0 m/s", "-1 m/s"]\n', encoding="utf-8")
+    assert "nothing loads" not in validate(moving)
 
 
 def test_a_loaded_model_has_no_warning(small_deck):
