@@ -14,10 +14,10 @@ What holds, and why:
   stress, which with sigma = sigma0 + C eps is E0 + sigma0 : eps + 1/2 eps : C : eps, E0 the
   energy of the initial stress. So the balance books E0 as energy given at t = 0 (in
   external_work, as the initial kinetic energy is); the work of the tractions that hold the
-  stress then pays for sigma0 : eps. (The internal forces P = R S are the exact derivative of
-  that energy for a rigid rotation and to first order in the strain otherwise: S0 need not
-  commute with U, and the work sigma0 : (Omega eps) of the spin on the strain, second order
-  in small quantities, is outside the ledger.)
+  stress then pays for sigma0 : eps. The element forces are the exact derivative of that
+  energy (R S plus a skew part, since S0 need not commute with U:
+  fragdem.kernels.elements.prestressed_element_forces), so the balance closes as it does
+  without an initial stress.
 - The fracture criteria see the total stress: an in-situ stress beyond the strength breaks
   the elements in the first step.
 - The velocity field is set on the free degrees of freedom; fixed ones stay at rest, driven

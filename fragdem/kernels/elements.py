@@ -152,16 +152,33 @@ def prestressed_element_forces(x, v, triangles, grad_n, area0, lam, mu, beta, dt
     rotated frame, so at zero displacement the stress is S0 and a rigid rotation carries it
     along (fragdem.initial says how it enters the energy).
 
+    The forces are the exact derivative of W = A0 (S0 : (U - I) + eps : C : eps / 2). S0 need
+    not commute with U, so that derivative is P = R (S - w J) rather than R S, J the rotation
+    by 90 degrees: with R = R(theta), dtheta = (R J : dF) / tr U and d(R^T) = -J R^T dtheta,
+    d(S0 : U) = R S0 : dF - (S0 : J U) dtheta, so w = S0 : J U / tr U = (exy (S0yy - S0xx) +
+    S0xy (exx - eyy)) / (2 + exx + eyy) (C : eps commutes with U and adds nothing). Without
+    it the spin's work on the strain through S0 would be missing from the balance (1e-3 of
+    the energy exchanged at strains and rotations of 1e-3).
+
     initial_stress: (m, 4) float64 S0 (xx, yy, zz, xy) [Pa]. Other arguments as element_forces,
     which is kept free of this array so that the step of a model without one reads nothing more.
     """
     for e in prange(triangles.shape[0]):
         c, s, exx, eyy, exy, d00, d01, d10, d11 = deformation(x, v, triangles, grad_n, e)
         trace = exx + eyy
-        finish_element(e, c, s, initial_stress[e, 0] + lam * trace + 2.0 * mu * exx,
-                       initial_stress[e, 1] + lam * trace + 2.0 * mu * eyy, initial_stress[e, 2] + lam * trace,
-                       initial_stress[e, 3] + 2.0 * mu * exy, d00, d01, d10, d11, grad_n, area0, lam, mu, beta, dt,
-                       stress, elem_force, damping_energy, damping_stress)
+        s0xx, s0yy, s0xy = initial_stress[e, 0], initial_stress[e, 1], initial_stress[e, 3]
+        finish_element(e, c, s, s0xx + lam * trace + 2.0 * mu * exx, s0yy + lam * trace + 2.0 * mu * eyy,
+                       initial_stress[e, 2] + lam * trace, s0xy + 2.0 * mu * exy, d00, d01, d10, d11, grad_n, area0,
+                       lam, mu, beta, dt, stress, elem_force, damping_energy, damping_stress)
+        # the skew part: P gains R (-w J) = w [[s, c], [-c, s]]
+        w = (exy * (s0yy - s0xx) + s0xy * (exx - eyy)) / (2.0 + trace)
+        q00, q01 = w * s, w * c
+        a0 = area0[e]
+        for a in range(3):
+            gx = grad_n[e, a, 0]
+            gy = grad_n[e, a, 1]
+            elem_force[e, a, 0] -= a0 * (q00 * gx + q01 * gy)
+            elem_force[e, a, 1] -= a0 * (-q01 * gx + q00 * gy)
 
 
 @njit(**PARALLEL_JIT_FLAGS)

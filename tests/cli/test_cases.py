@@ -1,12 +1,14 @@
-"""Every shipped deck in cases/ validates (``fragdem validate``: deck, mesh, model, time step)."""
+"""Every shipped deck in cases/ validates (``fragdem validate``: deck, mesh, model, time step),
+and the tunnel case runs, coarsened."""
 
+import csv
 import re
 
 import pytest
 from typer.testing import CliRunner
 
 from fragdem.cli import app
-from tests.conftest import CASE_DECKS
+from tests.conftest import CASE_DECKS, CASES
 
 runner = CliRunner()
 
@@ -14,7 +16,7 @@ runner = CliRunner()
 def test_the_cases_folder_holds_the_shipped_decks():
     names = {path.name for path in CASE_DECKS}
     assert {"indentation.toml", "indentation-elastic.toml", "indentation-viscoplastic.toml",
-            "brazilian.toml", "file-mesh.toml"} <= names
+            "brazilian.toml", "file-mesh.toml", "tunnel.toml"} <= names
 
 
 @pytest.mark.parametrize("deck", CASE_DECKS, ids=[path.stem for path in CASE_DECKS])
@@ -28,3 +30,22 @@ def test_shipped_deck_validates(deck):
     assert re.search(r"governed by (eq2[167]|contact)", text), text
     steps = re.search(r"Steps: (\d+) to t =", text)
     assert steps and int(steps.group(1)) > 0
+
+
+def test_the_tunnel_case_starts_at_rest_and_closes_its_balance(tmp_path):
+    """cases/tunnel.toml on a coarse mesh (wall 0.5 m, sides 4 m) for 20 ms: at the first
+    history row after t = 0 the in-situ state is at rest (|kinetic energy| 9e-19 of the strain
+    energy, the round-off of a leapfrog product; bound 1e-16), the dashpots absorb part of the
+    released energy, the tractions work, and the balance closes to 1.1e-8 of the energy
+    exchanged since t = 0 at worst (measured; bound 1e-7)."""
+    out = tmp_path / "tunnel"
+    result = runner.invoke(app, ["run", str(CASES / "tunnel.toml"), "--out", str(out), "--quiet", "--set",
+                                 "geometry.hole.size=0.5 m", "--set", "mesh.size=4 m", "--set", "solver.end_time=20 ms"])
+    assert result.exit_code == 0, result.output
+    with open(out / "history.csv", newline="") as file:
+        rows = list(csv.DictReader(file))
+    first, last = rows[1], rows[-1]
+    assert abs(float(first["kinetic_energy"])) < 1e-16 * float(first["strain_energy"])
+    assert float(last["absorbed_energy"]) > 0
+    assert float(last["load_work"]) != 0
+    assert max(float(row["relative_energy_error"]) for row in rows) < 1e-7

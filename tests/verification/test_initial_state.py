@@ -68,8 +68,8 @@ def _stays_at_rest(model, steps: int = 2000) -> tuple[float, float, float]:
 
 def test_a_block_in_in_situ_stress_held_by_its_tractions_stays_at_rest(tmp_path):
     """Free block (no support), sigma0 = (-1, -2, 0.5) MPa (xx, yy, xy), the initial stress's
-    traction on all four sides: after 2000 steps the stress has changed by 4.4e-11 of |sigma0|
-    and the speed is 4.3e-11 of |sigma0| / (rho c_p) (measured); bound 5e-10, round-off of the
+    traction on all four sides: after 2000 steps the stress has changed by 6.9e-11 of |sigma0|
+    and the speed is 5.6e-11 of |sigma0| / (rho c_p) (measured); bound 5e-10, round-off of the
     force sums growing over the steps. Kinetic energy 1e-22 of the strain energy (bar 1e-6)."""
     text = BLOCK + '[initial.stress]\nxx = "-1 MPa"\nyy = "-2 MPa"\nxy = "0.5 MPa"\n'
     _, model = load_model(text + _held("base", "top", "left", "right"), tmp_path)
@@ -84,7 +84,7 @@ def test_a_column_under_gravity_with_a_lateral_ratio_stays_at_rest(tmp_path):
     """A 0.4 m x 2 m column under gravity on a roller base, sigma0 gravity-consistent with
     K0 = 0.5 (syy = -0.2 MPa + rho g (y - 2 m), sxx = -0.1 MPa + K0 rho g (y - 2 m)), the
     initial stress's traction (linear along the sides) on the top and both sides: stress change
-    5.0e-10 of |sigma0| and speed 5.2e-10 of |sigma0| / (rho c_p) after 2000 steps (measured);
+    4.0e-10 of |sigma0| and speed 6.2e-10 of |sigma0| / (rho c_p) after 2000 steps (measured);
     bound 5e-9. Kinetic energy 3e-20 of the strain energy (bar 1e-6). Lumping the sides'
     traction as sigma0(midpoint) n L / 2 per end instead (the defect this guards against) leaves
     forces of order L^2 |d sxx/dy| / 12 out of balance at the side nodes: stress change 7.2e-4,
@@ -131,12 +131,14 @@ def test_a_uniform_initial_velocity_translates_a_free_block_rigidly(tmp_path):
 def test_the_energy_balance_closes_with_an_initial_stress(tmp_path):
     """Block on a roller base in sigma0 = (-1, -2) MPa, held by its traction on the sides, the
     top's released over 0.5 ms (an excavation of the top): the block springs up and rings.
-    The balance W_ext = E0 + W_loads = E_kinetic + E_strain closes to 1.0e-5 of the energy
-    exchanged, max(|W_loads|, E_kinetic) (measured at steps 500, 1000 and 2000; the corotational
-    element's nonlinearity at strains of 2e-3, with the spin on the strain that sigma0 adds,
-    fragdem.initial); bound 1e-4 (the issue's bar for elastic cases is 5e-3), and the run's own
-    relative error (history.csv's) under 1e-3. Leaving E0 out of W_ext (the defect) makes the
-    error E0 itself, 1.25 to 2.3 times the energy exchanged here."""
+    The balance W_ext = E0 + W_loads = E_kinetic + E_strain closes to 1.3e-6 of the energy
+    exchanged, max(|W_loads|, E_kinetic) (measured at steps 500, 1000 and 2000: the loads' time
+    history and the leapfrog pairing); bound 1.5e-5 (the issue's bar for elastic cases is
+    5e-3), and the run's own relative error (history.csv's) under it too. Two defects this
+    catches: leaving E0 out of W_ext makes the error E0 itself, 1.25 to 2.3 times the energy
+    exchanged here; and the element forces R S without their skew part (fragdem.kernels.
+    elements.prestressed_element_forces: S0 need not commute with U) left 1.0e-5 here, and
+    2.8e-3 in the coarsened tunnel case (tests/cli/test_cases.py), measured."""
     text = BLOCK + '[boundary]\nbase = "roller"\n[initial.stress]\nxx = "-1 MPa"\nyy = "-2 MPa"\n'
     text += _held("left", "right") + ('[[boundary.condition]]\ngroup = "top"\n'
                                       'initial_traction = { table = [[0, 1], ["0.5 ms", 0]] }\n')
@@ -151,6 +153,6 @@ def test_the_energy_balance_closes_with_an_initial_stress(tmp_path):
         assert exchanged > 0.05 * e0      # the release did work: the check is not on a body at rest
         worst = max(worst, abs(snapshot.energy_error) / exchanged)
         print(f"t = {snapshot.time:.2e} s: E0 / exchanged {e0 / exchanged:.2f}")
-        assert snapshot.relative_energy_error < 1e-3
+        assert snapshot.relative_energy_error < 1.5e-5
     print(f"energy balance with an initial stress: worst error {worst:.2e} of the energy exchanged; E0 {e0:.4g} J/m")
-    assert worst < 1e-4
+    assert worst < 1.5e-5

@@ -146,7 +146,7 @@ def test_kirsch_biaxial_in_situ_stress_excavated(tmp_path):
     hole's is released over 4 ms (initial_traction falling from 1 to 0). The total stress is
     then Kirsch's for the far-field in-situ stress: the wall's hoop stress p_x + p_y - 2 (p_x -
     p_y) cos 2 theta, -2.5 MPa at the springline, -0.5 MPa at the crown (measured 1.0057 and
-    1.0261 of them); the decay within 0.67% of |p_y| (measured). Tolerance 3%."""
+    1.0262 of them); the decay within 0.67% of |p_y| (measured). Tolerance 3%."""
     p_x, p_y = -0.5e6, -1e6
     text = PLATE + '[initial.stress]\nxx = "-0.5 MPa"\nyy = "-1 MPa"\n' + "".join(
         f'[[boundary.condition]]\ngroup = "{group}"\ninitial_traction = "constant"\n'
