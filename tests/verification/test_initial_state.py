@@ -22,6 +22,7 @@ import math
 import numpy as np
 import pytest
 
+from fragdem.kernels.enumerations import FAIL_TENSILE
 from fragdem.solver import Solver
 from tests.conftest import load_model
 
@@ -156,3 +157,27 @@ def test_the_energy_balance_closes_with_an_initial_stress(tmp_path):
         assert snapshot.relative_energy_error < 1.5e-5
     print(f"energy balance with an initial stress: worst error {worst:.2e} of the energy exchanged; E0 {e0:.4g} J/m")
     assert worst < 1.5e-5
+
+
+def test_the_fracture_criteria_see_the_initial_stress(tmp_path):
+    """Brittle block, sigma_T = 1 MPa (eq 10), held in a uniform in-situ tension sxx by its
+    traction: at 0.9 sigma_T no element cracks in 300 steps (the stress stays 0.9 MPa to
+    1.0e-5 Pa, measured; bound 1e-3 Pa, 1e-9 of it); at 1.1 sigma_T every element fails in the first step, in tension, its crack
+    plane normal to x (the criteria take the total stress sigma0 + C eps)."""
+    brittle = BLOCK.replace('poissons_ratio = 0.25\n', 'poissons_ratio = 0.25\nfriction_angle = "30 deg"\n').replace(
+        "[solver]", '[fracture]\nscheme = "brittle"\ntensile_strength = { law = "constant", value = "1 MPa" }\n'
+        'compressive_strength = { law = "constant", value = "10 MPa" }\n[solver]')
+    held = _held("base", "top", "left", "right")
+    _, below = load_model(brittle + '[initial.stress]\nxx = "0.9 MPa"\n' + held, tmp_path, name="below.toml")
+    solver = Solver(below)
+    solver.advance(300)
+    assert solver.crack_count == 0
+    print(f"held below sigma_T: stress change {np.abs(solver.state.stress[:, 0] - 0.9e6).max():.2e} Pa")
+    assert np.abs(solver.state.stress[:, 0] - 0.9e6).max() < 1e-3
+    _, above = load_model(brittle + '[initial.stress]\nxx = "1.1 MPa"\n' + held, tmp_path, name="above.toml")
+    solver = Solver(above)
+    done, _ = solver.step_kernel(10)
+    assert done == 1                                  # the loop stops after the first step's failures
+    assert np.all(solver.fracture.mode == FAIL_TENSILE)
+    angle = np.mod(solver.fracture.plane_angle, np.pi)
+    assert np.allclose(np.minimum(np.abs(angle - 0.5 * np.pi), np.pi - np.abs(angle - 0.5 * np.pi)), 0.0, atol=1e-6)
