@@ -23,6 +23,7 @@ nav:
   - Python API: api.md
   - Mesh files: meshes.md
   - The Brazilian disc: brazilian-disc.md
+  - A tunnel under in-situ stress: tunnel.md
   - Model and numerical choices: model.md
   - Verification: verification.md
   - Performance: performance.md
