@@ -55,10 +55,11 @@ def contact_call_time(solver: Solver, repeats: int = CALL_REPEATS) -> float:
     for _ in range(repeats):
         contact = lists.bundle()
         contact = contact._replace(indenter_shear=contact.indenter_shear.copy(), slot_face=contact.slot_face.copy(),
-                                   slot_spring=contact.slot_spring.copy())
+                                   slot_spring=contact.slot_spring.copy(), platen_shear=contact.platen_shear.copy())
         force, scalars = np.zeros((n, 2)), np.zeros(N_SCALARS)
         start = time.perf_counter()
-        contact_forces(x, travel, contact, lists.law, solver.loading, force, scalars, np.empty(4))
+        contact_forces(x, travel, contact, lists.law, solver.loading, force, scalars, np.empty(4),
+                       s.platen_state.copy())
         times.append(time.perf_counter() - start)
     return float(np.median(times))
 

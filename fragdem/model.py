@@ -34,6 +34,7 @@ from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import (Mesh, MeshError, boundary_edges, disc_mesh, layer_mesh, mesh_quality, read_mesh,
                           unique_edges)
 from fragdem.mesh.quality import MeshQuality
+from fragdem.platens import build_platens
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
 
 CONTACT_DEPTH_LIMIT = 0.25
@@ -160,6 +161,7 @@ class Model:
     softening: tuple[np.ndarray, ...] | None = None    # (k,) x 4: eps_eff, c [Pa], phi [rad], sigma_T factor
     cushion: "Cushion | None" = None                   # springs of a disc's cushioned jaws
     conditions: BoundaryConditions | None = None       # [[boundary.condition]] (fragdem.conditions)
+    platens: tuple = ()                                # [[platen]] (fragdem.platens.Platen)
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -329,6 +331,13 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
 
     conditions, condition_errors = build_conditions(deck, mesh, dof_kind, density, lam, mu)
     errors += condition_errors
+    platens, platen_errors = build_platens(deck, nodes, triangles)
+    errors += platen_errors
+    if platens:
+        # a platen presses as the rigid indenter does (the same bound)
+        contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
+        contact_omega_sq = max(contact_omega_sq,
+                               float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes])))
 
     cushion = None
     if disc and spec is not None and (spec.contact == "cushioned" or deck.boundary.base == "cushioned"):
@@ -425,4 +434,4 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         checkpoint_steps=checkpoint_steps,
         energy_tolerance=deck.solver.energy_tolerance, contact_depth_limit=CONTACT_DEPTH_LIMIT * min_edge,
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
-        cushion=cushion, conditions=conditions, **fracture, **viscoplastic_settings(deck))
+        cushion=cushion, conditions=conditions, platens=platens, **fracture, **viscoplastic_settings(deck))

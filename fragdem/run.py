@@ -31,6 +31,7 @@ from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_ch
                                        write_atomic, write_status)
 from fragdem.output.history import CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
 from fragdem.rundir import RunDirError, prepare_run_directory
+from fragdem.platens import platen_columns, platen_row
 from fragdem.run_frames import FrameWriter
 from fragdem.run_start import (BLAS_THREAD_VARIABLES, check_outputs, compile_kernels, prepare_resume,  # noqa: F401
                                 numba_threads_restored, resume_problems, single_threaded_blas as _single_threaded_blas,
@@ -235,7 +236,8 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, s
     events = sorted(frame_steps | history_steps)
     resuming = progress["history"] is not None
     frames = FrameWriter(run_dir, model, progress["frames"])
-    columns = HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+    columns = (HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+               + (platen_columns(model.platens) if model.platens else ()))
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"], columns=columns)
     # failure: "check" (a failed check, which a resume would repeat bit for bit: refused) or
     # "write" (the disk or the directory: resumable from the last checkpoint once fixed)
@@ -260,7 +262,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, s
                 snap = solver.snapshot_at(step)
                 final = _final(snap)
                 if step in history_steps:
-                    history.write(_history_row(snap))
+                    history.write(_history_row(snap) | platen_row(model.platens, snap))
                 if step in frame_steps:
                     frames.write(snap, fragment_properties(
                         snap.fragment, snap.n_fragments, snap.triangles, snap.x, snap.velocity, snap.mass,

@@ -5,13 +5,15 @@ Per frame N (``NNNN`` = N with four digits):
 - ``frames/frame_NNNN.vtu``: the body (triangles), indexed by ``series.pvd``;
 - ``cracks/cracks_NNNN.vtu``: the cracked edges (lines over the body's points), ``cracks.pvd``;
 - ``indenter/indenter_NNNN.vtu``: the rigid indenter polygon, ``indenter.pvd`` (runs with one);
+- ``platens/platens_NNNN.vtu``: the rigid platens, one polygon cell each in deck order (cell
+  data ``platen``, its index), ``platens.pvd`` (runs with [[platen]]);
 - ``frames/frame_NNNN.vtm``: a multiblock naming those pieces (``body``, ``indenter``,
-  ``cracks``) by relative path, indexed by ``run.pvd``, which opens them all together.
+  ``platens``, ``cracks``) by relative path, indexed by ``run.pvd``, which opens them all together.
 
 Every piece has its points at the reference positions and the point data ``displacement``
 to the current ones (fragdem.output.vtu): the body's reference positions are those of the
 mesh, a split node's copies sharing their parent's; the indenter's are its polygon at zero
-travel. The displacement is ``x - reference_x``, arithmetic on the snapshot's arrays; the
+travel, the platens' their rectangles at t = 0. The displacement is ``x - reference_x``, arithmetic on the snapshot's arrays; the
 writers compute no physics.
 """
 
@@ -26,7 +28,7 @@ from fragdem.output.fragments import FragmentWriter
 from fragdem.output.vtu import PvdSeries, time_field_data, write_multiblock, write_vtu
 
 SERIES_FILES = {"series": "series.pvd", "cracks": "cracks.pvd", "indenter": "indenter.pvd",
-                "multiblock": "run.pvd"}
+                "platens": "platens.pvd", "multiblock": "run.pvd"}
 """The PVD collection of each series; a checkpoint records each one's entries under its key."""
 
 
@@ -87,12 +89,17 @@ class FrameWriter:
         if model.indenter is not None:
             (run_dir / "indenter").mkdir(exist_ok=True)
             self.indenter_series = PvdSeries(run_dir / SERIES_FILES["indenter"], resume.get("indenter"))
+        self.platen_series = None
+        if model.platens:
+            (run_dir / "platens").mkdir(exist_ok=True)
+            self.platen_series = PvdSeries(run_dir / SERIES_FILES["platens"], resume.get("platens"))
         self.multiblock_series = PvdSeries(run_dir / SERIES_FILES["multiblock"], resume.get("multiblock"))
 
     def positions(self) -> dict:
         return {"series": list(self.series.entries), "cracks": list(self.crack_series.entries),
                 "fragments": self.fragments.offset(),
                 "indenter": None if self.indenter_series is None else list(self.indenter_series.entries),
+                "platens": None if self.platen_series is None else list(self.platen_series.entries),
                 "multiblock": list(self.multiblock_series.entries)}
 
     def write(self, snap, fragments: dict) -> None:
@@ -112,6 +119,10 @@ class FrameWriter:
                       point_data={"displacement": _planar_vectors(indenter.polygon(snap.indenter_travel) - reference)},
                       field_data=field_data)
             blocks.append(("indenter", f"../{ind_name}"))
+        if self.platen_series is not None:
+            platen_name = f"platens/platens_{index:04d}.vtu"
+            self._write_platens(platen_name, snap, field_data)
+            blocks.append(("platens", f"../{platen_name}"))
         crack_name = f"cracks/cracks_{index:04d}.vtu"
         cracks = snap.cracks
         # over the body's points (the crack's two faces are a split node's copies), so the
@@ -128,5 +139,17 @@ class FrameWriter:
         self.crack_series.add(snap.time, crack_name)
         if self.indenter_series is not None:
             self.indenter_series.add(snap.time, ind_name)
+        if self.platen_series is not None:
+            self.platen_series.add(snap.time, platen_name)
         self.multiblock_series.add(snap.time, multiblock_name)
         self.series.add(snap.time, name)
+
+    def _write_platens(self, name: str, snap, field_data) -> None:
+        """The platens' polygons (module docstring): four points each, at t = 0 and displaced."""
+        platens = self.model.platens
+        reference = np.vstack([p.polygon((0.0, 0.0)) for p in platens])
+        current = np.vstack([p.polygon(d) for p, d in zip(platens, snap.platen_displacement)])
+        cells = np.arange(4 * len(platens), dtype=np.int64).reshape(len(platens), 4)
+        write_vtu(self.run_dir / name, reference, [("quad", cells)],
+                  point_data={"displacement": _planar_vectors(current - reference)},
+                  cell_data={"platen": np.arange(len(platens), dtype=np.int64)}, field_data=field_data)

@@ -180,7 +180,7 @@ def check_outputs(run_dir: Path, progress: dict) -> list[str]:
         elif size < offset:
             problems.append(f"{path}: {size} bytes, shorter than the {offset} bytes {at} records (the file "
                             f"was cut); {fix}")
-    for key in ("series", "cracks", "indenter", "multiblock"):
+    for key in ("series", "cracks", "indenter", "platens", "multiblock"):
         missing = [file for _, file in frames.get(key) or [] if not (run_dir / file).is_file()]
         if missing:
             problems.append(f"{run_dir / missing[0]}: missing ({len(missing)} file(s) listed by {at}); {fix}")

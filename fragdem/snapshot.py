@@ -3,7 +3,7 @@
 A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
-    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities]
+    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities] {+ W_platens}
     error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion
                      [+ D_absorbed])
 
@@ -11,7 +11,8 @@ v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 upper jaw's travel; the bracketed terms are those of the boundary conditions, fragdem.conditions:
 the work of the tractions and pressures, of the prescribed velocities, and the energy the
 absorbing dashpots took out, formed only for a model with conditions so that the balance of
-one without is summed exactly as before), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
+one without is summed exactly as before; the braced term, the work of the rigid platens,
+likewise only for a model with platens), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
 the form for which central differences conserve the energy of a linear system exactly (it
 differs from |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near
 the limit). Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver
@@ -29,7 +30,7 @@ from fragdem.fracture.topology import elements_with_edge
 from fragdem.kernels.elements import strain_energy
 from fragdem.kernels.enumerations import (ABSORBED_ENERGY, ABSORBED_POWER_PLUS, CONTACT_ENERGY, CRACK_SHEAR,
                                           CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY, INSERTION_ENERGY, INTACT,
-                                          LOAD_POWER_PLUS, LOAD_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
+                                          LOAD_POWER_PLUS, LOAD_WORK, PL_POWER_PLUS, PL_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
                                           VH_DISSIPATION, VH_EFFECTIVE)
 from fragdem.kernels.stress import element_rotations
 from fragdem.kernels.viscoplastic import yield_values
@@ -82,6 +83,9 @@ class Snapshot:
     velocity_work: float = 0.0    # work of the prescribed velocities (part of external_work)
     absorbed_energy: float = 0.0  # taken out by the absorbing dashpots
     strength_factor: np.ndarray | None = None   # (m,) Weibull factors on the strengths (None: uniform)
+    platen_work: float = 0.0      # work of the rigid platens (part of external_work)
+    platen_force: np.ndarray | None = None         # (P, 2) force of each platen on the model [N/m]
+    platen_displacement: np.ndarray | None = None  # (P, 2) each platen's displacement from t = 0 [m]
 
 
 def energy_floor(model) -> float:
@@ -124,6 +128,10 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
                   "absorbed_energy": float(book[ABSORBED_ENERGY] - half * book[ABSORBED_POWER_PLUS])}
         external += ledger["load_work"] + ledger["velocity_work"]
         held += ledger["absorbed_energy"]
+    if m.platens:
+        platens = s.platen_state
+        ledger["platen_work"] = float(np.sum(platens[:, PL_WORK] - 0.5 * m.dt * platens[:, PL_POWER_PLUS]))
+        external += ledger["platen_work"]
     error = external - held
     scale = max(abs(external), held)
     relative = abs(error) / scale if scale > floor else 0.0

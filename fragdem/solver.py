@@ -31,6 +31,7 @@ from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_REBUILD, CUSH
                                           INTACT, N_CUSHION, N_VP, NO_INDENTER, RIGID_INDENTER, TIME, TRAVEL,
                                           VH_TENSILE_FACTOR)
 from fragdem.kernels.incidence import node_element_csr, relist_node_elements
+from fragdem.platens import platen_arrays, platen_fields
 from fragdem.snapshot import Snapshot, crack_fields, energy_balance, energy_floor, viscoplastic_fields
 from fragdem.state import State
 
@@ -210,12 +211,13 @@ class Solver:
             cushion_nodes, cushion = np.zeros(0, np.int64), np.zeros((0, N_CUSHION))
         else:
             cushion_nodes, cushion = self.model.cushion.node_arrays(self.topology.triangles, s.reference_x)
+        platens = platen_arrays(self.model.platens)
         if ind is None:
-            return Loading(NO_INDENTER, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, driven, cushion_nodes, cushion)
+            return Loading(NO_INDENTER, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, driven, cushion_nodes, cushion, **platens)
         kind = CUSHIONED_INDENTER if ind.cushioned else BONDED_INDENTER if ind.bonded else RIGID_INDENTER
         return Loading(kind, float(ind.centre_x - 0.5 * ind.width), float(ind.centre_x + 0.5 * ind.width),
                        float(ind.bottom_y), float(ind.height), float(ind.speed), float(ind.stop_travel), driven,
-                       cushion_nodes, cushion)
+                       cushion_nodes, cushion, **platens)
 
     def insert_pending(self) -> None:
         """Crack the failing elements of the last step, all in one insertion (descending
@@ -259,8 +261,8 @@ class Solver:
         evaluated = time.perf_counter()
         before_rows = lists.rows_near(x, changed, topo.triangles, s.node_elem_range, s.node_elem_id, rows_before)
         with lists.state_before() as old_contact:
-            before = lists.energy(old_contact, x, travel, self.loading, before_rows)
-        after = lists.energy(lists.bundle(), x, travel, self.loading, rows)
+            before = lists.energy(old_contact, x, travel, self.loading, before_rows, s.platen_state)
+        after = lists.energy(lists.bundle(), x, travel, self.loading, rows, s.platen_state)
         s.scalars[INSERTION_ENERGY] += before - after
         done = time.perf_counter()
         self.stage_time["lists"] += evaluated - listed
@@ -323,7 +325,8 @@ class Solver:
                             s.node_elem_id, s.node_elem_corner, s.stress, s.elem_force, s.elem_damping,
                             s.damping_stress)
         return advance(n_steps, s.step, self.params, nodes, elements, self.viscoplastic, self.contact.bundle(),
-                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger)
+                       self.contact.law, self.loading, self.fracture, self.conditions, s.scalars, s.ledger,
+                       s.platen_state)
 
     def snapshot_at(self, step: int) -> Snapshot:
         """March to ``step`` (>= the current step) and return the state at t_step."""
@@ -354,6 +357,6 @@ class Solver:
             fragment=fragment, n_fragments=int(self.n_fragments), fragment_area=self.fragment_area[order],
             tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
             compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
-            strength_factor=m.strength_factor,
+            strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),
             **balance, **crack_fields(topo, m.n_elements),
             **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))

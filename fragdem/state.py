@@ -13,7 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fragdem.conditions import initial_velocities
-from fragdem.kernels.enumerations import DRIVEN, INDENTER_SPEED, N_LEDGER, N_SCALARS, N_VH, N_WORK, VH_TENSILE_FACTOR
+from fragdem.kernels.enumerations import (DRIVEN, INDENTER_SPEED, N_LEDGER, N_PLATEN, N_SCALARS, N_VH, N_WORK,
+                                          VH_TENSILE_FACTOR)
+from fragdem.platens import initial_platen_state
 
 
 def _initial_vp_history(m: int) -> np.ndarray:
@@ -54,6 +56,8 @@ class State:
     node_elem_corner: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     node_elem_used: int = 0
     step: int = 0
+    # (P, N_PLATEN) each platen's displacement, velocity, force and work (PL_* columns, fragdem.platens)
+    platen_state: np.ndarray = field(default_factory=lambda: np.zeros((0, N_PLATEN)))
 
     @classmethod
     def initial(cls, model) -> "State":
@@ -81,4 +85,4 @@ class State:
             node_damping=np.zeros(cap), scalars=scalars, ledger=np.zeros(N_LEDGER), strain=np.zeros((m, 3)),
             vp_strain=np.zeros((m, 4)),
             vp_rate=np.zeros((m, 4)), vp_history=_initial_vp_history(m),
-            vp_work=np.zeros((m if model.flows else 0, N_WORK)))
+            vp_work=np.zeros((m if model.flows else 0, N_WORK)), platen_state=initial_platen_state(model.platens))

@@ -3,7 +3,8 @@
 ``ContactLists`` owns everything contact needs that depends on the topology: the boundary
 faces (outer surface and crack faces) and their nodes (the boundary rows), each row's faces,
 the candidate lists and their entered-body plan (fragdem.contact.candidates.CandidateList),
-the shear histories of the indenter and of body contact, and the fixed-point force lanes.
+the shear histories of the indenter, of each platen and of body contact, and the fixed-point
+force lanes.
 
 Faces and rows keep their ids for the whole run, so a crack insertion changes the lists where
 it cracked (``update``), not everywhere: a crack appends its two faces, a split node's
@@ -33,7 +34,7 @@ from fragdem.contact.nearest_terms import force_quantum
 from fragdem.contact.rowgrid import RowGrid, longest_edge
 from fragdem.fracture.topology import contact_faces
 from fragdem.kernels.bundles import Contact, ContactLaw, EntryPlan
-from fragdem.kernels.enumerations import INTACT, N_SCALARS, SHEAR_SLOTS
+from fragdem.kernels.enumerations import INTACT, N_PLATEN, N_SCALARS, SHEAR_SLOTS
 from fragdem.mesh.geometry import element_edge_lengths
 
 
@@ -51,7 +52,8 @@ class ContactLists:
     reference lengths (the latter 0 on crack faces), ``face_body``; ``face_of`` (m, 3) the face
     of each element edge (-1: none). Rows: ``boundary_nodes`` (B,), ``node_row`` (3m,) the row
     of each node (-1: none), ``node_face_range`` (B, 2) each row's faces in ``node_face_ids``
-    (ascending), ``indenter_shear`` (B, 3), ``slot_face`` / ``slot_spring`` the body-contact
+    (ascending), ``indenter_shear`` (B, 3), ``platen_shear`` (B, P, 3) the same per platen
+    (fragdem.platens), ``slot_face`` / ``slot_spring`` the body-contact
     history (B, SHEAR_SLOTS[, 2]); ``bodies_touch``: body contact is on."""
 
     def __init__(self, model):
@@ -83,6 +85,7 @@ class ContactLists:
         self.node_face_pool = np.zeros(0, np.int64)
         self.n_pool = 0
         self.indenter_shear_buffer = np.zeros((room, 3))
+        self.platen_shear_buffer = np.zeros((room, len(model.platens), 3))
         self.slot_face_buffer = np.full((room, SHEAR_SLOTS), -1, np.int64)
         self.slot_spring_buffer = np.zeros((room, SHEAR_SLOTS, 2))
         self.lane_force = contact_lanes(0, 1)
@@ -106,6 +109,7 @@ class ContactLists:
     node_face_range = property(lambda self: self.node_face_range_buffer[: self.n_rows])
     node_face_ids = property(lambda self: self.node_face_pool[: self.n_pool])
     indenter_shear = property(lambda self: self.indenter_shear_buffer[: self.n_rows])
+    platen_shear = property(lambda self: self.platen_shear_buffer[: self.n_rows])
     slot_face = property(lambda self: self.slot_face_buffer[: self.n_rows])
     slot_spring = property(lambda self: self.slot_spring_buffer[: self.n_rows])
 
@@ -115,7 +119,7 @@ class ContactLists:
         watched, watched_x = c.watched()
         return Contact(self.bodies_touch, self.boundary_nodes, self.node_face_range, self.node_face_ids, self.faces,
                        self.face_body, self.face_length, self.indenter_face_length, self.indenter_shear,
-                       self.slot_face, self.slot_spring, c.ranges, EntryPlan(*c.plan), self.lane_force, self.quantum,
+                       self.platen_shear, self.slot_face, self.slot_spring, c.ranges, EntryPlan(*c.plan), self.lane_force, self.quantum,
                        watched, watched_x, EVERY, EVERY)
 
     # ------------------------------------------------------------------ the whole lists
@@ -138,6 +142,12 @@ class ContactLists:
         shear, slot_face, slot_spring, _ = carry_histories(self.boundary_nodes[by_node], self.indenter_shear[by_node],
                                                            self.slot_face[by_node], self.slot_spring[by_node],
                                                            parents, n - parents.size, boundary, old_to_new)
+        # each platen's history carried as the indenter's is (the same pass, without slots)
+        no_slots = np.zeros((by_node.size, 0), np.int64)
+        platen_shear = [carry_histories(self.boundary_nodes[by_node],
+                                        np.ascontiguousarray(self.platen_shear[by_node, p]), no_slots,
+                                        np.zeros((by_node.size, 0, 2)), parents, n - parents.size, boundary,
+                                        old_to_new)[0] for p in range(self.platen_shear_buffer.shape[1])]
         f, b = faces.shape[0], boundary.shape[0]
         self.n_faces, self.n_rows = f, b
         self.face_buffer[:f] = faces
@@ -160,6 +170,8 @@ class ContactLists:
         self.node_face_range_buffer[:b, 0] = node_face_ptr[:-1]
         self.node_face_range_buffer[:b, 1] = node_face_ptr[1:]
         self.indenter_shear_buffer[:b] = shear
+        for p, carried in enumerate(platen_shear):
+            self.platen_shear_buffer[:b, p] = carried
         self.slot_face_buffer[:b] = slot_face
         self.slot_spring_buffer[:b] = slot_spring
         self.lane_force = contact_lanes(n, numba.get_num_threads())
@@ -239,6 +251,7 @@ class ContactLists:
         self.row_node_buffer[rows] = joining
         self.node_row[joining] = rows
         self.indenter_shear_buffer[rows] = (0.0, -1.0, 0.0)     # no side yet (fragdem.contact.indenter)
+        self.platen_shear_buffer[rows] = (0.0, -1.0, 0.0)
         self.slot_face_buffer[rows] = -1
         self.slot_spring_buffer[rows] = 0.0
         copies = joining >= old_n
@@ -246,6 +259,7 @@ class ContactLists:
         inherit = parent_rows >= 0
         to, source = rows[copies][inherit], parent_rows[inherit]
         self.indenter_shear_buffer[to] = self.indenter_shear_buffer[source]
+        self.platen_shear_buffer[to] = self.platen_shear_buffer[source]
         self.slot_face_buffer[to] = self.slot_face_buffer[source]
         self.slot_spring_buffer[to] = self.slot_spring_buffer[source]
         # new face lists of the rows whose faces changed
@@ -358,8 +372,10 @@ class ContactLists:
         rows = rows_near(x[self.row_node_buffer[around]], around, x[changed], reach)
         return rows[rows < n_rows]
 
-    def energy(self, contact: Contact, x, travel: float, loading, rows: np.ndarray | None = None) -> float:
-        """Energy stored in the contact springs (indenter and body contact) of the boundary rows
+    def energy(self, contact: Contact, x, travel: float, loading, rows: np.ndarray | None = None,
+               platen_state: np.ndarray | None = None) -> float:
+        """Energy stored in the contact springs (indenter, platens where ``platen_state`` puts
+        them, and body contact) of the boundary rows
         ``rows`` (all by default) at positions x (n, 2), with the contact lists ``contact``
         (a ``bundle``, or the lists before an insertion, ``state_before``), evaluated on copies
         of the shear histories (nothing in the state changes). Crack insertion compares it
@@ -375,6 +391,7 @@ class ContactLists:
             contact = contact._replace(boundary_nodes=contact.boundary_nodes[rows],
                                        node_face_range=contact.node_face_range[rows],
                                        indenter_shear=contact.indenter_shear[rows],
+                                       platen_shear=contact.platen_shear[rows],
                                        slot_face=contact.slot_face[rows], slot_spring=contact.slot_spring[rows])
             faces = [contact.node_face_ids[range_rows(np.arange(rows.shape[0]), contact.node_face_range)[1]],
                      contact.slot_face[contact.slot_face >= 0]]
@@ -386,11 +403,15 @@ class ContactLists:
             nodes_used = np.unique(np.concatenate([contact.boundary_nodes, contact.faces[faces_used].ravel()]))
             contact = contact._replace(faces_used=faces_used, nodes_used=nodes_used)
             force = self.energy_force[:n]
-        contact = contact._replace(indenter_shear=contact.indenter_shear.copy(), slot_face=contact.slot_face.copy(),
+        contact = contact._replace(indenter_shear=contact.indenter_shear.copy(),
+                                   platen_shear=contact.platen_shear.copy(), slot_face=contact.slot_face.copy(),
                                    slot_spring=contact.slot_spring.copy(), lane_force=self.lane_force)
         no_cushion = loading._replace(cushion_nodes=loading.cushion_nodes[:0], cushion=loading.cushion[:0])
+        if platen_state is None and loading.platen_box.shape[0] > 0:
+            raise ValueError("ContactLists.energy: the loading has platens; pass their platen_state")
+        platens = np.zeros((0, N_PLATEN)) if platen_state is None else platen_state.copy()
         stored = float(contact_forces(x, travel, contact, self.law, no_cushion, force, np.zeros(N_SCALARS),
-                                      np.empty(4))[2])
+                                      np.empty(4), platens)[2])
         if rows is not None:
             force[contact.nodes_used] = 0.0
         return stored

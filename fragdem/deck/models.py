@@ -11,6 +11,7 @@ from pydantic import BaseModel, Field, model_validator
 from fragdem.deck.base import SECTION_CONFIG, raise_problems
 from fragdem.deck.conditions import BoundarySection, block_support_defaults
 from fragdem.deck.geometry import GeometrySection
+from fragdem.deck.platens import MAX_PLATENS, Platen, platen_problems
 from fragdem.deck.sections import (
     DampingSection,
     FractureSection,
@@ -41,6 +42,10 @@ class Deck(BaseModel):
     indenter: Optional[IndenterSection] = Field(None, description="Rigid indenter; omit for none.")
     boundary: BoundarySection = Field(default_factory=BoundarySection,
                                       description="Supports and conditions on groups.")
+    platen: list[Platen] = Field(
+        default_factory=list, max_length=MAX_PLATENS,
+        description="Rigid platens ([[platen]] tables): rectangles moved at a prescribed velocity, in penalty "
+        "contact with the body (the interface's stiffnesses and adhesion, friction per platen).")
     damping: DampingSection = Field(default_factory=DampingSection, description="Rayleigh damping.")
     solver: SolverSection = Field(description="Time integration.")
     output: OutputSection = Field(default_factory=OutputSection, description="Output cadence.")
@@ -71,6 +76,7 @@ class Deck(BaseModel):
         if self.indenter is not None and extent_x is not None:
             problems += _indenter_problems(self.indenter, extent_x, "width" if geometry.kind == "block" else "length")
         problems += _cushion_problems(self)
+        problems += platen_problems(self.platen)
         problems += _fracture_problems(self)
         raise_problems(problems)
         return self

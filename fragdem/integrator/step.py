@@ -3,15 +3,16 @@
 Per step n (state x_n, v_{n-1/2}):
   1. element forces and stress at x_n (stiffness damping with v_{n-1/2}; for viscoplastic
      schemes the viscoplastic strain advanced from t_{n-1} to t_n first); gather to nodes;
-  2. contact at x_n (fragdem.contact.dispatch.contact_forces): rigid indenter, node-to-face
-     contact between bodies, the cushion springs of a disc's cushioned jaws (the upper
+  2. contact at x_n (fragdem.contact.dispatch.contact_forces): rigid indenter, rigid platens,
+     node-to-face contact between bodies, the cushion springs of a disc's cushioned jaws (the upper
      jaw's springs give the indenter force);
   3. boundary conditions (fragdem.kernels.conditions): tractions and pressures at t_n added to
      the nodal forces, the prescribed velocities of the step;
   4. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs; the
      absorbing dashpots taken implicitly into the update;
   5. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent), and in the
-     same form the work of the loads and of the prescribed velocities (State.ledger);
+     same form the work of the loads and of the prescribed velocities (State.ledger) and of
+     each platen, which then moves on (fragdem.contact.platens.advance_platens);
   6. fragmentation criteria on the stress at x_n.
 The loop returns early after a step in which an element fails (the caller inserts cracks
 between steps, so the new topology applies from the next step) or in which a watched node
@@ -24,6 +25,7 @@ from numba import njit
 
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.grid import moved_more_than
+from fragdem.contact.platens import advance_platens
 from fragdem.kernels.conditions import (apply_loads, correct_dashpots, history_factors, keep_dashpot_velocities,
                                         ledger_after_update, prescribe_velocities)
 from fragdem.kernels.criteria import evaluate_criteria
@@ -37,7 +39,7 @@ from fragdem.kernels.options import JIT_FLAGS
 
 @njit(**JIT_FLAGS)
 def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, conditions,
-            scalars, ledger):
+            scalars, ledger, platen_state):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason): RAN_ALL_STEPS,
     ELEMENTS_FAILED or CONTACT_REBUILD (fragdem.kernels.enumerations).
 
@@ -45,7 +47,8 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
     planes); the bundles (fragdem.kernels.bundles) are StepParameters, Nodes, Elements,
     Viscoplastic, Contact, ContactLaw, Loading, Fracture and Conditions; ``scalars``
     (N_SCALARS,) the running scalars (TIME, TRAVEL, the energies and the indenter force);
-    ``ledger`` (N_LEDGER,) the energy terms of the boundary conditions.
+    ``ledger`` (N_LEDGER,) the energy terms of the boundary conditions; ``platen_state``
+    (P, N_PLATEN) the platens' displacements, velocities, forces and work (PL_* columns).
     """
     box = np.empty(4)
     for step in range(n_steps):
@@ -60,7 +63,8 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         for i in range(contact_force.shape[0]):
             contact_force[i, 0] = 0.0
             contact_force[i, 1] = 0.0
-        fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars, box)
+        fx, fy, stored = contact_forces(nodes.x, travel, contact, law, loading, contact_force, scalars, box,
+                                        platen_state)
         scalars[CONTACT_ENERGY] = stored
         c = conditions
         history_factors(c, scalars[TIME], c.factor_now)
@@ -74,6 +78,7 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         correct_dashpots(c, nodes.x, nodes.v, nodes.mass, nodes.dof_kind, params.alpha, dt, nodes.node_damping,
                          ledger)
         ledger_after_update(c, nodes.v, nodes.reaction, dt, load_power_minus, ledger)
+        advance_platens(loading, platen_state, scalars[TIME], dt)
         if loading.indenter_kind == BONDED_INDENTER:
             for k in range(loading.driven_nodes.shape[0]):
                 i = loading.driven_nodes[k]

@@ -100,6 +100,7 @@ class Contact(NamedTuple):
     face_length: np.ndarray        # (F,) reference lengths [m]
     indenter_face_length: np.ndarray  # (F,) reference lengths of outer faces, 0 for crack faces
     indenter_shear: np.ndarray     # (B, 3) in/out indenter stick point [m], side, stretch [m]
+    platen_shear: np.ndarray       # (B, P, 3) in/out the same per platen (fragdem.platens)
     slot_face: np.ndarray          # (B, SHEAR_SLOTS) int64 in/out body-contact history: face,
     slot_spring: np.ndarray        # (B, SHEAR_SLOTS, 2) in/out (anchor, stretch [m])
     candidate_range: np.ndarray    # (B, 2) int64 each row's candidates in plan.face_ids: [start, stop)
@@ -124,7 +125,8 @@ class ContactLaw(NamedTuple):
 
 
 class Loading(NamedTuple):
-    """What drives the model: the indenter (or a disc's upper jaw) and its cushions."""
+    """What drives the model: the indenter (or a disc's upper jaw), its cushions, and the rigid
+    platens (fragdem.platens; no rows without)."""
 
     indenter_kind: int         # NO_INDENTER / RIGID_INDENTER / BONDED_INDENTER / CUSHIONED_INDENTER
     xmin: float                # indenter rectangle at zero travel [m]
@@ -136,6 +138,12 @@ class Loading(NamedTuple):
     driven_nodes: np.ndarray   # (j,) int64 nodes tied to a bonded indenter
     cushion_nodes: np.ndarray  # (c,) int64 nodes on cushioned jaws (empty without)
     cushion: np.ndarray        # (c, N_CUSHION) their springs
+    platen_box: np.ndarray     # (P, 4) each platen's rectangle (xmin, xmax, ymin, ymax) at t = 0 [m]
+    platen_velocity: np.ndarray  # (P, 2) its velocity at history factor 1 [m/s]
+    platen_friction: np.ndarray  # (P,) its Coulomb coefficient mu_f
+    platen_history_ptr: np.ndarray  # (P + 1,) int64 CSR of the platens' time histories
+    platen_history_time: np.ndarray  # [s]
+    platen_history_factor: np.ndarray
 
 
 class Fracture(NamedTuple):

@@ -93,6 +93,18 @@ ABSORBED_ENERGY = 4      # energy taken out by the absorbing dashpots up to t_{n
 ABSORBED_POWER_PLUS = 5
 N_LEDGER = 6
 
+# Columns of the per-platen state (State.platen_state; fragdem.platens): a platen's rectangle at
+# t_n is its rectangle at t = 0 moved by (PL_DX, PL_DY)
+PL_DX = 0                # displacement at t_n [m]
+PL_DY = 1
+PL_VX = 2                # velocity during the last step, V_{n-1/2} before a step [m/s]
+PL_VY = 3
+PL_FX = 4                # force of the platen on the model at the last step [N/m]
+PL_FY = 5
+PL_WORK = 6              # its work on the model up to t_{n+1/2} [J/m]
+PL_POWER_PLUS = 7        # last step's power with V_{n+1/2}: W(t_n) = PL_WORK - dt/2 PL_POWER_PLUS
+N_PLATEN = 8
+
 SHEAR_SLOTS = 4
 """Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
 contact: a node where several fragments meet touches several of them at once."""

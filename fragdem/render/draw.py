@@ -70,6 +70,7 @@ class Scene:
     indenter: object
     cracks: object
     extent: tuple[float, float, float, float]
+    platens: object = None
 
 
 def _clip(dataset, bounds):
@@ -82,11 +83,12 @@ def _clip(dataset, bounds):
 
 
 def read_scene(run_dir: Path, frames, frame_index: int, view: View) -> Scene:
-    """The frame's mesh (clipped to ``view.bounds``), its values, indenter and cracks."""
+    """The frame's mesh (clipped to ``view.bounds``), its values, indenter, platens and cracks."""
     entry = frames[frame_index]
     with quiet_vtk():
         mesh = read_frame_mesh(entry.path)
         indenter = read_matching_series(run_dir / "indenter.pvd", entry.time, frame_index, len(frames))
+        platens = read_matching_series(run_dir / "platens.pvd", entry.time, frame_index, len(frames))
         try:
             cracks = read_matching_series(run_dir / "cracks.pvd", entry.time, frame_index, len(frames))
         except RenderError:
@@ -100,14 +102,15 @@ def read_scene(run_dir: Path, frames, frame_index: int, view: View) -> Scene:
                                    f"there (it spans x {whole[0]:.4g}..{whole[1]:.4g} m, y {whole[2]:.4g}.."
                                    f"{whole[3]:.4g} m)"])
             indenter, cracks = _clip(indenter, view.bounds), _clip(cracks, view.bounds)
+            platens = _clip(platens, view.bounds)
         values, association, style = field_values(mesh, view.field, with_cracks=(run_dir / "cracks.pvd").is_file())
     if view.bounds is not None:
         extent = tuple(view.bounds)
-    else:       # the mesh and the indenter above it
-        parts = [mesh.bounds] + ([indenter.bounds] if indenter is not None else [])
+    else:       # the mesh and the indenter and platens around it
+        parts = [mesh.bounds] + [rigid.bounds for rigid in (indenter, platens) if rigid is not None]
         extent = (min(b[0] for b in parts), max(b[1] for b in parts), min(b[2] for b in parts),
                   max(b[3] for b in parts))
-    return Scene(mesh, values, association, style, indenter, cracks, extent)
+    return Scene(mesh, values, association, style, indenter, cracks, extent, platens)
 
 
 def window_for(extent, size: tuple[int, int] | None) -> tuple[int, int]:
@@ -264,10 +267,11 @@ def _draw(plotter, scene: Scene, view: View, show_edges, title, window, clim) ->
                              show_scalar_bar=False)
         else:
             _draw_field(plotter, scene, view, show_edges, window, clim, font_file)
-    if scene.indenter is not None:
-        # lifted slightly towards the camera so it is drawn over the mesh
-        plotter.add_mesh(scene.indenter.translate((0.0, 0.0, lift), inplace=False), color=INDENTER_COLOR,
-                         lighting=False, show_scalar_bar=False)
+    for rigid in (scene.indenter, scene.platens):
+        if rigid is not None:
+            # lifted slightly towards the camera so it is drawn over the mesh
+            plotter.add_mesh(rigid.translate((0.0, 0.0, lift), inplace=False), color=INDENTER_COLOR,
+                             lighting=False, show_scalar_bar=False)
     _use_font(plotter.add_text(title, position="upper_edge", font_size=14, color="black").GetTextProperty(),
               font_file)
 
