@@ -54,6 +54,11 @@ def describe(model) -> str:
         ind = model.indenter
         lines.append(f"Indenter:   width {ind.width:g} m at x = {ind.centre_x:g} m, {ind.speed:g} m/s down, "
                      f"{'bonded' if ind.bonded else 'penalty contact'}")
+    for platen in model.platens:
+        x0, x1, y0, y1 = platen.box
+        history = "constant" if platen.history == ((0.0, 1.0),) else f"history of {len(platen.history)} points"
+        lines.append(f"Platen:     {platen.name}: [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m, velocity "
+                     f"({platen.velocity[0]:g}, {platen.velocity[1]:g}) m/s ({history}), friction {platen.friction:g}")
     if model.fragmenting:
         lines.append(f"Fracture:   scheme {model.scheme}; sigma_T(A): {model.tensile_strength.describe()}; "
                      f"sigma_c(A): {model.compressive_strength.describe()}; "

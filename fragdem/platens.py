@@ -82,7 +82,7 @@ def build_platens(deck, nodes: np.ndarray, triangles: np.ndarray) -> tuple[tuple
             key = min(sides, key=lambda k: float(np.max(sides[k][0][inside])))
             shift, direction, name, value = sides[key]
             clear = value + (1 if direction in ("up", "right") else -1) * float(np.max(shift[inside]))
-            errors.append(f"platen.{index}.box = [{x0:g}, {x1:g}, {y0:g}, {y1:g}] m (platen \"{spec.name}\") "
+            errors.append(f"platen[{index}].box = [{x0:g}, {x1:g}, {y0:g}, {y1:g}] m (platen \"{spec.name}\") "
                           f"overlaps the body at t = 0: node {deepest} at ({node[0]:g}, {node[1]:g}) m lies "
                           f"{depth[deepest]:g} m inside it; move the platen {direction} to touch the surface only, "
                           f"e.g. {name} = {clear:g} m")

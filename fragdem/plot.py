@@ -3,7 +3,8 @@
 :func:`plot_runs` reads ``history.csv``, ``fragments.csv`` and ``summary.json`` of each run
 and writes, overlaying the runs in each figure so two schemes or seeds can be compared:
 
-- ``force_displacement.png``: indenter force against indenter displacement;
+- ``force_displacement.png``: indenter force against indenter displacement (a run with
+  moving platens and no moving indenter: each platen's force against its travel);
 - ``energies.png``: external work and where it went (kinetic, strain, contact energy;
   damping, friction and viscoplastic dissipation; the energy absorbed by dashpots; the energy
   crack insertions took from the contacts), their sum, which meets the work up to the balance
@@ -135,17 +136,34 @@ def _finish(fig, runs: list[RunData], path: Path) -> Path:
     return path
 
 
+def _moving_platens(history) -> list[str]:
+    """Names of the platens whose travel is not all zero (history.csv's platen_<name>_travel)."""
+    names = [key[len("platen_"):-len("_travel")] for key in history if key.startswith("platen_")
+             and key.endswith("_travel")]
+    return [name for name in names if np.any(history[f"platen_{name}_travel"])]
+
+
 def force_displacement_figure(plt, runs):
+    """The indenter's force against its displacement; for runs whose indenter did not move,
+    each moving platen's force |F| against its travel."""
     fig, ax = plt.subplots(figsize=(7, 4.6), layout="constrained")
+    indented = any(np.any(run.history["indenter_displacement"]) for run in runs)
     for run in runs:
         h = run.history
-        ax.plot(1e3 * h["indenter_displacement"], 1e-6 * h["indenter_force"], label=run.label, lw=1.2)
-    ax.set_xlabel("indenter displacement [mm]")
-    ax.set_ylabel("indenter force [MN per m thickness]")
-    ax.set_title("Indenter force against displacement")
+        if indented or not _moving_platens(h):
+            ax.plot(1e3 * h["indenter_displacement"], 1e-6 * h["indenter_force"], label=run.label, lw=1.2)
+            continue
+        for name in _moving_platens(h):
+            force = np.hypot(h[f"platen_{name}_force_x"], h[f"platen_{name}_force_y"])
+            ax.plot(1e3 * h[f"platen_{name}_travel"], 1e-6 * force, label=f"{run.label}: platen {name}", lw=1.2)
+    platens_only = not indented and any(_moving_platens(run.history) for run in runs)
+    what = "platen" if platens_only else "indenter"
+    ax.set_xlabel(f"{what} {'travel' if platens_only else 'displacement'} [mm]")
+    ax.set_ylabel(f"{what} force [MN per m thickness]")
+    ax.set_title("Platen force against travel" if platens_only else "Indenter force against displacement")
     ax.grid(alpha=0.3)
     _legend(ax)
-    if all(not np.any(run.history["indenter_displacement"]) for run in runs):
+    if not indented and not platens_only:
         say_empty(ax, "the indenter did not move: the deck has no [indenter], or the run stopped at t = 0")
     fig.get_layout_engine().set(rect=(0, 0.06 + 0.02 * len(runs), 1, 0.94 - 0.02 * len(runs)))
     return fig

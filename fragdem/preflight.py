@@ -4,7 +4,7 @@ groups of a file mesh, and warnings about a deck that is valid but probably not 
 - Cost: element-steps = elements x steps, and the wall time at a stated rate (RATES), one
   measured on a 2-core machine (docs/performance.md), so the estimate is of the order of
   the run, not a promise: a loaded machine or a run that fragments early and much is slower.
-- Loads: a model with no indenter and no gravity has nothing that moves it; it runs to the
+- Loads: a model with no indenter, no moving platen and no gravity has nothing that moves it; it runs to the
   end at rest.
 - A file mesh: its groups (from the file or from its bounding box, fragdem.mesh.read_mesh_file),
   and its extent against ``[geometry]`` (if given there) and against millimetres, the unit
@@ -53,9 +53,11 @@ def cost_line(model) -> str:
 
 def load_warnings(model) -> list[str]:
     """Why nothing would move the model, if nothing does."""
-    if model.indenter is None and not any(model.gravity):
-        return ["nothing loads the model: there is no [indenter] and solver.gravity is 0, so the body stays "
-                "at rest for the whole run; add an [indenter] (width, velocity) or set solver.gravity"]
+    moving_platen = any(any(platen.velocity) for platen in model.platens)
+    if model.indenter is None and not any(model.gravity) and not moving_platen:
+        return ["nothing loads the model: there is no [indenter], no moving [[platen]] and solver.gravity is 0, "
+                "so the body stays at rest for the whole run; add an [indenter] (width, velocity), give a "
+                "platen a velocity or set solver.gravity"]
     return []
 
 

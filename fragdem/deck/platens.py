@@ -67,7 +67,7 @@ def platen_problems(platens: list[Platen]) -> list[tuple[str, str]]:
     problems, seen = [], {}
     for index, platen in enumerate(platens):
         if platen.name in seen:
-            problems.append((f"platen.{index}.name", f'"{platen.name}" is also the name of platen {seen[platen.name]} '
+            problems.append((f"platen[{index}].name", f'"{platen.name}" is also the name of platen[{seen[platen.name]}] '
                              "(each names columns of history.csv): give every platen its own name"))
         else:
             seen[platen.name] = index

@@ -233,6 +233,35 @@ BAD_DECKS = [
         ["output.frames = -3", "must be at least 1"],
         id="override-bad-value",
     ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "2 m", "2.5 m"]\n'
+                    '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "3 m", "3.5 m"]\n', [],
+        ['platen[1].name: "a" is also the name of platen[0]', "give every platen its own name"],
+        id="platen-duplicate-name",
+    ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "2.5 m", "2.5 m"]\n', [],
+        ['platen[0].box = ["0 m", "12 m", "2.5 m", "2.5 m"]', "has no area",
+         "write [x0, x1, y0, y1] with x0 < x1 and y0 < y1"],
+        id="platen-zero-size-box",
+    ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "2 m", "2.5 m"]\nvelocity = [0, -0.1]\n'
+                    'history = { table = [[0, 0], ["1 ms", 1], ["0.5 ms", 2]] }\n', [],
+        ['platen[0].history.table = [[0, 0], ["1 ms", 1], ["0.5 ms", 2]]', "times must be strictly increasing"],
+        id="platen-bad-history",
+    ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "upper platen"\nbox = ["0 m", "12 m", "2 m", "2.5 m"]\n', [],
+        ['platen[0].name = "upper platen"', "cannot name history.csv columns", 'e.g. "upper"'],
+        id="platen-name-not-a-column",
+    ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "1.5 m", "2.5 m"]\n', [],
+        ['platen[0].box = [0, 12, 1.5, 2.5] m (platen "a") overlaps the body at t = 0', "lies 0.5 m inside it",
+         "move the platen up to touch the surface only, e.g. y0 = 2 m"],
+        id="platen-overlapping-the-body",
+    ),
 ]
 
 

@@ -47,7 +47,8 @@ def test_nothing_loading_the_model_is_warned(tmp_path):
     path = tmp_path / "unloaded.toml"
     path.write_text(unloaded, encoding="utf-8")
     text = validate(path)
-    assert "Warning: nothing loads the model: there is no [indenter] and solver.gravity is 0" in text
+    assert ("Warning: nothing loads the model: there is no [indenter], no moving [[platen]] and solver.gravity "
+            "is 0") in text
     assert "Deck is valid." in text
     assert "nothing loads" not in validate(path, "--set", "solver.gravity=9.81")
 
