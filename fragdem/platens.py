@@ -48,7 +48,8 @@ class Platen:
         speed = math.hypot(*self.velocity)
         if speed == 0.0:
             return 0.0
-        return float((displacement[0] * self.velocity[0] + displacement[1] * self.velocity[1]) / speed)
+        ux, uy = self.velocity[0] / speed, self.velocity[1] / speed     # (0, -1) exactly for (0, -v)
+        return float(displacement[0] * ux + displacement[1] * uy)
 
     def factor(self, time: float) -> float:
         """The history's factor at ``time`` (as fragdem.kernels.conditions.history_factor)."""

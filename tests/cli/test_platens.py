@@ -42,7 +42,7 @@ def test_a_platen_where_the_indenter_is_gives_the_indenter_run_to_the_bit(tmp_pa
     settings = [option for value in COARSE_FIG3 for option in ("--set", value)] + ["--set", "output.frames=3"]
     indenter_run = _run(INDENTATION_CASE, tmp_path / "indenter", *settings)
     text = INDENTATION_CASE.read_text(encoding="utf-8")
-    section = re.search(r"\[indenter\]\n(?:[^\[].*\n|\n)*", text).group(0)
+    section = re.search(r"\[indenter\]\n(?:[^\[\n].*\n)*", text).group(0)
     # width 2.4 m at mid-span of the 12 m layer, 2 m thick; the default height 0.5 m
     platen = ('[[platen]]\nname = "punch"\nbox = ["4.8 m", "7.2 m", "2 m", "2.5 m"]\n'
               'velocity = ["0 m/s", "-0.1 m/s"]\n\n')
@@ -135,7 +135,10 @@ def test_platens_are_in_the_history_the_frames_and_the_render(tmp_path):
             assert f"platen_{name}_{column}" in history
     assert history["platen_upper_force_y"][-1] < 0 < history["platen_lower_force_y"][-1]
     assert np.all(history["platen_lower_travel"] == 0.0)
-    assert history["platen_upper_travel"][-1] == pytest.approx(1.0 * (0.3e-3 - 0.025e-3), rel=1e-6)
+    # the integral of the ramped velocity, 1 m/s x (t - 0.025 ms): the velocity of each step is
+    # taken at its midpoint, exact on each linear piece but the step across the ramp's end,
+    # which is off by less than v dt (1e-8 m here; measured 1.3e-9 m)
+    assert history["platen_upper_travel"][-1] == pytest.approx(1.0 * (0.3e-3 - 0.025e-3), abs=1e-8)
     np.testing.assert_allclose(history["platen_work"], history["external_work"], rtol=1e-12, atol=0.0)
     assert np.max(history["relative_energy_error"]) < 1e-6
     pvd = (run_dir / "platens.pvd").read_text()
