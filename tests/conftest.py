@@ -132,10 +132,11 @@ def coarse_fig3_run():
     local_energy = solver.contact.energy
     evaluations = []
 
-    def local_and_full(contact, x, travel, loading, rows=None):
-        local = local_energy(contact, x, travel, loading, rows)
+    def local_and_full(contact, x, travel, loading, rows=None, platen_state=None):
+        local = local_energy(contact, x, travel, loading, rows, platen_state)
         everything = contact.boundary_nodes.size
-        evaluations.append((local, local_energy(contact, x, travel, loading), rows.size, everything))
+        evaluations.append((local, local_energy(contact, x, travel, loading, None, platen_state), rows.size,
+                            everything))
         return local
 
     solver.contact.energy = local_and_full

@@ -3,7 +3,7 @@
 After an insertion the boundary rows are those of the new faces. A row keeps the history of
 the same node's old row; a node just made by splitting (ids from ``first_new`` on) takes its
 parent's, since it stands where the parent stood and touches what the parent touched. The
-indenter's stick point is carried as it is; a body-contact slot keeps its spring if its face
+indenter's stick point is carried as it is (each platen's too: carry_platen_histories); a body-contact slot keeps its spring if its face
 still exists (its id moved to the new face list by ``face_map``), and is cleared otherwise.
 The result equals the numpy reference (``fragdem.contact.faces.remap_shear_history`` with
 the copies' rows appended, tests/unit/test_contact_carry.py).
@@ -68,6 +68,19 @@ def carry_histories(old_nodes, old_shear, old_slot_face, old_slot_spring, parent
                 slot_spring[k, s, 0] = old_slot_spring[r, s, 0]
                 slot_spring[k, s, 1] = old_slot_spring[r, s, 1]
     return shear, slot_face, slot_spring, same_row
+
+
+def carry_platen_histories(old_nodes, old_platen_shear, parents, first_new, new_nodes, face_map) -> np.ndarray:
+    """(B1, P, 3) the platens' shear histories of the new rows, each platen's carried as the
+    indenter's is (``carry_histories``, without body-contact slots); ``old_platen_shear``
+    (B0, P, 3) in the order of ``old_nodes``."""
+    n_old, n_platens = old_platen_shear.shape[0], old_platen_shear.shape[1]
+    carried = np.zeros((new_nodes.shape[0], n_platens, 3))
+    no_slots, no_springs = np.zeros((n_old, 0), np.int64), np.zeros((n_old, 0, 2))
+    for p in range(n_platens):
+        carried[:, p] = carry_histories(old_nodes, np.ascontiguousarray(old_platen_shear[:, p]), no_slots, no_springs,
+                                        parents, first_new, new_nodes, face_map)[0]
+    return carried
 
 
 def dense_face_map(old_face_keys, new_face_keys, n_keys: int) -> np.ndarray:

@@ -25,7 +25,7 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 
-from fragdem.contact.carry import carry_histories, dense_face_map
+from fragdem.contact.carry import carry_histories, carry_platen_histories, dense_face_map
 from fragdem.contact.candidates import CandidateList, with_room
 from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.faces import node_face_incidence, nodes_on_faces, range_rows, rows_near
@@ -142,12 +142,8 @@ class ContactLists:
         shear, slot_face, slot_spring, _ = carry_histories(self.boundary_nodes[by_node], self.indenter_shear[by_node],
                                                            self.slot_face[by_node], self.slot_spring[by_node],
                                                            parents, n - parents.size, boundary, old_to_new)
-        # each platen's history carried as the indenter's is (the same pass, without slots)
-        no_slots = np.zeros((by_node.size, 0), np.int64)
-        platen_shear = [carry_histories(self.boundary_nodes[by_node],
-                                        np.ascontiguousarray(self.platen_shear[by_node, p]), no_slots,
-                                        np.zeros((by_node.size, 0, 2)), parents, n - parents.size, boundary,
-                                        old_to_new)[0] for p in range(self.platen_shear_buffer.shape[1])]
+        platen_shear = carry_platen_histories(self.boundary_nodes[by_node], self.platen_shear[by_node], parents,
+                                              n - parents.size, boundary, old_to_new)
         f, b = faces.shape[0], boundary.shape[0]
         self.n_faces, self.n_rows = f, b
         self.face_buffer[:f] = faces
@@ -170,8 +166,7 @@ class ContactLists:
         self.node_face_range_buffer[:b, 0] = node_face_ptr[:-1]
         self.node_face_range_buffer[:b, 1] = node_face_ptr[1:]
         self.indenter_shear_buffer[:b] = shear
-        for p, carried in enumerate(platen_shear):
-            self.platen_shear_buffer[:b, p] = carried
+        self.platen_shear_buffer[:b] = platen_shear
         self.slot_face_buffer[:b] = slot_face
         self.slot_spring_buffer[:b] = slot_spring
         self.lane_force = contact_lanes(n, numba.get_num_threads())
