@@ -24,6 +24,7 @@ nav:
   - Mesh files: meshes.md
   - The Brazilian disc: brazilian-disc.md
   - A tunnel under in-situ stress: tunnel.md
+  - Uniaxial compression between platens: ucs.md
   - Model and numerical choices: model.md
   - Verification: verification.md
   - Performance: performance.md

@@ -36,6 +36,7 @@ from fragdem.kernels.enumerations import DRIVEN
 from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import Mesh, MeshError, boundary_edges, mesh_quality, unique_edges
 from fragdem.mesh.quality import MeshQuality
+from fragdem.platens import build_platens
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
 
 CONTACT_DEPTH_LIMIT = 0.25
@@ -164,6 +165,7 @@ class Model:
     initial_strain_energy: float = 0.0                 # its strain energy E0 [J/m], given at t = 0
     initial_velocity: np.ndarray | None = None         # (n, 2) velocity of the free dofs at t = 0 [m/s]
     initial_summary: list[str] = field(default_factory=list)   # lines of ``fragdem validate``
+    platens: tuple = ()                                # [[platen]] (fragdem.platens.Platen)
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -309,6 +311,13 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         stress_at = stress_field(initial.stress, density, deck.solver.gravity, nu)
     conditions, condition_errors = build_conditions(deck, mesh, dof_kind, density, lam, mu, stress_at)
     errors += condition_errors
+    platens, platen_errors = build_platens(deck, nodes, triangles)
+    errors += platen_errors
+    if platens:
+        # a platen presses as the rigid indenter does (the same bound)
+        contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
+        contact_omega_sq = max(contact_omega_sq,
+                               float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes])))
 
     cushion = None
     if disc and spec is not None and (spec.contact == "cushioned" or deck.boundary.base == "cushioned"):
@@ -418,5 +427,5 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         contact_skin=CONTACT_SKIN * min_edge, notes=list(unused_keys(deck)), crack_delay=crack_delay,
         cushion=cushion, conditions=conditions, initial_stress=initial_stress, initial_velocity=initial_velocity,
         initial_strain_energy=(initial_strain_energy(initial_stress, area, e_mod, nu) if initial_stress is not None
-                               else 0.0), initial_summary=describe_initial(deck),
+                               else 0.0), initial_summary=describe_initial(deck), platens=platens,
         **fracture, **viscoplastic_settings(deck))

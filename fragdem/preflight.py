@@ -8,7 +8,7 @@ groups of a file mesh, and warnings about a deck that is valid but probably not 
   small mesh that breaks much is most of the run, and how many insertions a run makes is not
   known before it runs; the range ends where the run has as many as it can have
   (``max_insertions``), each at INSERTION_SECONDS.
-- Loads: a model with no indenter and no gravity has nothing that moves it; it runs to the
+- Loads: a model with no indenter, no moving platen and no gravity has nothing that moves it; it runs to the
   end at rest.
 - A file mesh: its groups (from the file or from its bounding box, fragdem.mesh.read_mesh_file),
   and its extent against the sizes ``[geometry]`` gives for its kind (a layer's length and
@@ -91,10 +91,13 @@ def load_warnings(model) -> list[str]:
     """Why nothing would move the model, if nothing does."""
     c = model.conditions
     loaded = c is not None and (c.has_loads or c.has_velocities)
-    if model.indenter is None and not any(model.gravity) and not loaded and model.initial_velocity is None:
-        return ["nothing loads the model: there is no [indenter], no load or velocity in [[boundary.condition]], no "
-                "initial velocity and solver.gravity is 0, so the body stays at rest for the whole run; add an "
-                "[indenter] (width, velocity), a condition, an [initial] velocity or set solver.gravity"]
+    moving_platen = any(any(platen.velocity) for platen in model.platens)
+    if (model.indenter is None and not any(model.gravity) and not loaded and model.initial_velocity is None
+            and not moving_platen):
+        return ["nothing loads the model: there is no [indenter], no moving [[platen]], no load or velocity in "
+                "[[boundary.condition]], no initial velocity and solver.gravity is 0, so the body stays at rest for "
+                "the whole run; add an [indenter] (width, velocity), give a platen a velocity, add a condition or "
+                "an [initial] velocity, or set solver.gravity"]
     return []
 
 

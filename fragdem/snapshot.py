@@ -3,9 +3,9 @@
 A snapshot at step s reports the state at t_s: positions x_s, velocities
 v_s = (v_{s-1/2} + v_{s+1/2}) / 2, stress at x_s, and the energy balance
 
-    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities] [+ E_strain(t = 0)]
+    W_ext = W_indenter + W_gravity + E_kinetic(t = 0) [+ W_loads + W_velocities] [+ E_strain(t = 0)] {+ W_platens}
     error = W_ext - (E_kinetic + E_strain + E_contact + D_damping + D_friction + D_viscoplastic + D_insertion
-                     [+ D_absorbed])
+                     [+ D_absorbed] (+ E_cohesive + D_fracture))
 
 (E_contact includes the springs of a disc's cushioned jaws, W_indenter their work on the
 upper jaw's travel; the bracketed terms are those of the boundary conditions, fragdem.conditions:
@@ -14,7 +14,9 @@ absorbing dashpots took out, formed only for a model with conditions so that the
 one without is summed exactly as before; E_strain(t = 0) the strain energy of an initial
 stress, fragdem.initial, added only for a model with one, whose relative error is then
 formed against the energy exchanged since t = 0: the larger of the two sides less E_strain(t = 0),
-or E_kinetic), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
+or E_kinetic; the braced term, the work of the rigid platens, likewise only for a model with
+platens; the parenthesised terms, the cohesive cracks' stored and dissipated energy, only for a
+model with cohesive cracks), with the leapfrog kinetic energy E_kinetic = v_{s-1/2} . M v_{s+1/2} / 2,
 the form for which central differences conserve the energy of a linear system exactly (it
 differs from |v_s|^2 M / 2 by O((omega dt)^2), which matters for stiff contact springs near
 the limit). Taking a snapshot needs step s itself (v_{s+1/2} comes out of it), so the solver
@@ -32,7 +34,7 @@ from fragdem.fracture.topology import elements_with_edge
 from fragdem.kernels.elements import strain_energy
 from fragdem.kernels.enumerations import (ABSORBED_ENERGY, ABSORBED_POWER_PLUS, CONTACT_ENERGY, CRACK_SHEAR,
                                           CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY, INSERTION_ENERGY, INTACT,
-                                          LOAD_POWER_PLUS, LOAD_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
+                                          LOAD_POWER_PLUS, LOAD_WORK, PL_POWER_PLUS, PL_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
                                           VH_DISSIPATION, VH_EFFECTIVE)
 from fragdem.kernels.stress import element_rotations
 from fragdem.kernels.viscoplastic import yield_values
@@ -87,6 +89,9 @@ class Snapshot:
     strength_factor: np.ndarray | None = None   # (m,) Weibull factors on the strengths (None: uniform)
     cohesive_energy: float = 0.0  # stored in the cohesive cracks' springs
     fracture_energy: float = 0.0  # dissipated by the cohesive cracks' softening
+    platen_work: float = 0.0      # work of the rigid platens (part of external_work)
+    platen_force: np.ndarray | None = None         # (P, 2) force of each platen on the model [N/m]
+    platen_displacement: np.ndarray | None = None  # (P, 2) each platen's displacement from t = 0 [m]
 
 
 def energy_floor(model) -> float:
@@ -137,6 +142,10 @@ def energy_balance(model, state, x_n, v_before, initial_energy: float, floor: fl
         ledger["cohesive_energy"] = float(cohesive_energy[0])
         ledger["fracture_energy"] = float(cohesive_energy[1])
         held += ledger["cohesive_energy"] + ledger["fracture_energy"]
+    if m.platens:
+        platens = s.platen_state
+        ledger["platen_work"] = float(np.sum(platens[:, PL_WORK] - 0.5 * m.dt * platens[:, PL_POWER_PLUS]))
+        external += ledger["platen_work"]
     error = external - held
     scale = max(abs(external), held)
     if m.initial_stress is not None:

@@ -158,14 +158,14 @@ def coarse_fig3_run():
         distances[id(rows)] = (rows, distance[rows])    # rows kept alive: the id is not reused
         return rows
 
-    def local_and_full(contact, x, travel, loading, rows=None):
-        local = local_energy(contact, x, travel, loading, rows)
+    def local_and_full(contact, x, travel, loading, rows=None, platen_state=None):
+        local = local_energy(contact, x, travel, loading, rows, platen_state)
         everything = contact.boundary_nodes.size
         kept, distance = distances.pop(id(rows))
         assert kept is rows
         own = rows[distance == 0.0]        # rows at a changed node (or a copy of one)
-        evaluations.append((local, local_energy(contact, x, travel, loading), rows.size, everything,
-                            local_energy(contact, x, travel, loading, own) if own.size else 0.0))
+        evaluations.append((local, local_energy(contact, x, travel, loading, None, platen_state), rows.size, everything,
+                            local_energy(contact, x, travel, loading, own, platen_state) if own.size else 0.0))
         return local
 
     lists.energy, lists.rows_near = local_and_full, near_and_brute_force

@@ -12,6 +12,7 @@ from fragdem.deck.base import SECTION_CONFIG, raise_problems
 from fragdem.deck.conditions import BoundarySection, block_support_defaults
 from fragdem.deck.geometry import GeometrySection, plate_problems
 from fragdem.deck.initial import InitialSection, initial_problems
+from fragdem.deck.platens import MAX_PLATENS, Platen, platen_problems
 from fragdem.deck.sections import (
     DampingSection,
     FractureSection,
@@ -44,6 +45,10 @@ class Deck(BaseModel):
                                       description="Supports and conditions on groups.")
     initial: Optional[InitialSection] = Field(None, description="The state at t = 0 (velocity, in-situ stress); "
                                               "omit to start at rest and unstressed.")
+    platen: list[Platen] = Field(
+        default_factory=list, max_length=MAX_PLATENS,
+        description="Rigid platens ([[platen]] tables): rectangles moved at a prescribed velocity, in penalty "
+        "contact with the body (the interface's stiffnesses and adhesion, friction per platen).")
     damping: DampingSection = Field(default_factory=DampingSection, description="Rayleigh damping.")
     solver: SolverSection = Field(description="Time integration.")
     output: OutputSection = Field(default_factory=OutputSection, description="Output cadence.")
@@ -78,6 +83,7 @@ class Deck(BaseModel):
                                            "width" if geometry.kind in ("block", "plate") else "length")
         problems += _cushion_problems(self)
         problems += initial_problems(self)
+        problems += platen_problems(self.platen)
         problems += _fracture_problems(self)
         raise_problems(problems)
         return self
