@@ -110,7 +110,11 @@ def plate_problems(geometry: GeometrySection, mesh) -> list[tuple[str, str]]:
     hole inside the plate with at least one element (mesh.size) between it and every side, and
     a wall element size no coarser than mesh.size."""
     problems = []
-    if mesh.kind != "unstructured":
+    if mesh.kind == "file":
+        problems.append(("mesh.kind", 'a mesh file for geometry.kind = "plate" is not supported (fragdem meshes the '
+                         'plate and its hole itself): use kind = "unstructured" with mesh.size, or give a meshed '
+                         'plate as geometry.kind = "block" with the file'))
+    elif mesh.kind != "unstructured":
         given = f'"{mesh.kind}"' if "kind" in mesh.model_fields_set else f'the default, "{mesh.kind}",'
         problems.append(("mesh.kind", f'a plate is meshed by quality Delaunay triangulation around its hole: write '
                          f'kind = "unstructured" ({given} is a grid of squares, which does not fit a circle)'))

@@ -209,7 +209,8 @@ def test_every_geometry_kind_has_its_extent_checked_or_refuses_a_mesh_file(tmp_p
             continue
         path = tmp_path / f"{kind}.toml"
         _write_layer(tmp_path / "m.msh")
-        sizes = "".join(f'{key} = "1 m"\n' for key in keys)
+        # every key a size, but a plate's hole, which is a table
+        sizes = "".join(f'{key} = {{ radius = "0.1 m" }}\n' if key == "hole" else f'{key} = "1 m"\n' for key in keys)
         path.write_text(SMALL_DECK.replace('kind = "crossed"\nsize = "0.5 m"', 'kind = "file"\nfile = "m.msh"')
                         .replace('kind = "layer"\nlength = "12 m"\nthickness = "2 m"\n', f'kind = "{kind}"\n{sizes}'),
                         encoding="utf-8")
