@@ -47,6 +47,8 @@ ENERGY_TERMS = (
     ("viscoplastic_energy", "viscoplastic (dissipated)", "--"),
     ("insertion_energy", "crack insertion (taken from contacts)", "-."),
     ("absorbed_energy", "absorbed by dashpots", "--"),     # a column of decks with boundary conditions
+    ("cohesive_energy", "cohesive cracks (stored)", "-"),  # columns of decks with [fracture.cohesive]
+    ("fracture_energy", "fracture (dissipated)", "--"),
 )
 """The terms of the energy balance in history.csv (fragdem.snapshot.energy_balance): their sum
 is the external work up to energy_error."""

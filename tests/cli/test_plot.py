@@ -24,16 +24,17 @@ TERMS = {"kinetic_energy": 1.0, "strain_energy": 3.0, "contact_energy": 0.5, "da
          "friction_energy": 0.125, "viscoplastic_energy": 0.0, "insertion_energy": 0.75}
 
 
-def write_run(run_dir, fragments=((1.0, 2.0, 0.5), (3.0,)), displacement=1e-3, cracks=True):
+def write_run(run_dir, fragments=((1.0, 2.0, 0.5), (3.0,)), displacement=1e-3, cracks=True, terms=None):
     """A run directory: each energy term its weight times t^2, the work their sum plus a 1% error;
-    ``fragments``: the fragment areas of each frame."""
+    ``fragments``: the fragment areas of each frame; ``terms``: the weights (TERMS by default)."""
+    terms = TERMS if terms is None else terms
     run_dir.mkdir(parents=True)
     rows = []
     for step, t in enumerate(TIMES):
         row = {"step": step, "time": t, "indenter_displacement": displacement * t / TIMES[-1],
                "indenter_force": 1e6 * t, "indenter_force_x": 0.0}
-        row.update({key: weight * t * t for key, weight in TERMS.items()})
-        held = sum(weight * t * t for weight in TERMS.values())
+        row.update({key: weight * t * t for key, weight in terms.items()})
+        held = sum(weight * t * t for weight in terms.values())
         row.update({"external_work": 1.01 * held, "energy_error": 0.01 * held, "relative_energy_error": 0.01 / 1.01,
                     "fragments": 3, "largest_fragment_area": 3.0, "cracks_tensile": step if cracks else 0,
                     "cracks_shear": 0})
@@ -118,3 +119,14 @@ def test_plot_runs_writes_every_figure(tmp_path):
     assert [path.name for path in paths] == ["force_displacement.png", "energies.png", "cracks_fragments.png",
                                              "fragment_sizes.png"]
     assert all(path.read_bytes()[:4] == b"\x89PNG" for path in paths)
+
+
+def test_the_cohesive_terms_are_drawn_and_summed(tmp_path):
+    """A run with cohesive cracks: its stored cohesive energy and fracture dissipation are
+    curves of the energy figure and parts of the sum that adds up to the work."""
+    run = RunData(write_run(tmp_path / "run", terms={**TERMS, "cohesive_energy": 0.3, "fracture_energy": 0.6}))
+    ax = energy_figure(plt, [run]).axes[0]
+    np.testing.assert_allclose(_line(ax, "cohesive cracks (stored)").get_ydata(), run.history["cohesive_energy"])
+    np.testing.assert_allclose(_line(ax, "fracture (dissipated)").get_ydata(), run.history["fracture_energy"])
+    total = _line(ax, "sum of the terms").get_ydata()
+    np.testing.assert_allclose(total + run.history["energy_error"], _line(ax, "external work").get_ydata())
