@@ -29,8 +29,9 @@ traction needs the faces rigidly bound until they open; with an explicit step th
 afford a stiffness of the order of the contact penalty's, that is a pre-stretch of the
 faces' springs by sigma_c / K, whose energy sigma_c^2 / (2 K) per unit length appears from
 nothing at each insertion and is given back wherever a crack closes or slides back. With
-K = k_n = 1e10 Pa/m that is some 14 times the strain energy of a 0.025 m element at failure:
-the brittle indentation at 0.2 m with pre-stretched faces booked 4.4 kJ/m of it against
+K = k_n = 1e10 Pa/m that is E L / (K A) times the strain energy of an element of area A at
+failure (14 for a right triangle with 0.05 m legs): the brittle indentation at 0.2 m (sigma_T
+a constant 0.5 MPa) with pre-stretched faces booked 4.4 kJ/m of it against
 6.0 kJ/m of fracture dissipation, and broke into 20% more fragments than without cohesive
 cracks. Starting at zero, the element's stress drops at the crack as in the paper's scheme,
 but only until the faces have opened by delta_0 (50 um for 0.5 MPa), and the energy the drop
