@@ -51,7 +51,7 @@ def element_altitudes(nodes: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Smallest altitude of each element, (m,) float64 in m.
 
     The smallest altitude is the one onto the longest edge: 2 |A| / L_max. It is the length L of
-    the critical time step (DESIGN eq 27). Degenerate elements (all vertices coincident) give 0.
+    the critical time step (eq 27, the stable step docs/model.md describes). Degenerate elements (all vertices coincident) give 0.
     """
     longest = _longest_edge(nodes, triangles)
     twice_area = 2.0 * np.abs(element_areas(nodes, triangles))
