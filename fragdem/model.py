@@ -332,6 +332,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         errors.append(f"mesh: node(s) {', '.join(str(i) for i in joints[:8])}"
                       f"{' ...' if joints.size > 8 else ''} join bodies at a single vertex (no shared "
                       f"edge); give each body its own nodes there or connect them along an edge")
+    fracture = fracture_settings(deck, area)
     if deck.fracture.scheme in ("brittle", "brittle-viscoplastic") or np.unique(bodies).size > 1:
         # bodies in contact (fragments, or several meshed bodies): once fragmented, a node may
         # be one element's corner (mass rho A / 3) pressed by faces over up to one edge length;
@@ -344,13 +345,12 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
         corner_mass = float(np.min(density * area / 3.0))
         contact_omega_sq = max(contact_omega_sq, CONTACT_MULTIPLICITY * 2.0 * deck.interface.normal_stiffness
                                * max_edge / corner_mass)
-        bond = deck.fracture.cohesive
-        if bond is not None and deck.fracture.scheme in ("brittle", "brittle-viscoplastic"):
+        bond = fracture.get("cohesive")
+        if bond is not None:
             # a cohesive crack holds each end's two nodes by up to K L / 2 (fragdem.fracture.cohesive);
             # a corner is an end of its element's two edges, so it feels two such springs, added
             # to the contact springs that act with them where a crack closes
-            stiffness = deck.interface.normal_stiffness if bond.stiffness is None else bond.stiffness
-            contact_omega_sq += 2.0 * (stiffness * 0.5 * max_edge) * 2.0 / corner_mass
+            contact_omega_sq += 2.0 * (bond.stiffness * 0.5 * max_edge) * 2.0 / corner_mass
     if cushion is not None and cushion.element.size:
         # a cushioned node may also be pressed by contact springs: the stiffnesses add
         fragmenting = deck.fracture.scheme in ("brittle", "brittle-viscoplastic")
@@ -396,7 +396,6 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     dt = end_time / n_steps
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
-    fracture = fracture_settings(deck, area)
     # a crack crosses an element in (longest edge) / max_crack_speed at the fastest
     crack_delay = longest_edge / fracture["max_crack_speed"] if "max_crack_speed" in fracture else None
     frame_steps = np.unique(np.round(np.linspace(0, n_steps, deck.output.frames + 1)).astype(np.int64))
