@@ -24,7 +24,7 @@ from fragdem.kernels.bundles import Fracture
 from fragdem.output.checkpoint import CheckpointError
 
 REMADE = {"solver": {"model", "params", "vp_params", "softening", "loading", "conditions", "state", "topology",
-                     "contact", "fracture", "cohesive", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
+                     "contact", "fracture", "cohesive", "separation", "area_quanta", "search_region", "search_edge_rank", "insertion_touched"},
           "contact": {"law", "candidates", "lane_force", "_undo", "row_grid", "energy_force"},
           "candidates": {"plan"},
           "fracture": {"strength_factor"},
@@ -36,7 +36,8 @@ fracture bundle's strength factors are the model's, drawn from the deck's seed).
 
 def _owners(solver) -> dict:
     return {"solver": solver, "state": solver.state, "topology": solver.topology, "contact": solver.contact,
-            "candidates": solver.contact.candidates, "cohesive": solver.cohesive}
+            "candidates": solver.contact.candidates, "cohesive": solver.cohesive,
+            "separation": solver.separation}
 
 
 def _plain(value) -> bool:

@@ -20,9 +20,10 @@ import numpy as np
 
 from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
-from fragdem.fracture.cohesive_cracks import CohesiveCracks
+from fragdem.fracture.cohesive_cracks import NEWLY_SOFTENED, CohesiveCracks
 from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
                                         split_bodies)
+from fragdem.fracture.separation import SeparatedFragments
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, crackable_elements
 from fragdem.integrator.step import advance
@@ -96,13 +97,16 @@ class Solver:
 
     @property
     def fragment(self) -> np.ndarray:
-        """(m,) int64 the fragment label of each element (labels < n_fragments, kept as bodies
-        split: not numbered by lowest element, see ``Snapshot.fragment`` for that)."""
+        """(m,) int64 the body label of each element: the sets of elements bounded by the
+        cracks, which contact tells apart (labels < n_fragments, kept as bodies split: not
+        numbered by lowest element, see ``Snapshot.fragment`` for that). Without cohesive
+        cracks they are the fragments; with them, the fragments are ``separation``'s, and
+        every body lies within one."""
         return self.fracture.fragment
 
     @property
     def fragment_area(self) -> np.ndarray:
-        """(n_fragments,) float64 reference area of each fragment label [m^2]."""
+        """(n_fragments,) float64 reference area of each body label [m^2]."""
         return self.fragment_quanta[: self.n_fragments] * self.area_quantum
 
     @property
@@ -119,18 +123,45 @@ class Solver:
         fr.fragment[:] = labels
         self.crack_graph = crack_graph(topo.edges, topo.edge_elements, topo.edge_state, self.model.n_nodes)
         self.fragment_quanta = labelled_quanta(labels, self.area_quanta, labels.shape[0])
+        # an element of each body: the size law reaches a body's fragment through it
+        self.body_element = np.zeros(labels.shape[0], np.int64)
+        self.body_element[labels] = np.arange(labels.shape[0])
+        cohesive = self.cohesive
+        separated = np.setdiff1d(np.flatnonzero(topo.edge_state != INTACT), cohesive.live[: cohesive.live_count])
+        self.separation = SeparatedFragments(topo, separated, self.area_quanta, self.model.n_nodes, cohesive.active)
         self._update_strengths(np.arange(self.n_fragments))
         if self.model.fragmenting:
             crackable = crackable_elements(topo.element_edges, topo.edge_elements, topo.edge_state)
             fr.crack_after[:] = np.where(crackable, self.locked_until, np.inf)
 
     def _update_strengths(self, labels: np.ndarray) -> None:
-        """sigma_T(A) and sigma_c(A) of the fragments ``labels`` from their areas."""
+        """sigma_T(A) and sigma_c(A) of the bodies ``labels`` from the areas of their
+        fragments: their own, or with cohesive cracks those of the fragments they lie in."""
         model, fr = self.model, self.fracture
         if model.fragmenting and labels.size:
-            area = self.fragment_quanta[labels] * self.area_quantum
+            if self.cohesive.active:
+                sep = self.separation
+                area = sep.quanta[sep.label[self.body_element[labels]]] * self.area_quantum
+            else:
+                area = self.fragment_quanta[labels] * self.area_quantum
             fr.tensile_strength[labels] = model.tensile_strength(area)
             fr.compressive_strength[labels] = model.compressive_strength(area)
+
+    def separate_softened(self) -> None:
+        """After a step that softened cohesive cracks fully: retire them from the live list,
+        give the parts they cut off a fragment new fragment labels, and the bodies of every
+        fragment that changed the strengths of its new area."""
+        softened = self.cohesive.retire()
+        if softened.size == 0:
+            return
+        topo, sep = self.topology, self.separation
+        sides = topo.edge_elements[softened].ravel()
+        first_new = sep.count
+        moved = sep.separate(topo, softened, self.area_quanta, self.search_edge_rank, self.search_region)
+        if sep.count > first_new:
+            changed = np.union1d(sep.label[sides], sep.label[moved])
+            bodies = np.flatnonzero(np.isin(sep.label[self.body_element[: self.n_fragments]], changed))
+            self._update_strengths(bodies)
 
     def _split_fragments(self, new_edges: np.ndarray, sides: np.ndarray, touched: np.ndarray) -> np.ndarray:
         """After an insertion that cracked ``new_edges`` (beside the elements ``sides``): new
@@ -145,6 +176,10 @@ class Solver:
                                                self.fragment_quanta, self.n_fragments, self.search_edge_rank,
                                                self.search_region)
         if self.n_fragments > first_new:
+            # the bodies that split keep their labels on the side of their last split
+            elements = np.concatenate([sides, moved])
+            labels, first = np.unique(fr.fragment[elements], return_index=True)
+            self.body_element[labels] = elements[first]
             self._update_strengths(np.concatenate([bodies, np.arange(first_new, self.n_fragments)]))
         if self.model.fragmenting:
             own = topo.element_edges[touched]
@@ -309,6 +344,8 @@ class Solver:
             self.stage_time["step"] += time.perf_counter() - started
             self.state.step += done
             remaining -= done
+            if self.cohesive.energy[NEWLY_SOFTENED] > 0.0:
+                self.separate_softened()
             if reason == ELEMENTS_FAILED:
                 self.pending_failures = True
             elif reason == CONTACT_REBUILD:
@@ -348,9 +385,15 @@ class Solver:
         m, s, topo = self.model, self.state, self.topology
         n = x_n.shape[0]
         balance = energy_balance(m, s, x_n, v_before, self.initial_energy, self.energy_floor,
-                                 self.cohesive.energy if m.cohesive is not None else None)
+                                 self.cohesive.totals() if self.cohesive.active else None)
         fr, labels = self.fracture, self.fracture.fragment
-        fragment, order = canonical_labels(labels, self.n_fragments)
+        if self.cohesive.active:
+            sep = self.separation
+            fragment, order = canonical_labels(sep.label, sep.count)
+            n_fragments, fragment_area = sep.count, sep.quanta[order] * self.area_quantum
+        else:
+            fragment, order = canonical_labels(labels, self.n_fragments)
+            n_fragments, fragment_area = self.n_fragments, self.fragment_area[order]
         sc = s.scalars
         return Snapshot(
             step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
@@ -358,7 +401,7 @@ class Solver:
             mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
             stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
             indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
-            fragment=fragment, n_fragments=int(self.n_fragments), fragment_area=self.fragment_area[order],
+            fragment=fragment, n_fragments=int(n_fragments), fragment_area=fragment_area,
             tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
             compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
             strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),

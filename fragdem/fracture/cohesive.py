@@ -146,14 +146,25 @@ def _end_stretch(x, p1, p2, nx, ny, tx, ty, beta):
     return dx, dy, s_n, s_t, math.sqrt(positive * positive + beta * beta * s_t * s_t)
 
 
+@njit(inline="always", **JIT_FLAGS)
+def _softened(peak, delta_0, width):
+    """Whether an end whose largest effective opening is ``peak`` has fully softened (D >= 1;
+    a law without width drops to zero traction as soon as it passes its peak)."""
+    if peak <= delta_0:
+        return False
+    return width <= 0.0 or (peak - delta_0) / width >= 1.0
+
+
 @njit(**JIT_FLAGS)
 def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffness, beta, softening, force):
     """Add the cohesive forces of ``edges`` at positions x (n, 2) to force (n, 2); advance each
     end's s_max in ``table`` (E, N_COH) in place; return (stored, dissipated) [J/m] summed over
-    the edges (module docstring). Serial, in edge order, so the sums do not depend on the
-    thread count."""
+    the edges (module docstring) and how many of them have fully softened at both ends (an
+    edge without strength counts: it carries nothing). Serial, in edge order, so the sums do
+    not depend on the thread count."""
     stored = 0.0
     dissipated = 0.0
+    separated = 0
     for q in range(edges.shape[0]):
         j = edges[q]
         e1 = elements[j, 0]
@@ -166,6 +177,7 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
         width = table[j, COH_WIDTH]
         half_length = 0.5 * table[j, COH_LENGTH]
         if not strength > 0.0:
+            separated += 1
             continue
         delta_0 = strength / stiffness
         mx = 0.5 * (x[b1, 0] + x[b2, 0]) - 0.5 * (x[a1, 0] + x[a2, 0])
@@ -181,6 +193,7 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
         gny = 0.0
         gtx = 0.0
         gty = 0.0
+        softened_ends = 0
         for end in range(2):
             p1 = a1 if end == 0 else b1
             p2 = a2 if end == 0 else b2
@@ -190,12 +203,12 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
             table[j, column] = peak
             if peak <= delta_0:                     # before the peak: elastic
                 kappa = stiffness
+            elif _softened(peak, delta_0, width):
+                dissipated += half_length * _full_dissipation(law, strength, delta_0, width, softening)
+                softened_ends += 1
+                continue
             else:
-                damage = (peak - delta_0) / width if width > 0.0 else 1.0
-                if damage >= 1.0:
-                    z, area = _envelope(law, 1.0, softening)
-                    dissipated += half_length * (0.5 * strength * delta_0 + strength * width * area)
-                    continue
+                damage = (peak - delta_0) / width
                 z, area = _envelope(law, damage, softening)
                 envelope = strength * z
                 kappa = envelope / peak
@@ -216,6 +229,8 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
             gty += ct * dy
         # the frame turns with d = m_b - m_a: dt/dd = (I - t t) / |d|, n = R t with R v = (v_y, -v_x),
         # so dU/dd = (I - t t)(G_t + R^T G_n) / |d|, R^T v = (-v_y, v_x); d moves with half of each node
+        if softened_ends == 2:
+            separated += 1
         vx = gtx - gny
         vy = gty + gnx
         along = vx * tx + vy * ty
@@ -229,7 +244,47 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
         force[a1, 1] += hy
         force[a2, 0] += hx
         force[a2, 1] += hy
-    return stored, dissipated
+    return stored, dissipated, separated
+
+
+@njit(inline="always", **JIT_FLAGS)
+def _full_dissipation(law, strength, delta_0, width, softening):
+    """What an end dissipates per unit length once fully softened: sigma_c delta_0 / 2 +
+    sigma_c w Z(1), G by the choice of w (``softening_width``)."""
+    z, area = _envelope(law, 1.0, softening)
+    return 0.5 * strength * delta_0 + strength * width * area
+
+
+@njit(**JIT_FLAGS)
+def retire_softened(live, count, table, law, stiffness, softening, separated):
+    """Move the edges of ``live[:count]`` that have fully softened at both ends (or carry no
+    strength) out of it, keeping the others' order, and write them, in order, to
+    ``separated``. Returns (the live count after, how many moved, what they dissipated
+    [J/m], summed in the order ``cohesive_forces`` sums it per edge)."""
+    kept = 0
+    moved = 0
+    dissipated = 0.0
+    for q in range(count):
+        j = live[q]
+        strength = table[j, COH_STRENGTH]
+        width = table[j, COH_WIDTH]
+        if strength > 0.0:
+            delta_0 = strength / stiffness
+            done = (_softened(table[j, COH_PEAK_A], delta_0, width)
+                    and _softened(table[j, COH_PEAK_A + 1], delta_0, width))
+            if done:
+                per_end = 0.5 * table[j, COH_LENGTH] * _full_dissipation(law, strength, delta_0, width, softening)
+                dissipated += per_end
+                dissipated += per_end
+        else:
+            done = True
+        if done:
+            separated[moved] = j
+            moved += 1
+        else:
+            live[kept] = j
+            kept += 1
+    return kept, moved, dissipated
 
 
 def edge_corners(vertex_of_corner: np.ndarray, edges: np.ndarray, element_edges: np.ndarray,
@@ -307,8 +362,9 @@ ahead of a crack tip is not resolved, so the dissipated energy depends on the me
 def cohesive_warnings(model) -> list[str]:
     """What ``fragdem validate`` warns about a deck's cohesive cracks: a cohesive length
     E G_I / sigma_T^2 (sigma_T of the intact body) under RESOLVING_ELEMENTS elements, naming
-    the mesh size that resolves it; and strengths at which the law's elastic part
-    sigma^2 / (2 K) already holds G_I, so those cracks drop to zero traction at the peak."""
+    the mesh size that resolves it; and strengths, of the intact body or of the smallest
+    fragment that can still crack, at which the law's elastic part sigma^2 / (2 K) already
+    holds G_I, so those cracks drop to zero traction at the peak."""
     law = model.cohesive
     if law is None:
         return []
@@ -322,8 +378,10 @@ def cohesive_warnings(model) -> list[str]:
                         f"the intact body) spans {length / edge:.2g} elements of about {edge:.3g} m: fewer than "
                         f"{RESOLVING_ELEMENTS}, so the dissipated energy depends on the mesh; mesh.size = "
                         f"{length / RESOLVING_ELEMENTS:.3g} m resolves it (or raise fracture.cohesive.tensile_energy)")
-    strongest = float(model.tensile_strength(np.array([float(np.min(model.area))]))[0])
-    for what, sigma in (("the intact body", intact), ("a one-element fragment", strongest)):
+    # a fragment is bounded by fully softened cracks, so the smallest that can still crack has
+    # two elements
+    strongest = float(model.tensile_strength(np.array([2.0 * float(np.min(model.area))]))[0])
+    for what, sigma in (("the intact body", intact), ("a two-element fragment", strongest)):
         held = 0.5 * sigma * sigma / law.stiffness
         if held >= law.tensile_energy:
             warnings.append(f"at sigma_T = {sigma / 1e6:.4g} MPa ({what}) the cohesive law's elastic part "

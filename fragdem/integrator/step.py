@@ -16,7 +16,9 @@ Per step n (state x_n, v_{n-1/2}):
      each platen, which then moves on (fragdem.contact.platens.advance_platens);
   6. fragmentation criteria on the stress at x_n.
 The loop returns early after a step in which an element fails (the caller inserts cracks
-between steps, so the new topology applies from the next step) or in which a watched node
+between steps, so the new topology applies from the next step), in which cohesive cracks
+have fully softened (the caller retires them and splits the fragments they now bound;
+``Cohesive.energy[2]`` counts them, whatever the reason returned) or in which a watched node
 (``Contact.watched_nodes``: every node, fragdem.contact.grid.CandidateList) moved more than
 half the Verlet skin since the contact candidates were built.
 """
@@ -34,7 +36,7 @@ from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.elements import (element_forces, gather_node_forces, prestressed_element_forces,
                                       viscoplastic_element_forces)
 from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_ENERGY, CONTACT_REBUILD, DRIVEN,
-                                          ELEMENTS_FAILED, EXTERNAL_WORK, INDENTER_FX, INDENTER_FY, INDENTER_SPEED,
+                                          CRACKS_SEPARATED, ELEMENTS_FAILED, EXTERNAL_WORK, INDENTER_FX, INDENTER_FY, INDENTER_SPEED,
                                           NO_INDENTER, POWER_PLUS, RAN_ALL_STEPS, TIME, TRAVEL)
 from fragdem.kernels.nodes import update_nodes
 from fragdem.kernels.options import JIT_FLAGS
@@ -44,7 +46,7 @@ from fragdem.kernels.options import JIT_FLAGS
 def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact, law, loading, fracture, cohesive,
             conditions, scalars, ledger, platen_state):
     """Advance up to ``n_steps`` steps in place; return (steps done, reason): RAN_ALL_STEPS,
-    ELEMENTS_FAILED or CONTACT_REBUILD (fragdem.kernels.enumerations).
+    ELEMENTS_FAILED, CRACKS_SEPARATED or CONTACT_REBUILD (fragdem.kernels.enumerations).
 
     ``first_step`` is the number of the first step (it seeds the random sign of the shear
     planes); the bundles (fragdem.kernels.bundles) are StepParameters, Nodes, Elements,
@@ -70,11 +72,13 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
                                         platen_state)
         scalars[CONTACT_ENERGY] = stored
         if cohesive.active:
-            held, spent = cohesive_forces(nodes.x, elements.triangles, cohesive.edges, cohesive.elements,
-                                          cohesive.corners, cohesive.table, cohesive.law, cohesive.stiffness,
-                                          cohesive.beta, cohesive.softening, contact_force)
+            held, spent, separated = cohesive_forces(nodes.x, elements.triangles, cohesive.edges,
+                                                     cohesive.elements, cohesive.corners, cohesive.table,
+                                                     cohesive.law, cohesive.stiffness, cohesive.beta,
+                                                     cohesive.softening, contact_force)
             cohesive.energy[0] = held
             cohesive.energy[1] = spent
+            cohesive.energy[2] = separated
         c = conditions
         history_factors(c, scalars[TIME], c.factor_now)
         history_factors(c, scalars[TIME] + 0.5 * dt, c.factor_mid)
@@ -112,6 +116,8 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
                                         fracture.mode, fracture.ratio, fracture.plane_angle)
             if failing > 0:
                 return step + 1, ELEMENTS_FAILED
+        if cohesive.active and cohesive.energy[2] > 0.0:
+            return step + 1, CRACKS_SEPARATED
         if contact.bodies_touch and moved_more_than(nodes.x, contact.watched_nodes, contact.watched_x,
                                                     0.5 * law.skin):
             return step + 1, CONTACT_REBUILD

@@ -175,12 +175,13 @@ class Cohesive(NamedTuple):
     law: int                     # COHESIVE_LINEAR / COHESIVE_MUNJIZA
     stiffness: float             # K [Pa/m]: the slope of the law below its peak
     beta: float                  # weight of the sliding in the effective opening
-    edges: np.ndarray            # (C,) int64 the cracked edges, in the order they cracked
+    edges: np.ndarray            # (C,) int64 the cracked edges not yet fully softened, in the order they cracked
     elements: np.ndarray         # (E, 2) int64 the elements on each edge (Topology.edge_elements)
     corners: np.ndarray          # (E, 4) int64 corners of ends a, b in the first element, then in the second
     table: np.ndarray            # (E, N_COH) float64 the law's state per edge (COH_* columns)
     softening: np.ndarray        # (S + 1,) the law's cumulative softening integral on [0, 1] (munjiza)
-    energy: np.ndarray           # (2,) out: stored [J/m] and dissipated [J/m] after the step
+    energy: np.ndarray           # (3,) out: stored [J/m] and dissipated [J/m] in ``edges`` after the step,
+                                 # and how many of them have fully softened
 
 
 class Conditions(NamedTuple):

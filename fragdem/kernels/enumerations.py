@@ -125,6 +125,8 @@ ELEMENTS_FAILED = 1
 """An element met a fracture criterion: the caller inserts cracks before the next step."""
 CONTACT_REBUILD = 2
 """A watched node moved more than half the Verlet skin: the candidate lists are rebuilt."""
+CRACKS_SEPARATED = 3
+"""Cohesive cracks fully softened: the caller retires them and relabels the fragments."""
 
 # Columns of the per-call face table of the body-contact narrow phase (fragdem.contact.nearest)
 GEO_AX, GEO_AY, GEO_DX, GEO_DY, GEO_DD, GEO_LENGTH, GEO_NX, GEO_NY = range(8)

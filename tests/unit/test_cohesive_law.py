@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from fragdem.fracture.cohesive import (CohesiveLaw, cohesive_forces, munjiza_curve, open_cohesive_edges,
-                                       softening_area, softening_table)
+                                       retire_softened, softening_area, softening_table)
 from fragdem.kernels.enumerations import (COH_LENGTH, COH_PEAK_A, COH_PEAK_B, COH_STRENGTH, COH_WIDTH,
                                           COHESIVE_LINEAR, COHESIVE_MUNJIZA, N_COH)
 
@@ -46,11 +46,13 @@ def opened_table(settings, traction):
 
 
 def evaluate(x, table, settings):
-    """(force (6, 2), stored, dissipated) of the edge at positions x (the table's peaks advance)."""
+    """(force (6, 2), stored, dissipated, fully softened edges) of the edge at positions x (the
+    table's peaks advance)."""
     force = np.zeros((6, 2))
-    stored, dissipated = cohesive_forces(x, TRIANGLES, np.array([0]), ELEMENTS, CORNERS, table, settings.law,
-                                         settings.stiffness, settings.beta, softening_table(settings.law), force)
-    return force, stored, dissipated
+    stored, dissipated, separated = cohesive_forces(x, TRIANGLES, np.array([0]), ELEMENTS, CORNERS, table,
+                                                    settings.law, settings.stiffness, settings.beta,
+                                                    softening_table(settings.law), force)
+    return force, stored, dissipated, separated
 
 
 def test_insertion_takes_strength_and_mode_mix_from_the_traction():
@@ -86,7 +88,9 @@ def test_monotonic_opening_dissipates_G_and_follows_the_curve(code, direction):
     work of the traction (trapezoid rule over the increments) is G L within 1e-6 (the
     rule's error), the law's dissipated energy is G L to round-off once the edge has fully
     softened, and along the way the effective traction is the curve's: K s, then
-    sigma_c z((s - delta_0) / w)."""
+    sigma_c z((s - delta_0) / w). The edge counts as fully softened from the first opening
+    past delta_0 + w on, and not before; retiring it then moves out exactly the dissipation
+    the step summed for it."""
     settings = law(code)
     direction = np.asarray(direction) / np.linalg.norm(direction)
     table = opened_table(settings, STRENGTH * direction)         # fails under a traction along the opening
@@ -98,7 +102,8 @@ def test_monotonic_opening_dissipates_G_and_follows_the_curve(code, direction):
     work, last_force, last = 0.0, 0.0, 0.0
     for s in openings[1:]:
         x[[3, 4, 5]] = REFERENCE[[3, 4, 5]] + s * direction
-        force, stored, dissipated = evaluate(x, table, settings)
+        force, stored, dissipated, separated = evaluate(x, table, settings)
+        assert separated == (1 if s >= delta_0 + width else 0)
         pull = -float(np.sum(force[[3, 4, 5]] @ direction))      # the traction's resultant against the opening
         work += 0.5 * (pull + last_force) * (s - last)
         last_force, last = pull, s
@@ -114,6 +119,11 @@ def test_monotonic_opening_dissipates_G_and_follows_the_curve(code, direction):
         assert stored + dissipated == pytest.approx(work, rel=2e-5, abs=1e-9)
     assert dissipated == pytest.approx(ENERGY * EDGE, rel=1e-12)
     assert work == pytest.approx(ENERGY * EDGE, rel=1e-6)
+    live, out = np.array([0]), np.empty(1, np.int64)
+    kept, moved, retired = retire_softened(live, 1, table, settings.law, settings.stiffness,
+                                           softening_table(settings.law), out)
+    assert (kept, moved, out[0]) == (0, 1, 0)
+    assert retired == dissipated
 
 
 @pytest.mark.parametrize("softened", [False, True], ids=["elastic", "softened"])
@@ -130,7 +140,7 @@ def test_forces_are_the_gradient_of_the_stored_energy(softened):
     # the ends' s_max: before the peak (elastic, kappa = K) or half way down the softening
     peak = delta_0 + 0.5 * table[0, COH_WIDTH] if softened else delta_0
     table[0, COH_PEAK_A] = table[0, COH_PEAK_B] = peak
-    force, _, _ = evaluate(x, table.copy(), settings)
+    force, _, _, _ = evaluate(x, table.copy(), settings)
     step = 1e-9
     gradient = np.zeros_like(x)
     for node in range(6):
