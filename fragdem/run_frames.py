@@ -127,9 +127,9 @@ class FrameWriter:
         cracks = snap.cracks
         # over the body's points (the crack's two faces are a split node's copies), so the
         # same displacement opens them under a warp
+        crack_data = {key: cracks[key] for key in ("mode", "time", "misfit", "damage") if key in cracks}
         write_vtu(self.run_dir / crack_name, snap.reference_x, [("line", cracks["nodes"])],
-                  point_data={"displacement": point_data["displacement"]},
-                  cell_data={"mode": cracks["mode"], "time": cracks["time"], "misfit": cracks["misfit"]},
+                  point_data={"displacement": point_data["displacement"]}, cell_data=crack_data,
                   field_data=field_data)
         blocks.append(("cracks", f"../{crack_name}"))
         self.fragments.write(index, snap.time, fragments)

@@ -77,7 +77,7 @@ class Snapshot:
     tensile_strength: np.ndarray  # (m,) current sigma_T [Pa], softened after flow (nan for non-fragmenting schemes)
     compressive_strength: np.ndarray  # (m,) current sigma_c [Pa]
     element_state: np.ndarray     # (m,) int8: 0 intact, 1 cracked in tension, 2 in shear, 3 both
-    cracks: dict                  # edge arrays of the cracked edges: nodes (c,2), mode, time, misfit
+    cracks: dict                  # edge arrays of the cracked edges: nodes (c,2), mode, time, misfit[, damage]
     crack_counts: tuple[int, int]  # (tensile, shear)
     yield_function: np.ndarray    # (m,) Mohr-Coulomb F (eq 5) [Pa] (nan for schemes without flow)
     vp_effective_strain: np.ndarray  # (m,) effective viscoplastic strain

@@ -20,6 +20,7 @@ import numpy as np
 
 from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
+from fragdem.fracture.cohesive import crack_damage
 from fragdem.fracture.cohesive_cracks import NEWLY_SOFTENED, CohesiveCracks
 from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
                                         split_bodies)
@@ -381,6 +382,16 @@ class Solver:
         self.advance(1)   # any failure of this step is inserted after the snapshot
         return self._snapshot(step, x_n, v_before)
 
+    def _crack_fields(self) -> dict:
+        """The snapshot's crack fields (``crack_fields``), with cohesive cracks each crack's
+        damage (``crack_damage``: 1 once it bounds fragments)."""
+        topo, law = self.topology, self.model.cohesive
+        fields = crack_fields(topo, self.model.n_elements)
+        if law is not None:
+            cracked = np.flatnonzero(topo.edge_state != INTACT)
+            fields["cracks"]["damage"] = crack_damage(self.cohesive.table, cracked, float(law.stiffness))
+        return fields
+
     def _snapshot(self, step: int, x_n: np.ndarray, v_before: np.ndarray) -> Snapshot:
         m, s, topo = self.model, self.state, self.topology
         n = x_n.shape[0]
@@ -405,5 +416,5 @@ class Solver:
             tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
             compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
             strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),
-            **balance, **crack_fields(topo, m.n_elements),
+            **balance, **self._crack_fields(),
             **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))

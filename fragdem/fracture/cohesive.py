@@ -287,6 +287,22 @@ def retire_softened(live, count, table, law, stiffness, softening, separated):
     return kept, moved, dissipated
 
 
+def crack_damage(table: np.ndarray, edges: np.ndarray, stiffness: float) -> np.ndarray:
+    """(k,) the damage of ``edges``' cracks, the smaller of their two ends' D = (s_max - delta_0) / w
+    clipped to [0, 1]: 1 once the crack has fully softened (it then bounds fragments), 0 up to
+    the peak. A crack without strength, or past a peak without width, is at 1."""
+    rows = table[np.asarray(edges, dtype=np.int64)]
+    strength, width = rows[:, COH_STRENGTH], rows[:, COH_WIDTH]
+    delta_0 = strength / stiffness
+    ends = []
+    for column in (COH_PEAK_A, COH_PEAK_A + 1):
+        past = rows[:, column] - delta_0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            damage = np.where(width > 0.0, past / width, np.where(past > 0.0, 1.0, 0.0))
+        ends.append(np.clip(damage, 0.0, 1.0))
+    return np.where(strength > 0.0, np.minimum(ends[0], ends[1]), 1.0)
+
+
 def edge_corners(vertex_of_corner: np.ndarray, edges: np.ndarray, element_edges: np.ndarray,
                  edge_elements: np.ndarray) -> np.ndarray:
     """(E, 4) int64 per edge with two elements: the corners of its ends a, b in its first element
