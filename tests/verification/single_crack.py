@@ -1,5 +1,6 @@
-"""A plate cracked along one prescribed line, loaded in tension (mode I) or in shear under a
-normal pressure (mode II), for the single-crack verification (test_single_crack.py).
+"""A plate cracked along one prescribed line, pulled apart across it (mode I) or with its two
+halves pressed together and slid along it (mode II), for the single-crack verification
+(test_single_crack.py).
 
 The plate [0, W] x [0, H] is meshed so that the line y = H / 2 is made of mesh edges: the
 "crossed" grid, or a quality Delaunay triangulation by Triangle with the line as an interior
@@ -34,7 +35,7 @@ from tests.conftest import load_model
 WIDTH = HEIGHT = 0.6            # plate [m]; the crack line is y = HEIGHT / 2, WIDTH long
 LINE_Y = 0.5 * HEIGHT
 TENSILE_STRENGTH = 0.5e6        # sigma_T of the line's elements [Pa]
-G_I, G_II = 50.0, 200.0         # fracture energies [J/m^2]; unequal, so the mode mix shows
+G_I, G_II = 50.0, 250.0         # fracture energies [J/m^2]; unequal, so the mode mix shows
 STIFFNESS = 1e10                # K [Pa/m], interface.normal_stiffness
 BETA = 1.0
 CLOSURE = 20e-6                 # mode II: the upper half pressed down by this much [m]
@@ -104,14 +105,17 @@ as a rigid translation, first down by CLOSURE (over 1.5 ms) and then sideways at
 the halves keep the line in compression when it cracks and slides. With both halves' whole
 boundaries prescribed the problem is symmetric under the point reflection about the plate's
 centre and antisymmetric under the mirror x -> W - x for the sideways motion, so that motion
-puts no normal stress on the line; driving only the top, with free sides, let the plate
-rotate and put the line's end at one side into tension."""
+puts no normal stress on the line. Prescribing the sideways motion of the top alone (or of
+the top and the upper half's sides) under a pressure left the couple of the shear forces to
+the line, whose end at one side then cracked in tension."""
 
-MODES = {"I": (TENSION, 0.05, 0.03), "II": (SHEAR, 0.1, 0.03)}
-"""mode -> (conditions, top speed [m/s], end time [s]). The loading times (about 1.4 ms to
-sigma_T in tension, 3 ms to the shear strength) are several wave transits of the plate
-(0.35 ms for P waves): the crack is loaded nearly uniformly, not quasi-statically; neither
-the dissipated energy nor the law's curve depends on that."""
+MODES = {"I": (TENSION, 0.05, 0.03), "II": (SHEAR, 0.2, 0.03)}
+"""mode -> (conditions, speed of the driven boundary [m/s], end time [s]). The line cracks a
+few ms into the run, several wave transits of the plate (0.36 ms for P waves) but not many:
+the loading is not quasi-static, and neither the dissipated energy nor the law's curve
+depends on that."""
+CLOSING_TIME = 1e-3
+"""int of the closing velocity's history [s]: the upper half moves down by speed x this."""
 
 
 def line_mesh_file(path, size: float) -> None:
@@ -136,13 +140,17 @@ def line_mesh_file(path, size: float) -> None:
     result = triangle.triangulate({"vertices": np.vstack([loop, inner]), "segments": np.vstack(segments)},
                                   f"pq30a{area}")
     points = np.column_stack([result["vertices"], np.zeros(len(result["vertices"]))])
-    meshio.write(path, meshio.Mesh(points, [("triangle", np.asarray(result["triangles"]))]), file_format="gmsh22",
-                 binary=False)
+    cells = np.asarray(result["triangles"])
+    tags = [np.ones(len(cells), np.int64)]
+    meshio.write(path, meshio.Mesh(points, [("triangle", cells)], cell_data={"gmsh:physical": tags,
+                                                                            "gmsh:geometrical": tags}),
+                 file_format="gmsh22", binary=False)
 
 
 def line_plate(tmp_path, mode: str, mesh: str, size: float, law: str):
-    """The model of the plate (``mesh`` "structured" for the crossed grid or "unstructured"),
-    its strength factors set, and the mask of the line's elements that may crack."""
+    """The model of the plate (``mesh``: "structured", the crossed grid, or "unstructured", the
+    Triangle mesh of ``line_mesh_file``) with its strength factors set, and the mask of the
+    line's elements that may crack."""
     conditions, speed, end_time = MODES[mode]
     if mesh == "structured":
         mesh_text = f'kind = "crossed"\nsize = "{size} m"'
@@ -151,9 +159,9 @@ def line_plate(tmp_path, mode: str, mesh: str, size: float, law: str):
         mesh_text = 'kind = "file"\nfile = "plate.msh"'
     text = DECK.format(width=WIDTH, height=HEIGHT, mesh=mesh_text, sigma_t=TENSILE_STRENGTH, law=law, g_i=G_I,
                        g_ii=G_II, beta=BETA, stiffness=STIFFNESS, end_time=end_time,
-                       conditions=conditions.format(mid=0.5 * WIDTH, speed=speed, closing=-CLOSURE / 1e-3, width=WIDTH,
-                                                            height=HEIGHT, below=LINE_Y - SIDE_GAP,
-                                                            above=LINE_Y + SIDE_GAP))
+                       conditions=conditions.format(mid=0.5 * WIDTH, speed=speed, closing=-CLOSURE / CLOSING_TIME,
+                                                    width=WIDTH, height=HEIGHT, below=LINE_Y - SIDE_GAP,
+                                                    above=LINE_Y + SIDE_GAP))
     _, model = load_model(text, tmp_path)
     corners = model.reference_nodes[model.triangles]
     on_line = np.sum(np.isclose(corners[:, :, 1], LINE_Y), axis=1) == 2
@@ -266,8 +274,8 @@ class EdgeLaw:
 
 
 def sample_ends(solver):
-    """Per cracked edge end: (edge, end, s, its largest opening s_max so far (the law's state,
-    at least s), the effective traction [Pa]
+    """Per cracked edge end: (edge, end, s, the law's state s_max (the largest opening of the
+    kernel's evaluations so far, the last at these positions), the effective traction [Pa]
     of the cohesive forces on its nodes, the traction's normal and tangential parts T_n, T_t
     and the openings' parts s_n, s_t). The openings come from the node positions and the
     frame of ``edge_frame``; the traction from the cohesive kernel applied to that edge alone,
@@ -291,10 +299,9 @@ def sample_ends(solver):
             s = math.hypot(max(s_n, 0.0), BETA * s_t)
             traction = 0.5 * (force[p1] - force[p2]) / half
             t_n, t_t = float(traction @ normal), float(traction @ t)
-            # the kernel's s_max includes the opening it is evaluated at
-            peak = max(cohesive.table[j, COH_PEAK_A + kernel_end(j, vertex, topology, cohesive)], s)
+            state_peak = cohesive.table[j, COH_PEAK_A + kernel_end(j, vertex, topology, cohesive)]
             effective = math.hypot(t_n, t_t / BETA) if BETA > 0.0 else t_n
-            rows.append((int(j), end, s, peak, effective, t_n, t_t, s_n, s_t))
+            rows.append((int(j), end, s, state_peak, effective, t_n, t_t, s_n, s_t))
     return rows
 
 
