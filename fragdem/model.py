@@ -36,7 +36,7 @@ from fragdem.kernels.enumerations import DRIVEN
 from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.mesh import Mesh, MeshError, boundary_edges, mesh_quality, unique_edges
 from fragdem.mesh.quality import MeshQuality
-from fragdem.platens import build_platens
+from fragdem.platens import build_platens, with_servo_gains
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
 
 CONTACT_DEPTH_LIMIT = 0.25
@@ -394,6 +394,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     if errors:
         raise ModelError(errors)
     dt = end_time / n_steps
+    platens = with_servo_gains(platens, dt, deck.interface.normal_stiffness)
     min_edge = float(np.min(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2)))
     longest_edge = np.max(np.linalg.norm(nodes[triangles] - nodes[np.roll(triangles, -1, axis=1)], axis=2), axis=1)
     # a crack crosses an element in (longest edge) / max_crack_speed at the fastest

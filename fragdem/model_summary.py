@@ -57,8 +57,15 @@ def describe(model) -> str:
     for platen in model.platens:
         x0, x1, y0, y1 = platen.box
         history = "constant" if platen.history == ((0.0, 1.0),) else f"history of {len(platen.history)} points"
-        lines.append(f"Platen:     {platen.name}: [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m, velocity "
-                     f"({platen.velocity[0]:g}, {platen.velocity[1]:g}) m/s ({history}), friction {platen.friction:g}")
+        if platen.servo:
+            target = (f"force rate {platen.target_rate:.4g} N/m/s" if platen.target_rate
+                      else f"force {platen.target_force:.4g} N/m ({history})")
+            motion = (f"servo along ({platen.direction[0]:.3g}, {platen.direction[1]:.3g}) to a {target}, gain "
+                      f"{platen.gain:.3g} m/s per N/m (alpha {platen.gain_factor:g}), at most {platen.max_speed:g} m/s")
+        else:
+            motion = f"velocity ({platen.velocity[0]:g}, {platen.velocity[1]:g}) m/s ({history})"
+        lines.append(f"Platen:     {platen.name}: [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] m, {motion}, "
+                     f"friction {platen.friction:g}")
     if model.fragmenting:
         lines.append(f"Fracture:   scheme {model.scheme}; sigma_T(A): {model.tensile_strength.describe()}; "
                      f"sigma_c(A): {model.compressive_strength.describe()}; "

@@ -91,7 +91,7 @@ def load_warnings(model) -> list[str]:
     """Why nothing would move the model, if nothing does."""
     c = model.conditions
     loaded = c is not None and (c.has_loads or c.has_velocities)
-    moving_platen = any(any(platen.velocity) for platen in model.platens)
+    moving_platen = any(platen.servo or any(platen.velocity) for platen in model.platens)
     if (model.indenter is None and not any(model.gravity) and not loaded and model.initial_velocity is None
             and not moving_platen):
         return ["nothing loads the model: there is no [indenter], no moving [[platen]], no load or velocity in "

@@ -34,6 +34,8 @@ UNITS: dict[str, tuple[str, str]] = {
     "m/s^2": ("an acceleration", "9.81 m/s^2"),
     "s": ("a time", "0.12 s"),
     "1/s": ("a rate", "1e-3 1/s"),
+    "N/m": ("a force per unit thickness", "2 MN/m"),
+    "N/m/s": ("a force rate per unit thickness", "2 GN/m/s"),
 }
 
 _NUMBER = r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|(?i:nan|inf|infinity))"

@@ -143,9 +143,11 @@ class Loading(NamedTuple):
     platen_box: np.ndarray     # (P, 4) each platen's rectangle (xmin, xmax, ymin, ymax) at t = 0 [m]
     platen_velocity: np.ndarray  # (P, 2) its velocity at history factor 1 [m/s]
     platen_friction: np.ndarray  # (P,) its Coulomb coefficient mu_f
-    platen_history_ptr: np.ndarray  # (P + 1,) int64 CSR of the platens' time histories
+    platen_history_ptr: np.ndarray  # (P + 1,) int64 CSR of the platens' time histories (velocity or target force)
     platen_history_time: np.ndarray  # [s]
     platen_history_factor: np.ndarray
+    platen_control: np.ndarray   # (P,) int64 PLATEN_VELOCITY / PLATEN_SERVO
+    platen_servo: np.ndarray     # (P, N_SERVO) the servo's target, gain, speed cap and direction
 
 
 class Fracture(NamedTuple):

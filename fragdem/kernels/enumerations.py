@@ -105,6 +105,22 @@ PL_WORK = 6              # its work on the model up to t_{n+1/2} [J/m]
 PL_POWER_PLUS = 7        # last step's power with V_{n+1/2}: W(t_n) = PL_WORK - dt/2 PL_POWER_PLUS
 N_PLATEN = 8
 
+# How a platen's velocity is set (fragdem.kernels.bundles.Loading.platen_control)
+PLATEN_VELOCITY = 0
+"""Prescribed: velocity x factor(t) of its history."""
+PLATEN_SERVO = 1
+"""Force-controlled: a servo on the error between the target and the measured force along its
+direction (fragdem.contact.platens.servo_speed)."""
+
+# Columns of a platen's servo table (Loading.platen_servo; zeros for a velocity-controlled platen)
+SERVO_FORCE = 0          # target force at history factor 1 [N/m]
+SERVO_RATE = 1           # target force rate [N/m/s]: target(t) = force x factor(t) + rate x t
+SERVO_GAIN = 2           # g of v = g (target - F . d) [m/s per N/m]
+SERVO_MAX_SPEED = 3      # cap on |v| [m/s]
+SERVO_DX = 4             # unit direction d along which it pushes (its force on the model F . d > 0)
+SERVO_DY = 5
+N_SERVO = 6
+
 SHEAR_SLOTS = 4
 """Contacts (one per touched body) and shear-history slots per boundary node for node-to-face
 contact: a node where several fragments meet touches several of them at once."""

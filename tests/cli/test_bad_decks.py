@@ -51,6 +51,10 @@ frames = 60
 """
 
 
+PLATEN_A = BASE_DECK + '[[platen]]\nname = "a"\nbox = ["0 m", "12 m", "2 m", "2.5 m"]\n'
+"""BASE_DECK with a platen "a" on its top surface, for the platen's own keys to follow."""
+
+
 def replaced(old: str, new: str) -> str:
     """BASE_DECK with its one occurrence of ``old`` replaced by ``new``."""
     assert BASE_DECK.count(old) == 1, old
@@ -261,6 +265,60 @@ BAD_DECKS = [
         ['platen[0].box = [0, 12, 1.5, 2.5] m (platen "a") overlaps the body at t = 0', "lies 0.5 m inside it",
          "move the platen up to touch the surface only, e.g. y0 = 2 m"],
         id="platen-overlapping-the-body",
+    ),
+    pytest.param(
+        PLATEN_A + 'velocity = [0, -0.1]\nservo = { force = "1 MN/m", direction = [0, -1], max_speed = "1 m/s" }\n', [],
+        ["platen[0].velocity = [0, -0.1]", "on a servo platen (its servo sets the velocity)",
+         "remove velocity, or remove servo"],
+        id="servo-platen-with-a-velocity",
+    ),
+    pytest.param(
+        PLATEN_A + 'history = { ramp = "1 ms" }\nservo = { force = "1 MN/m", direction = [0, -1], max_speed = "1 m/s" }\n',
+        [], ["platen[0].history", "the target force's: move it into servo.history"],
+        id="servo-platen-with-a-velocity-history",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { direction = [0, -1], max_speed = "1 m/s" }\n', [],
+        ["platen[0].servo.force", "give exactly one of force", "and force_rate", "not none"],
+        id="servo-without-a-target",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force = "1 MN/m", force_rate = "1 GN/m/s", direction = [0, -1], max_speed = "1 m/s" }\n',
+        [], ["platen[0].servo.force", "not force and force_rate"],
+        id="servo-with-two-targets",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force_rate = "1 GN/m/s", history = { ramp = "1 ms" }, direction = [0, -1], '
+                   'max_speed = "1 m/s" }\n',
+        [], ["platen[0].servo.history", "a force_rate has no history", "remove history"],
+        id="servo-rate-with-a-history",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force = "1 MN/m", direction = [0, 0], max_speed = "1 m/s" }\n', [],
+        ["platen[0].servo.direction = [0, 0]", "has no direction", "e.g. [0, -1]"],
+        id="servo-zero-direction",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force = "1 MN/m", direction = [0, -1] }\n', [],
+        ["platen[0].servo.max_speed", "missing"],
+        id="servo-without-max-speed",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force = "1 MN/m", direction = [0, -1], max_speed = "1 m/s", gain_factor = 2 }\n', [],
+        ["platen[0].servo.gain_factor = 2", "1"],
+        id="servo-gain-factor-above-one",
+    ),
+    pytest.param(
+        PLATEN_A + 'servo = { force = "1 kg", direction = [0, -1], max_speed = "1 m/s" }\n', [],
+        ['platen[0].servo.force = "1 kg"', "a force per unit thickness in N/m", '"2 MN/m"'],
+        id="servo-force-in-the-wrong-unit",
+    ),
+    pytest.param(
+        BASE_DECK + '[[platen]]\nname = "a"\nbox = ["20 m", "21 m", "2 m", "2.5 m"]\n'
+                    'servo = { force = "1 MN/m", direction = [0, -1], max_speed = "1 m/s" }\n', [],
+        ['platen[0].servo.direction = [0, -1] (platen "a")', "does not cover the body",
+         "give the direction from the platen towards the body"],
+        id="servo-platen-beside-the-body",
     ),
 ]
 
