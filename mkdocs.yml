@@ -25,6 +25,7 @@ nav:
   - The Brazilian disc: brazilian-disc.md
   - A tunnel under in-situ stress: tunnel.md
   - Uniaxial compression between platens: ucs.md
+  - Direct tension: direct-tension.md
   - Model and numerical choices: model.md
   - Verification: verification.md
   - Performance: performance.md

@@ -4,7 +4,8 @@
 and writes, overlaying the runs in each figure so two schemes or seeds can be compared:
 
 - ``force_displacement.png``: indenter force against indenter displacement (a run with
-  moving platens and no moving indenter: each platen's force against its travel);
+  moving platens and no moving indenter: each platen's force against its travel; a run with
+  neither whose conditions prescribe a velocity: their force on the model against time);
 - ``energies.png``: external work and where it went (kinetic, strain, contact energy;
   damping, friction and viscoplastic dissipation; the energy absorbed by dashpots; the energy
   crack insertions took from the contacts), their sum, which meets the work up to the balance
@@ -145,11 +146,31 @@ def _moving_platens(history) -> list[str]:
     return [name for name in names if np.any(history[f"platen_{name}_travel"])]
 
 
+def _velocity_force_figure(fig, ax, runs):
+    """The prescribed velocities' force |F| (history.csv's velocity_force_x, _y) against time."""
+    for run in runs:
+        h = run.history
+        if "velocity_force_y" in h:
+            ax.plot(1e3 * h["time"], 1e-6 * np.hypot(h["velocity_force_x"], h["velocity_force_y"]),
+                    label=run.label, lw=1.2)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("force of the prescribed velocities [MN per m thickness]")
+    ax.set_title("Force of the prescribed velocities against time")
+    ax.grid(alpha=0.3)
+    _legend(ax)
+    fig.get_layout_engine().set(rect=(0, 0.06 + 0.02 * len(runs), 1, 0.94 - 0.02 * len(runs)))
+    return fig
+
+
 def force_displacement_figure(plt, runs):
     """The indenter's force against its displacement; for runs whose indenter did not move,
-    each moving platen's force |F| against its travel."""
+    each moving platen's force |F| against its travel; for runs with neither, the force of
+    their prescribed velocities against time."""
     fig, ax = plt.subplots(figsize=(7, 4.6), layout="constrained")
     indented = any(np.any(run.history["indenter_displacement"]) for run in runs)
+    if not indented and not any(_moving_platens(run.history) for run in runs) and any(
+            np.any(run.history.get("velocity_force_y", 0.0)) for run in runs):
+        return _velocity_force_figure(fig, ax, runs)
     for run in runs:
         h = run.history
         if indented or not _moving_platens(h):

@@ -29,7 +29,8 @@ from fragdem import __version__
 from fragdem.fracture.fragments import fragment_properties
 from fragdem.output.checkpoint import (CHECKPOINT_FILE, CheckpointError, load_checkpoint, save_checkpoint,
                                        write_atomic, write_status)
-from fragdem.output.history import COHESIVE_COLUMNS, CONDITION_COLUMNS, HISTORY_COLUMNS, HistoryWriter
+from fragdem.output.history import (COHESIVE_COLUMNS, CONDITION_COLUMNS, HISTORY_COLUMNS, VELOCITY_FORCE_COLUMNS,
+                                    HistoryWriter)
 from fragdem.rundir import RunDirError, prepare_run_directory
 from fragdem.platens import platen_columns, platen_row
 from fragdem.run_frames import FrameWriter
@@ -71,6 +72,7 @@ def _history_row(snap) -> dict:
         "cracks_tensile": snap.crack_counts[0], "cracks_shear": snap.crack_counts[1],
         "load_work": snap.load_work, "velocity_work": snap.velocity_work, "absorbed_energy": snap.absorbed_energy,
         "cohesive_energy": snap.cohesive_energy, "fracture_energy": snap.fracture_energy,
+        "velocity_force_x": snap.velocity_force[0], "velocity_force_y": snap.velocity_force[1],
     }
 
 
@@ -238,6 +240,7 @@ def _march(run_dir: Path, solver, progress: dict, n_threads: int, quiet: bool, s
     resuming = progress["history"] is not None
     frames = FrameWriter(run_dir, model, progress["frames"])
     columns = (HISTORY_COLUMNS + (CONDITION_COLUMNS if model.conditions is not None else ())
+               + (VELOCITY_FORCE_COLUMNS if model.conditions is not None and model.conditions.has_velocities else ())
                + (COHESIVE_COLUMNS if model.cohesive is not None else ())
                + (platen_columns(model.platens) if model.platens else ()))
     history = HistoryWriter(run_dir / "history.csv", resume_at=progress["history"], columns=columns)

@@ -92,6 +92,15 @@ class Snapshot:
     platen_work: float = 0.0      # work of the rigid platens (part of external_work)
     platen_force: np.ndarray | None = None         # (P, 2) force of each platen on the model [N/m]
     platen_displacement: np.ndarray | None = None  # (P, 2) each platen's displacement from t = 0 [m]
+    velocity_force: tuple[float, float] = (0.0, 0.0)  # sum of the prescribed velocities' reactions [N/m]
+
+
+def velocity_force(conditions, reaction: np.ndarray) -> tuple[float, float]:
+    """The force of the prescribed velocities on the model at t_s, read after step s: the sum
+    of the reactions of their dofs (``conditions`` the step's Conditions bundle, on the current
+    node ids)."""
+    node, dof = conditions.velocity_node, conditions.velocity_dof
+    return (float(np.sum(reaction[node[dof == 0], 0])), float(np.sum(reaction[node[dof == 1], 1])))
 
 
 def energy_floor(model) -> float:

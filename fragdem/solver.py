@@ -33,7 +33,8 @@ from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_REBUILD, CUSH
                                           VH_TENSILE_FACTOR)
 from fragdem.kernels.incidence import node_element_csr, relist_node_elements
 from fragdem.platens import platen_arrays, platen_fields
-from fragdem.snapshot import Snapshot, crack_fields, energy_balance, energy_floor, viscoplastic_fields
+from fragdem.snapshot import (Snapshot, crack_fields, energy_balance, energy_floor, velocity_force,
+                              viscoplastic_fields)
 from fragdem.state import State
 
 
@@ -362,5 +363,6 @@ class Solver:
             tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
             compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
             strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),
+            velocity_force=velocity_force(self.conditions, s.reaction),
             **balance, **crack_fields(topo, m.n_elements),
             **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))

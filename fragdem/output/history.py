@@ -42,6 +42,14 @@ CONDITION_COLUMNS = (
 """Columns after HISTORY_COLUMNS in the history of a model with boundary conditions (the
 history of one without keeps exactly HISTORY_COLUMNS)."""
 
+VELOCITY_FORCE_COLUMNS = (
+    ("velocity_force_x", "N/m", "force of the prescribed velocities of [[boundary.condition]] on the model, x: the "
+     "sum of the reactions of their dofs (the force that pulls or pushes a driven group)"),
+    ("velocity_force_y", "N/m", "the same, y"),
+)
+"""Columns after CONDITION_COLUMNS in the history of a model whose conditions prescribe a
+velocity."""
+
 COHESIVE_COLUMNS = (
     ("cohesive_energy", "J/m", "energy stored in the cohesive cracks' tractions ([fracture.cohesive])"),
     ("fracture_energy", "J/m", "energy dissipated by the cohesive cracks' softening (a term of the balance; "

@@ -1,5 +1,5 @@
 """Every shipped deck in cases/ validates (``fragdem validate``: deck, mesh, model, time step),
-and the tunnel case runs, coarsened."""
+and the tunnel and direct-tension cases run, coarsened."""
 
 import csv
 import re
@@ -16,7 +16,7 @@ runner = CliRunner()
 def test_the_cases_folder_holds_the_shipped_decks():
     names = {path.name for path in CASE_DECKS}
     assert {"indentation.toml", "indentation-elastic.toml", "indentation-viscoplastic.toml",
-            "brazilian.toml", "file-mesh.toml", "tunnel.toml", "ucs.toml"} <= names
+            "brazilian.toml", "file-mesh.toml", "tunnel.toml", "ucs.toml", "direct-tension.toml"} <= names
 
 
 @pytest.mark.parametrize("deck", CASE_DECKS, ids=[path.stem for path in CASE_DECKS])
@@ -49,3 +49,26 @@ def test_the_tunnel_case_starts_at_rest_and_closes_its_balance(tmp_path):
     assert float(last["absorbed_energy"]) > 0
     assert float(last["load_work"]) != 0
     assert max(float(row["relative_energy_error"]) for row in rows) < 1e-7
+
+
+def test_the_direct_tension_case_pulls_its_specimen_apart(tmp_path):
+    """cases/direct-tension.toml on a 10 mm mesh: history.csv has the pulling force
+    (velocity_force_y, positive up: the top is pulled) and its work; the force rises to a peak
+    and, once the specimen has parted (tensile cracks), its mean over the last quarter of the
+    run is under a tenth of it (what is left is the ringing of the upper part, +-25% of the
+    peak, about zero; measured 2.3%), and the balance closes within 2% (the bound of a
+    fragmenting run)."""
+    out = tmp_path / "tension"
+    result = runner.invoke(app, ["run", str(CASES / "direct-tension.toml"), "--out", str(out), "--quiet",
+                                 "--set", "mesh.size=10 mm", "--set", "output.frames=2"])
+    assert result.exit_code == 0, result.output
+    with open(out / "history.csv", newline="") as file:
+        rows = list(csv.DictReader(file))
+    force = [float(row["velocity_force_y"]) for row in rows]
+    peak = max(force)
+    assert 0.3 * 6e6 * 0.05 < peak < 1.2 * 6e6 * 0.05
+    tail = force[-len(force) // 4:]
+    assert abs(sum(tail) / len(tail)) < 0.1 * peak
+    assert all(abs(float(row["velocity_force_x"])) == 0.0 for row in rows)
+    assert float(rows[-1]["velocity_work"]) > 0 and int(rows[-1]["cracks_tensile"]) > 0
+    assert max(float(row["relative_energy_error"]) for row in rows) < 0.02
