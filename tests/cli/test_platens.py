@@ -155,3 +155,28 @@ def test_platens_are_in_the_history_the_frames_and_the_render(tmp_path):
     result = runner.invoke(app, ["render", str(run_dir), "--field", "von_mises", "--frame", "last", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert out.stat().st_size > 1000
+
+
+def test_a_run_with_a_servo_platen_stopped_and_resumed_equals_the_uninterrupted_run(tmp_path, monkeypatch):
+    """The servo keeps no state of its own (its velocity is the platen state's V_{n-1/2}, its
+    target a function of time), so a run stopped between checkpoints and resumed is byte for
+    byte the uninterrupted one; the servo platen travels along its direction and presses
+    (force_y < 0) towards its target."""
+    servo = 'servo = { force_rate = "2 GN/m/s", direction = [0, -1], max_speed = "1 m/s" }\n'
+    text = PLATEN_DECK.replace('velocity = ["0 m/s", "-1 m/s"]\nhistory = { ramp = "0.05 ms" }\n', servo)
+    text = text.replace("frames = 3", "frames = 6\ncheckpoint_frames = 2")
+    assert servo in text
+    deck = tmp_path / "servo.toml"
+    deck.write_text(text, encoding="utf-8")
+    whole = _run(deck, tmp_path / "whole")
+    history = _history(whole)
+    assert history["platen_upper_travel"][-1] > 0 and history["platen_upper_force_y"][-1] < 0
+    assert -history["platen_upper_force_y"][-1] < 2e9 * history["time"][-1]
+    monkeypatch.setenv(STOP, str(int(0.6 * int(history["step"][-1]))))
+    out = tmp_path / "stopped"
+    result = runner.invoke(app, ["run", str(deck), "--out", str(out), "--quiet", "--threads", "1"])
+    assert result.exit_code == 3, result.output
+    monkeypatch.delenv(STOP)
+    finished = runner.invoke(app, ["run", "--resume", str(out), "--quiet", "--threads", "1"])
+    assert finished.exit_code == 0, finished.output
+    assert_same_run(out, whole)
