@@ -25,6 +25,14 @@ COARSE = ("mesh.size=0.2", "solver.end_time=0.03 s", "fracture.cohesive.tensile_
 fully within 30 ms (some cracks live, some separated, at every sample after the first cracks)."""
 
 
+ENERGY_BALANCE_BOUND = 0.025
+"""Relative energy error allowed on this coarse run (measured 1.69%, and 1.09% with half the
+time step): the leapfrog's error on a softening branch is about the opening per step over the
+softening width, and with G_I = 20 J/m^2 a crack softens over 39 um, a few steps of the 0.2 m
+mesh's. The shipped case (0.05 m, G_I = 60 J/m^2, a 245 um width) is held to the issue's 1% by
+docs/study/mesh-objectivity."""
+
+
 def fully_softened(table, edges, stiffness):
     """(k,) bool: the edges whose law has softened fully at both ends, or that carry nothing."""
     rows = table[edges]
@@ -71,18 +79,22 @@ def test_fragments_are_bounded_by_fully_softened_cracks(tmp_path):
     """The coarse cohesive Fig. 3 case sampled every 50 steps: the solver's fragments, bodies,
     strengths, live list and retired dissipation equal the brute force of the module docstring;
     along the way cracks have both softened fully (fragments split off) and stayed bound
-    (more bodies than fragments), and the snapshot reports the fragments, not the bodies."""
+    (more bodies than fragments), and the snapshot reports the fragments, not the bodies. The
+    run's energy balance, fracture energy and cohesive springs among its terms, holds within
+    ENERGY_BALANCE_BOUND at every sample."""
     with open(CASE, encoding="utf-8") as case:
         _, model = load_model(case.read(), tmp_path, COARSE)
     solver = Solver(model)
-    samples = []
+    samples, worst = [], 0.0
     while solver.state.step + 50 <= model.n_steps:
         snap = solver.snapshot_at(solver.state.step + 50)
         fragments, bodies, separated = check_against_brute_force(solver)
         assert snap.n_fragments == fragments and snap.fragment_area.sum() == pytest.approx(model.area.sum())
         samples.append((fragments, bodies, separated))
+        worst = max(worst, snap.relative_energy_error)
     fragments, bodies, separated = np.array(samples).T
     print(f"last sample: {fragments[-1]} fragments, {bodies[-1]} bodies, {separated[-1]} of "
-          f"{solver.cohesive.count} cracked edges fully softened")
+          f"{solver.cohesive.count} cracked edges fully softened; largest energy error {worst:.2e}")
     assert fragments[-1] > 1 and separated[-1] > 0
     assert np.any(bodies > fragments)
+    assert worst < ENERGY_BALANCE_BOUND
