@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fragdem.kernels.bundles import Conditions
+from fragdem.conditions_normals import RotatedClaims, describe_nodes, node_normals
 from fragdem.kernels.enumerations import DRIVEN, FIXED, FREE, PRESCRIBED
 from fragdem.mesh.groups import BOX_TOLERANCE
 
@@ -65,6 +65,15 @@ class BoundaryConditions:
     dashpot_element: np.ndarray   # (D,) int64
     dashpot_edge: np.ndarray      # (D,) int64
     dashpot_matrix: np.ndarray    # (D, 3) C (xx, xy, yy) on each end node [N s/m per m]
+    rotated_vertex: np.ndarray    # (R,) int64 sorted mesh vertices with rotated constraints
+    rotated_normal: np.ndarray    # (R, 2) their frame's unit normal n (the tangent is (-n_y, n_x))
+    rotated_held: np.ndarray      # (R, 2) int8 1 where v . n (column 0), v . t (column 1) is held
+    rotated_value: np.ndarray     # (R, 2) its velocity at factor 1 [m/s] (0 for fixed)
+    rotated_history: np.ndarray   # (R, 2) int64 its history
+    follower_element: np.ndarray  # (F,) int64 element of each edge under a follower pressure
+    follower_edge: np.ndarray     # (F,) int64 its local edge
+    follower_pressure: np.ndarray  # (F,) pressure at factor 1 [Pa]
+    follower_history: np.ndarray  # (F,) int64
     summary: list[str] = field(default_factory=list)   # one line per condition, for ``fragdem validate``
 
     @property
@@ -78,6 +87,14 @@ class BoundaryConditions:
     @property
     def has_dashpots(self) -> bool:
         return bool(self.dashpot_element.size)
+
+    @property
+    def has_rotated(self) -> bool:
+        return bool(self.rotated_vertex.size)
+
+    @property
+    def has_followers(self) -> bool:
+        return bool(self.follower_element.size)
 
 
 def shorthand_dof_kinds(mesh, base: str, sides: str) -> np.ndarray:
@@ -168,13 +185,6 @@ def _shorthand_sources(deck, mesh, dof_kind) -> dict[tuple[int, int], str]:
     return sources
 
 
-def _where(mesh, nodes: np.ndarray) -> str:
-    i = int(nodes[0])
-    x, y = mesh.nodes[i]
-    more = f" and {nodes.size - 1} more" if nodes.size > 1 else ""
-    return f"node {i} at ({x:g}, {y:g}) m{more}"
-
-
 def _initial_traction_forces(nodes, a, b, length, normal, stress_at):
     """(first, second) end-node forces (k, 2) of the linear traction sigma0 n along edges a -> b
     (module docstring); ``stress_at`` maps (k, 2) points to (k, 4) stresses (xx, yy, zz, xy)."""
@@ -202,7 +212,8 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
     boundary = np.unique(np.concatenate([a, b]))
     errors: list[str] = []
     histories = _Histories()
-    loads, velocities, dashpots, summary = [], {}, [], []
+    loads, velocities, dashpots, summary, followers = [], {}, [], [], []
+    rotated = RotatedClaims()
     sources = _shorthand_sources(deck, mesh, dof_kind)
     claims: dict[tuple[int, int], tuple[tuple, str]] = {key: (("fixed",), text) for key, text in sources.items()
                                                         if dof_kind[key] == FIXED}
@@ -235,6 +246,12 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
             if kind == "free":
                 continue
             label = f"{where} (group {spec.group.describe()}, {direction} = {kind})"
+            if kind in ("fixed", "velocity") and direction not in AXES:
+                claim = ("fixed",) if kind == "fixed" else ("velocity", value, histories.add(prescription.history))
+                rotated.add(where, label, direction, nodes, *node_normals(mesh.n_nodes, a[on_group], b[on_group],
+                                                                          length[on_group], normal[on_group]),
+                            claim, mesh, errors)
+                continue
             if kind in ("fixed", "velocity"):
                 d = AXES[direction]
                 claim = (("fixed",) if kind == "fixed" else
@@ -242,7 +259,7 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
                 for i in nodes:
                     held = claims.get((int(i), d))
                     if held is not None and held[0] != claim:
-                        fights.setdefault((label, held[1], direction), []).append(int(i))
+                        fights.setdefault((label, held[1], f"{direction} velocity"), []).append(int(i))
                         continue
                     claims[(int(i), d)] = (claim, label)
                     dof_kind[i, d] = FIXED if kind == "fixed" else PRESCRIBED
@@ -252,6 +269,10 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
             if on_group.size == 0:
                 errors.append(f"{where}: group {spec.group.describe()} has no boundary edge (an outer edge with "
                               f"both end nodes in the group) for a {kind} to act on")
+                continue
+            if prescription.follower:
+                followers.append((on_group, value, histories.add(prescription.history)))
+                parts[-1] += " (follower)"
                 continue
             if direction in AXES:
                 traction = np.zeros((on_group.size, 2))
@@ -288,21 +309,27 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
                                   np.unique(np.concatenate([a[on_group], b[on_group]]))))
         summary.append(f"{where} on group {spec.group.describe()} ({nodes.size} nodes, {on_group.size} edges): "
                        + ", ".join(parts))
+    frames = rotated.resolve(dof_kind, {key: held[1] for key, held in claims.items()}, fights)
     for label, nodes in absorbing:
         for d, axis in enumerate("xy"):
             moving = [int(i) for i in nodes if dof_kind[i, d] in (DRIVEN, PRESCRIBED)]
             if moving:
-                fights.setdefault((label, claims[(moving[0], d)][1], axis), []).extend(moving)
-    for (label, other, direction), nodes in fights.items():
-        errors.append(f"{label} and {other} fight over the {direction} velocity of "
-                      f"{_where(mesh, np.array(nodes))}: give each degree of freedom one condition (where groups "
+                fights.setdefault((label, claims[(moving[0], d)][1], f"{axis} velocity"), []).extend(moving)
+        for i in nodes:
+            for _, _, other in rotated.by_node.get(int(i), []):
+                # dashpots act on free dofs, and the free component of a rotated node is not one
+                fights.setdefault((label, other, "velocity (dashpots and a rotated constraint)"), []).append(int(i))
+    for (label, other, what), nodes in fights.items():
+        errors.append(f"{label} and {other} fight over the {what} of "
+                      f"{describe_nodes(mesh, np.array(nodes))}: give each degree of freedom one condition (where groups "
                       "meet at a corner, a box group can leave the corner out)")
     if errors:
         return None, errors
-    return _assemble(element, edge, histories, loads, velocities, dashpots, summary), []
+    return _assemble(element, edge, histories, loads, velocities, dashpots, frames, followers, summary), []
 
 
-def _assemble(element, edge, histories, loads, velocities, dashpots, summary) -> BoundaryConditions:
+def _assemble(element, edge, histories, loads, velocities, dashpots, frames, followers,
+              summary) -> BoundaryConditions:
     ptr, times, factors = histories.arrays()
 
     def stacked(parts, width):
@@ -317,6 +344,15 @@ def _assemble(element, edge, histories, loads, velocities, dashpots, summary) ->
                     else np.zeros(0, np.int64))
     dashpot_element, dashpot_edge, dashpot_matrix = stacked(dashpots, 3)
     keys = sorted(velocities)
+    vertices = sorted(frames)
+    held = np.zeros((len(vertices), 2), np.int8)
+    value, history = np.zeros((len(vertices), 2)), np.zeros((len(vertices), 2), np.int64)
+    for row, i in enumerate(vertices):
+        for slot, claim in frames[i][1]:
+            held[row, slot] = 1
+            if claim[0] == "velocity":
+                value[row, slot], history[row, slot] = claim[1], claim[2]
+    follower_rows = np.concatenate([p[0] for p in followers]) if followers else np.zeros(0, np.int64)
     return BoundaryConditions(
         history_ptr=ptr, history_time=times, history_factor=factors,
         load_element=load_element, load_edge=load_edge, load_force=load_force, load_force_next=load_force_next,
@@ -324,64 +360,16 @@ def _assemble(element, edge, histories, loads, velocities, dashpots, summary) ->
         velocity_vertex=np.array([i for i, _ in keys], np.int64), velocity_dof=np.array([d for _, d in keys], np.int64),
         velocity_value=np.array([velocities[key][0] for key in keys], np.float64),
         velocity_history=np.array([velocities[key][1] for key in keys], np.int64),
-        dashpot_element=dashpot_element, dashpot_edge=dashpot_edge, dashpot_matrix=dashpot_matrix, summary=summary)
-
-
-def _per_node(nodes: np.ndarray, values: np.ndarray, groups: np.ndarray | None = None, n_groups: int = 1):
-    """Sum ``values`` (k, w) over equal (node, group) pairs: (nodes, groups, sums), sorted."""
-    groups = np.zeros(nodes.size, np.int64) if groups is None else groups
-    key, inverse = np.unique(nodes * n_groups + groups, return_inverse=True)
-    sums = np.zeros((key.size, values.shape[1]))
-    np.add.at(sums, inverse, values)
-    return (key // n_groups).astype(np.int64), (key % n_groups).astype(np.int64), sums
-
-
-def condition_bundle(conditions: BoundaryConditions | None, triangles: np.ndarray, node_origin: np.ndarray,
-                     dof_kind: np.ndarray) -> Conditions:
-    """The step's Conditions bundle on the current topology: ``triangles`` (m, 3) current
-    node ids, ``node_origin`` (n,) and ``dof_kind`` (n, 2) of the active nodes."""
-    n = dof_kind.shape[0]
-    if conditions is None:
-        empty_int, empty = np.zeros(0, np.int64), np.zeros(0)
-        return Conditions(np.zeros(1, np.int64), empty, empty, empty, empty, empty_int, np.zeros((0, 2)), empty_int,
-                          np.zeros((0, 2)), empty_int, empty_int, empty, empty_int, empty, np.zeros((0, 2)),
-                          empty_int, np.zeros((0, 3)), np.zeros((0, 2)))
-    c = conditions
-    h = c.history_ptr.size - 1
-
-    def ends(element, edge, values, values_next=None):
-        a = triangles[element, edge]
-        b = triangles[element, (edge + 1) % 3]
-        return np.concatenate([a, b]), np.concatenate([values, values if values_next is None else values_next])
-
-    load_nodes, load_values = ends(c.load_element, c.load_edge, c.load_force, c.load_force_next)
-    load_node, load_history, load_force = _per_node(load_nodes, load_values, np.tile(c.load_history, 2), max(h, 1))
-    dashpot_nodes, dashpot_values = ends(c.dashpot_element, c.dashpot_edge, c.dashpot_matrix)
-    dashpot_node, _, dashpot_matrix = _per_node(dashpot_nodes, dashpot_values)
-    # prescribed dofs: every current node descending from a prescribed vertex (dof kinds are
-    # copied when a node is split)
-    node, dof = np.nonzero(dof_kind == PRESCRIBED)
-    table = c.velocity_vertex * 2 + c.velocity_dof
-    row = np.searchsorted(table, node_origin[node] * 2 + dof)
-    return Conditions(
-        history_ptr=c.history_ptr, history_time=c.history_time, history_factor=c.history_factor,
-        factor_now=np.zeros(h), factor_mid=np.zeros(h),
-        load_node=load_node, load_force=load_force, load_history=load_history,
-        load_applied=np.zeros((load_node.size, 2)),
-        velocity_node=node.astype(np.int64), velocity_dof=dof.astype(np.int64), velocity_value=c.velocity_value[row],
-        velocity_history=c.velocity_history[row], velocity_previous=np.zeros(node.size),
-        prescribed=np.zeros((n if node.size else 0, 2)),
-        dashpot_node=dashpot_node, dashpot_matrix=dashpot_matrix, dashpot_previous=np.zeros((dashpot_node.size, 2)))
-
-
-def initial_velocities(conditions: BoundaryConditions | None, v: np.ndarray) -> None:
-    """Set the prescribed dofs of ``v`` (n, 2) to their velocity at t = 0 (the histories'
-    times are >= 0, so their factor at 0 is their first)."""
-    if conditions is None or not conditions.has_velocities:
-        return
-    c = conditions
-    first = c.history_factor[c.history_ptr[:-1]]
-    v[c.velocity_vertex, c.velocity_dof] = c.velocity_value * first[c.velocity_history]
+        dashpot_element=dashpot_element, dashpot_edge=dashpot_edge, dashpot_matrix=dashpot_matrix,
+        rotated_vertex=np.array(vertices, np.int64),
+        rotated_normal=np.array([frames[i][0] for i in vertices], np.float64).reshape(-1, 2),
+        rotated_held=held, rotated_value=value, rotated_history=history,
+        follower_element=element[follower_rows], follower_edge=edge[follower_rows],
+        follower_pressure=(np.concatenate([np.full(p[0].size, p[1]) for p in followers]) if followers
+                           else np.zeros(0)),
+        follower_history=(np.concatenate([np.full(p[0].size, p[2], np.int64) for p in followers]) if followers
+                          else np.zeros(0, np.int64)),
+        summary=summary)
 
 
 def describe_conditions(conditions: BoundaryConditions | None) -> list[str]:
@@ -389,3 +377,7 @@ def describe_conditions(conditions: BoundaryConditions | None) -> list[str]:
     if conditions is None:
         return []
     return [f"Condition:  {line}" for line in conditions.summary]
+
+
+# the step's bundle and the initial velocities, read from here by the solver and the state
+from fragdem.conditions_bundle import condition_bundle, initial_velocities  # noqa: E402,F401

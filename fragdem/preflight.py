@@ -90,7 +90,8 @@ def cost_line(model) -> str:
 def load_warnings(model) -> list[str]:
     """Why nothing would move the model, if nothing does."""
     c = model.conditions
-    loaded = c is not None and (c.has_loads or c.has_velocities)
+    loaded = c is not None and (c.has_loads or c.has_velocities or c.has_followers
+                                or bool(c.rotated_value.any()))
     moving_platen = any(any(platen.velocity) for platen in model.platens)
     if (model.indenter is None and not any(model.gravity) and not loaded and model.initial_velocity is None
             and not moving_platen):

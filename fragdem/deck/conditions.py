@@ -2,10 +2,13 @@
 conditions on mesh groups, ``[[boundary.condition]]``.
 
 A condition names a group (a mesh group such as "top", or a box) and says, per direction,
-what holds there: ``x`` and ``y`` may be "fixed", "free", a prescribed ``velocity`` or a
-``traction``; ``normal`` and ``tangential`` (the outward normal and the tangent
-counter-clockwise around the body, in the reference configuration) a ``traction``, and
-``normal`` a ``pressure`` (positive pushing in). Each load or velocity has a time history.
+what holds there: each of ``x``, ``y``, ``normal`` and ``tangential`` (the outward normal and
+the tangent counter-clockwise around the body, in the reference configuration) may be
+"fixed", "free", a prescribed ``velocity`` or a ``traction``, and ``normal`` a ``pressure``
+(positive pushing in), which may be a follower load (``follower = true``: along the current
+normal, on the current length). A constraint along the normal or the tangent is a rotated
+(skew) constraint at each node, along the node's normal (fragdem.conditions_normals). Each
+load or velocity has a time history.
 ``initial_traction`` applies the traction of the initial stress ([initial.stress]) with a
 history (to hold the in-situ stress on a cut boundary, or to release it). ``absorbing = true`` puts Lysmer-Kuhlemeyer dashpots on the group's edges. Which groups exist
 and whether two conditions fight over a degree of freedom depend on the mesh, so they are
@@ -120,21 +123,36 @@ def _word_to_table(value: Any) -> Any:
 
 class Prescription(BaseModel):
     """What one direction of a condition prescribes: "fixed" (zero velocity), "free" (nothing),
-    or one of velocity, traction and pressure, with a history."""
+    or one of velocity, traction and pressure, with a history; a pressure may follow the
+    deformed boundary."""
 
     model_config = SECTION_CONFIG
 
     fixed: bool = Field(False, description='Zero velocity (written "fixed").')
     free: bool = Field(False, description='Nothing prescribed (written "free"), the default of every direction.')
     velocity: Optional[Quantity("m/s")] = Field(
-        None, description="Prescribed velocity of every node of the group in this direction (x or y only).")
+        None, description="Prescribed velocity of every node of the group in this direction; along normal or "
+        "tangential it is the component along the node's normal (the length-weighted mean of its group edges' "
+        "outward normals, reference configuration) or the tangent counter-clockwise from it, positive outwards.")
     traction: Optional[Quantity("Pa")] = Field(
         None, description="Traction (force per unit boundary length and thickness) on the group's edges in this "
         "direction; a normal traction is positive pulling outwards.")
     pressure: Optional[Quantity("Pa")] = Field(
         None, description="Pressure on the group's edges, positive pushing into the body (normal only): "
         "the traction -pressure n.")
+    follower: bool = Field(
+        False, description="With a pressure only: a follower load, along the current (deformed) normal of each "
+        "edge and on its current length (each end node takes pressure x the edge vector turned clockwise / 2); "
+        "false (default): a dead load on the reference normal and length.")
     history: HistoryField = Field(None, description='Time history of the value; default "constant".')
+
+    @field_validator("follower", mode="before")
+    @classmethod
+    def _follower_is_a_flag(cls, value: Any) -> Any:
+        if not isinstance(value, bool):
+            raise value_error("must be true (along the current normal) or false (the reference normal, the "
+                              "default), without quotes")
+        return value
 
     @model_validator(mode="after")
     def _exactly_one(self) -> "Prescription":
@@ -146,6 +164,9 @@ class Prescription(BaseModel):
                              f"or \"free\"), not {' and '.join(given) if given else 'none'}"))
         elif given[0] in ("fixed", "free") and self.history is not None:
             problems.append(("history", f'"{given[0]}" has no history: remove it'))
+        if self.follower and self.pressure is None:
+            problems.append(("follower", "true only with a pressure (a follower pressure acts on the current normal): "
+                             "write { pressure = \"1 MPa\", follower = true }, or remove follower"))
         raise_problems(problems)
         return self
 
@@ -166,7 +187,8 @@ class Prescription(BaseModel):
         # the two word flags (false)
         if self.kind in DIRECTION_WORDS:
             return self.kind
-        return {key: value for key, value in handler(self).items() if key not in DIRECTION_WORDS}
+        return {key: value for key, value in handler(self).items()
+                if key not in DIRECTION_WORDS and (key != "follower" or value)}
 
 
 PrescriptionField = Annotated[
@@ -229,11 +251,13 @@ class Condition(BaseModel):
     y: PrescriptionField = Field(
         None, description='y direction: "fixed", "free", { velocity }, { traction }; omitted: free.')
     normal: PrescriptionField = Field(
-        None, description="Outward normal of each edge (reference configuration): { traction } or { pressure }; "
-        "omitted: no load.")
+        None, description='Outward normal (reference configuration): "fixed" (a roller: each node\'s velocity '
+        'along its normal held at zero, sliding free), { velocity } (along the node normal, positive outwards), '
+        '{ traction } or { pressure } (on each edge\'s normal; follower = true for the current one); omitted: free.')
     tangential: PrescriptionField = Field(
-        None, description="Tangent of each edge, counter-clockwise around the body (the body on its left), in the "
-        "reference configuration: { traction }; omitted: no load.")
+        None, description='Tangent, counter-clockwise around the body (the body on its left), in the reference '
+        'configuration: "fixed", { velocity } (each node\'s component along the tangent of its normal), '
+        '{ traction } (on each edge); omitted: free.')
     initial_traction: InitialTractionField = Field(
         None, description='The traction sigma0 n of the initial stress (initial.stress) on the group\'s edges, '
         'sigma0 at each end node (a linear traction along an edge, whose consistent nodal loads hold a linear '
@@ -253,9 +277,6 @@ class Condition(BaseModel):
             spec = getattr(self, key)
             if spec is None:
                 continue
-            if key in ("normal", "tangential") and spec.kind in ("fixed", "velocity"):
-                problems.append((key, f"{spec.kind} acts on x and y only (constraints are per global direction); "
-                                 "use x or y, or a traction here"))
             if key != "normal" and spec.kind == "pressure":
                 problems.append((key, "a pressure acts along the normal: write normal = { pressure = ... }, or a "
                                  "traction here"))

@@ -8,9 +8,10 @@ Per step n (state x_n, v_{n-1/2}):
      jaw's springs give the indenter force); the cohesive cracks' tractions
      (fragdem.fracture.cohesive), with the contact forces;
   3. boundary conditions (fragdem.kernels.conditions): tractions and pressures at t_n added to
-     the nodal forces, the prescribed velocities of the step;
+     the nodal forces (follower pressures on x_n), the prescribed velocities of the step;
   4. central-difference update to v_{n+1/2}, x_{n+1}; reactions of constrained dofs; the
-     absorbing dashpots taken implicitly into the update;
+     rotated constraints (along node normals and tangents) and the absorbing dashpots taken
+     into the update;
   5. indenter work W += dt/2 F_n . (V_{n-1/2} + V_{n+1/2}) (leapfrog-consistent), and in the
      same form the work of the loads and of the prescribed velocities (State.ledger) and of
      each platen, which then moves on (fragdem.contact.platens.advance_platens);
@@ -28,8 +29,9 @@ from fragdem.contact.dispatch import contact_forces
 from fragdem.contact.grid import moved_more_than
 from fragdem.fracture.cohesive import cohesive_forces
 from fragdem.contact.platens import advance_platens
-from fragdem.kernels.conditions import (apply_loads, correct_dashpots, history_factors, keep_dashpot_velocities,
-                                        ledger_after_update, prescribe_velocities)
+from fragdem.kernels.conditions import (apply_loads, constrain_rotated, correct_dashpots, history_factors,
+                                        keep_dashpot_velocities, keep_rotated_state, ledger_after_update,
+                                        prescribe_velocities)
 from fragdem.kernels.criteria import evaluate_criteria
 from fragdem.kernels.elements import (element_forces, gather_node_forces, prestressed_element_forces,
                                       viscoplastic_element_forces)
@@ -78,12 +80,14 @@ def advance(n_steps, first_step, params, nodes, elements, viscoplastic, contact,
         c = conditions
         history_factors(c, scalars[TIME], c.factor_now)
         history_factors(c, scalars[TIME] + 0.5 * dt, c.factor_mid)
-        load_power_minus = apply_loads(c, nodes.v, nodes.node_force)
+        load_power_minus = apply_loads(c, nodes.x, nodes.v, nodes.node_force)
         prescribe_velocities(c, nodes.v)
+        keep_rotated_state(c, nodes.x, nodes.v, nodes.node_damping)
         keep_dashpot_velocities(c, nodes.v)
         update_nodes(nodes.x, nodes.v, nodes.node_force, contact_force, nodes.mass, params.alpha, params.gravity_x,
                      params.gravity_y, nodes.dof_kind, 0.0, -speed, dt, nodes.reaction, nodes.node_damping,
                      c.prescribed)
+        constrain_rotated(c, nodes.x, nodes.v, nodes.mass, params.alpha, dt, nodes.node_damping)
         correct_dashpots(c, nodes.x, nodes.v, nodes.mass, nodes.dof_kind, params.alpha, dt, nodes.node_damping,
                          ledger)
         ledger_after_update(c, nodes.v, nodes.reaction, dt, load_power_minus, ledger)

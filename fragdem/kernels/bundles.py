@@ -207,3 +207,17 @@ class Conditions(NamedTuple):
     dashpot_node: np.ndarray       # (D,) int64 nodes with absorbing dashpots, each once
     dashpot_matrix: np.ndarray     # (D, 3) their damping C (xx, xy, yy) [N s/m per m]
     dashpot_previous: np.ndarray   # (D, 2) scratch: their velocities before the step [m/s]
+    rotated_node: np.ndarray       # (R,) int64 nodes with rotated constraints (fragdem.conditions_normals)
+    rotated_normal: np.ndarray     # (R, 2) unit normal n of each one's frame; its tangent is (-n_y, n_x)
+    rotated_held: np.ndarray       # (R, 2) int8 1 where v . n (column 0), v . t (column 1) is held
+    rotated_value: np.ndarray      # (R, 2) that velocity at factor 1 [m/s]
+    rotated_history: np.ndarray    # (R, 2) int64 its history
+    rotated_previous: np.ndarray   # (R, 2) scratch: v_{n-1/2} (x, y) [m/s]
+    rotated_position: np.ndarray   # (R, 2) scratch: x_n [m]
+    rotated_damping: np.ndarray    # (R,) scratch: the node's mass-damping dissipation before the step [J/m]
+    rotated_reaction: np.ndarray   # (R, 2) scratch: reaction along n and t [N/m]
+    follower_first: np.ndarray     # (F,) int64 first end node of each edge under a follower pressure
+    follower_second: np.ndarray    # (F,) int64 its second end node (the body on the left of first -> second)
+    follower_pressure: np.ndarray  # (F,) pressure at factor 1 [Pa]
+    follower_history: np.ndarray   # (F,) int64 its history
+    follower_applied: np.ndarray   # (F, 2) scratch: the force on each end node this step [N/m]

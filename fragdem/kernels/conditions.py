@@ -1,17 +1,27 @@
-"""Boundary conditions in the step: tractions and pressures, prescribed velocities and the
-absorbing dashpots of Lysmer & Kuhlemeyer (1969), with their work in the energy ledger.
+"""Boundary conditions in the step: tractions and pressures (dead or follower), prescribed
+velocities (per global dof or rotated, along a node's normal and tangent) and the absorbing
+dashpots of Lysmer & Kuhlemeyer (1969), with their work in the energy ledger.
 
 The step (fragdem.integrator.step.advance) calls, around the node update,
   1. ``history_factors`` at t_n (loads) and t_n + dt/2 (velocities, which act over the step);
-  2. ``apply_loads``: F_n = factor(t_n) F_0 added to the nodal forces; returns F_n . v_{n-1/2};
+  2. ``apply_loads``: F_n = factor(t_n) F_0 added to the nodal forces, and the follower
+     pressures at x_n (each end of an edge a -> b takes p (b - a) turned clockwise / 2, the
+     traction -p n on the current length: the current normal times the current length is the
+     edge vector turned clockwise); returns F_n . v_{n-1/2};
   3. ``prescribe_velocities``: the target v_{n+1/2} of every PRESCRIBED dof;
+     ``keep_rotated_state``: x_n, v_{n-1/2} and the damping dissipation of the rotated nodes;
   4. ``keep_dashpot_velocities``: v_{n-1/2} of the dashpot nodes;
-  5. the node update (fragdem.kernels.nodes.update_nodes);
+  5. the node update (fragdem.kernels.nodes.update_nodes), then ``constrain_rotated``: the
+     held components of the rotated nodes set to their targets (reaction m (target - v* . e)
+     / dt along each held e), x_{n+1} and the mass damping's dissipation of the step made
+     again from the final velocity in the update's own arithmetic;
   6. ``correct_dashpots``: the dashpot force -C (v_{n-1/2} + v_{n+1/2}) / 2 taken implicitly,
      (M + dt/2 C) v_{n+1/2} = M v* - dt/2 C v_{n-1/2}, v* the update without it, so the
      dashpots are stable at any dt and dissipate exactly dt v_avg . C v_avg;
-  7. ``ledger_after_update``: the work of the loads and of the prescribed velocities,
-     dt/2 F_n . (v_{n-1/2} + v_{n+1/2}), leapfrog-consistent like the indenter's work.
+  7. ``ledger_after_update``: the work of the loads (a follower load is not conservative: its
+     work is booked as its power integrated, not as a potential) and of the prescribed
+     velocities and rotated constraints (their reactions), dt/2 F_n . (v_{n-1/2} + v_{n+1/2}),
+     leapfrog-consistent like the indenter's work.
 
 Every loop runs over the entries of the Conditions bundle (fragdem.kernels.bundles), which are
 empty without conditions, so that path does no extra arithmetic. Loops are serial and in
@@ -48,10 +58,23 @@ def history_factors(c, t, out):
 
 
 @njit(inline="always", **JIT_FLAGS)
-def apply_loads(c, v, node_force):
-    """Add the loads at the factors in ``c.factor_now`` to node_force; keep them in
-    ``c.load_applied``; return their power with the velocities ``v`` (v_{n-1/2})."""
+def apply_loads(c, x, v, node_force):
+    """Add the loads at the factors in ``c.factor_now`` to node_force, the follower pressures
+    on the positions ``x`` (x_n); keep them in ``c.load_applied`` and ``c.follower_applied``;
+    return their power with the velocities ``v`` (v_{n-1/2})."""
     power = 0.0
+    for k in range(c.follower_first.shape[0]):
+        a, b = c.follower_first[k], c.follower_second[k]
+        half = 0.5 * c.follower_pressure[k] * c.factor_now[c.follower_history[k]]
+        fx = -half * (x[b, 1] - x[a, 1])
+        fy = half * (x[b, 0] - x[a, 0])
+        c.follower_applied[k, 0] = fx
+        c.follower_applied[k, 1] = fy
+        node_force[a, 0] += fx
+        node_force[a, 1] += fy
+        node_force[b, 0] += fx
+        node_force[b, 1] += fy
+        power += fx * (v[a, 0] + v[b, 0]) + fy * (v[a, 1] + v[b, 1])
     for k in range(c.load_node.shape[0]):
         i = c.load_node[k]
         factor = c.factor_now[c.load_history[k]]
@@ -74,6 +97,52 @@ def prescribe_velocities(c, v):
         i, d = c.velocity_node[j], c.velocity_dof[j]
         c.velocity_previous[j] = v[i, d]
         c.prescribed[i, d] = c.velocity_value[j] * c.factor_mid[c.velocity_history[j]]
+
+
+@njit(inline="always", **JIT_FLAGS)
+def keep_rotated_state(c, x, v, node_damping):
+    """x_n, v_{n-1/2} and the mass-damping dissipation so far of every rotated node."""
+    for j in range(c.rotated_node.shape[0]):
+        i = c.rotated_node[j]
+        c.rotated_previous[j, 0] = v[i, 0]
+        c.rotated_previous[j, 1] = v[i, 1]
+        c.rotated_position[j, 0] = x[i, 0]
+        c.rotated_position[j, 1] = x[i, 1]
+        c.rotated_damping[j] = node_damping[i]
+
+
+@njit(inline="always", **JIT_FLAGS)
+def constrain_rotated(c, x, v, mass, alpha, dt, node_damping):
+    """After the node update: hold v . n and v . t where held (targets at ``c.factor_mid``),
+    the reactions along n and t into ``c.rotated_reaction``, and x_{n+1} = x_n + dt v_{n+1/2}
+    and the step's mass-damping dissipation dt/2 alpha m v_{n-1/2} . (v_{n-1/2} + v_{n+1/2})
+    made again as the update makes them (module docstring, step 5). A global constraint at
+    the node lies along an axis orthogonal to every held direction (fragdem.conditions_normals),
+    so the update's value there is kept exactly."""
+    for j in range(c.rotated_node.shape[0]):
+        i = c.rotated_node[j]
+        m = mass[i]
+        nx, ny = c.rotated_normal[j, 0], c.rotated_normal[j, 1]
+        vx, vy = v[i, 0], v[i, 1]
+        for slot in range(2):
+            c.rotated_reaction[j, slot] = 0.0
+            if c.rotated_held[j, slot] == 0:
+                continue
+            ex, ey = (nx, ny) if slot == 0 else (-ny, nx)
+            target = c.rotated_value[j, slot] * c.factor_mid[c.rotated_history[j, slot]]
+            delta = target - (vx * ex + vy * ey)
+            vx += delta * ex
+            vy += delta * ey
+            c.rotated_reaction[j, slot] = m * delta / dt
+        v[i, 0] = vx
+        v[i, 1] = vy
+        ox, oy = c.rotated_previous[j, 0], c.rotated_previous[j, 1]
+        x[i, 0] = c.rotated_position[j, 0] + dt * vx
+        x[i, 1] = c.rotated_position[j, 1] + dt * vy
+        work = 0.0
+        work += ox * (ox + vx)
+        work += oy * (oy + vy)
+        node_damping[i] = c.rotated_damping[j] + 0.5 * dt * alpha * m * work
 
 
 @njit(inline="always", **JIT_FLAGS)
@@ -132,8 +201,12 @@ def correct_dashpots(c, x, v, mass, dof_kind, alpha, dt, node_damping, ledger):
 @njit(inline="always", **JIT_FLAGS)
 def ledger_after_update(c, v, reaction, dt, load_power_minus, ledger):
     """Book the step's work of the loads (their forces kept by ``apply_loads``, power
-    ``load_power_minus`` with v_{n-1/2}) and of the prescribed velocities (their reactions)."""
+    ``load_power_minus`` with v_{n-1/2}) and of the prescribed velocities and rotated
+    constraints (their reactions)."""
     plus = 0.0
+    for k in range(c.follower_first.shape[0]):
+        a, b = c.follower_first[k], c.follower_second[k]
+        plus += c.follower_applied[k, 0] * (v[a, 0] + v[b, 0]) + c.follower_applied[k, 1] * (v[a, 1] + v[b, 1])
     for k in range(c.load_node.shape[0]):
         i = c.load_node[k]
         plus += c.load_applied[k, 0] * v[i, 0] + c.load_applied[k, 1] * v[i, 1]
@@ -146,5 +219,17 @@ def ledger_after_update(c, v, reaction, dt, load_power_minus, ledger):
         r = reaction[i, d]
         work += 0.5 * dt * r * (c.velocity_previous[j] + v[i, d])
         velocity_plus += r * v[i, d]
+    for j in range(c.rotated_node.shape[0]):
+        i = c.rotated_node[j]
+        nx, ny = c.rotated_normal[j, 0], c.rotated_normal[j, 1]
+        ox, oy = c.rotated_previous[j, 0], c.rotated_previous[j, 1]
+        for slot in range(2):
+            if c.rotated_held[j, slot] == 0:
+                continue
+            ex, ey = (nx, ny) if slot == 0 else (-ny, nx)
+            r = c.rotated_reaction[j, slot]
+            now = v[i, 0] * ex + v[i, 1] * ey
+            work += 0.5 * dt * r * (ox * ex + oy * ey + now)
+            velocity_plus += r * now
     ledger[VELOCITY_WORK] += work
     ledger[VELOCITY_POWER_PLUS] = velocity_plus
