@@ -71,9 +71,35 @@ BAD = [
     pytest.param('[[boundary.condition]]\ngroup = "top"\nx = { pressure = "1 MPa" }\n',
                  'boundary.condition[0].x = { pressure = "1 MPa" }: a pressure acts along the normal: write '
                  'normal = { pressure = ... }, or a traction here', id="pressure-on-x"),
-    pytest.param('[[boundary.condition]]\ngroup = "top"\nnormal = { velocity = "1 m/s" }\n',
-                 'boundary.condition[0].normal = { velocity = "1 m/s" }: velocity acts on x and y only (constraints '
-                 'are per global direction); use x or y, or a traction here', id="velocity-on-normal"),
+    pytest.param('[[boundary.condition]]\ngroup = "top"\nnormal = { traction = "1 MPa", follower = true }\n',
+                 'boundary.condition[0].normal.follower = true: true only with a pressure (a follower pressure acts '
+                 'on the current normal): write { pressure = "1 MPa", follower = true }, or remove follower',
+                 id="follower-traction"),
+    pytest.param('[[boundary.condition]]\ngroup = { box = [0.5, 1, 1.5, 2] }\nnormal = "fixed"\n',
+                 'boundary.condition[0].normal: the group turns a corner at node 14 at (1, 2) m (an edge normal '
+                 '45 deg from the node normal, more than 30): a roller there has no one direction; split the group '
+                 'at the corner (a box can leave it out) and hold the corner with x and y', id="roller-corner"),
+    pytest.param('[[boundary.condition]]\ngroup = "left"\nnormal = "fixed"\n'
+                 '[[boundary.condition]]\ngroup = "top"\nx = { velocity = "1 m/s" }\n',
+                 'boundary.condition[0] (group "left", normal = fixed) and boundary.condition[1] (group "top", '
+                 'x = velocity) fight over the x velocity of node 12 at (0, 2) m', id="fight-rotated-global"),
+    pytest.param('[[boundary.condition]]\ngroup = "left"\nnormal = "fixed"\n'
+                 '[[boundary.condition]]\ngroup = "left"\nnormal = { velocity = "1 m/s" }\n',
+                 'boundary.condition[1] (group "left", normal = velocity) and boundary.condition[0] (group "left", '
+                 'normal = fixed) fight over the rotated velocity (directions 0.0 deg apart) of node 0 at (0, 0) m',
+                 id="fight-rotated"),
+    pytest.param('[[boundary.condition]]\ngroup = "base"\nabsorbing = true\n'
+                 '[[boundary.condition]]\ngroup = "left"\ntangential = "fixed"\n',
+                 'boundary.condition[0] (group "base", absorbing) and boundary.condition[1] (group "left", '
+                 'tangential = fixed) fight over the velocity (dashpots and a rotated constraint) of node 0 at '
+                 '(0, 0) m', id="fight-dashpot-rotated"),
+    pytest.param('[[boundary.condition]]\ngroup = { box = [0, 0, 0, 0] }\nnormal = "fixed"\n',
+                 'boundary.condition[0] (group box [0, 0, 0, 0] m, normal = fixed): node 0 at (0, 0) m ends no '
+                 'boundary edge of the group, so it has no normal; use a group whose nodes all lie on its edges '
+                 '(or a box that holds them)', id="roller-no-edge"),
+    pytest.param('[[boundary.condition]]\ngroup = "top"\nnormal = { pressure = "1 MPa", follower = "yes" }\n',
+                 'boundary.condition[0].normal.follower = "yes": must be true (along the current normal) or false (the '
+                 'reference normal, the default), without quotes', id="follower-not-bool"),
     pytest.param('[[boundary.condition]]\ngroup = "top"\ny = "fix"\n',
                  'boundary.condition[0].y = "fix": must be "fixed", "free" or a table such as '
                  '{ velocity = "-0.1 m/s" }, { traction = "1 MPa" } or { pressure = "1 MPa" }', id="bad-word"),
@@ -123,6 +149,18 @@ def test_agreeing_constraints_at_a_corner_are_one(tmp_path):
                                  '[[boundary.condition]]\ngroup = "base"\nx = "fixed"\ny = "fixed"\n')
     assert result.exit_code == 0, result.output
     assert 'boundary.condition[1] on group "base" (3 nodes, 2 edges): x fixed, y fixed' in result.output
+
+
+def test_rollers_meet_orthogonal_constraints_at_a_corner(tmp_path):
+    """Rollers on the left side and the top (normals (-1, 0) and (0, 1): orthogonal) share the
+    corner (0, 2), and a roller on the left side meets y = "fixed" of the base at (0, 0): both are
+    accepted, the corners then held in x and y."""
+    result = _validate(tmp_path, '[[boundary.condition]]\ngroup = "left"\nnormal = "fixed"\n'
+                                 '[[boundary.condition]]\ngroup = "top"\nnormal = { velocity = "-1 m/s" }\n'
+                                 '[[boundary.condition]]\ngroup = "base"\ny = "fixed"\n')
+    assert result.exit_code == 0, result.output
+    assert 'boundary.condition[0] on group "left" (5 nodes, 4 edges): normal fixed' in result.output
+    assert 'boundary.condition[1] on group "top" (3 nodes, 2 edges): normal velocity -1' in result.output
 
 
 def test_block_supports_default_to_free_and_the_deck_round_trips(tmp_path):
