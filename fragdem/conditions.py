@@ -12,8 +12,13 @@ What holds, and why:
   exact, and so are the CST's internal forces of its centroid value and the lumped gravity
   forces, so an in-situ stress in equilibrium with gravity is held to round-off. Normal and tangent are those
   of the reference configuration (dead loads): n = (dy, -dx) / L for an edge a -> b of a
-  counter-clockwise element, the tangent (dx, dy) / L counter-clockwise around the body.
-- Constraints act on global x and y: "fixed" holds a dof at zero velocity (FIXED), a velocity
+  counter-clockwise element, the tangent (dx, dy) / L counter-clockwise around the body. A
+  follower pressure (``follower = true``) is kept per edge and evaluated by the step on the
+  current edge instead (fragdem.kernels.conditions.apply_loads).
+- Constraints along the normal or the tangent (``normal = "fixed"``, a roller; a velocity
+  along them) are rotated constraints per node (fragdem.conditions_normals); the dofs stay
+  FREE and the step holds the node's component along its normal or tangent.
+- Constraints on x and y: "fixed" holds a dof at zero velocity (FIXED), a velocity
   moves it at value x factor(t_n + dt/2) over step n (PRESCRIBED), starting at value x
   factor(0). A dof takes one constraint: two that differ
   (in kind, value or history) fight and are refused, naming both; the shorthand supports
@@ -24,10 +29,12 @@ What holds, and why:
   rho c_s along it, each end node taking L / 2 of each edge, so C_node = sum L/2 rho (c_p n n^T
   + c_s s s^T); for a plane wave at normal incidence the boundary traction equals that of the
   wave leaving the body. They act on the free dofs of a node; a dashpot on a dof moved by a
-  constraint would take work from the drive, so it is refused.
-- Entries are stored by mesh element and local edge (loads, dashpots) and by original vertex
-  (velocities), and mapped to the current node ids whenever the topology changes
-  (``condition_bundle``), so a node split by a crack keeps the shares of its own edges.
+  constraint would take work from the drive, so it is refused (at a node with fixed rotated
+  constraints they act along its free direction).
+- Entries are stored by mesh element and local edge (loads, follower pressures, dashpots) and
+  by original vertex (velocities, rotated constraints), and mapped to the current node ids
+  whenever the topology changes (``condition_bundle``, fragdem.conditions_bundle), so a node
+  split by a crack keeps the shares of its own edges.
 """
 
 from __future__ import annotations
@@ -316,9 +323,11 @@ def build_conditions(deck, mesh, dof_kind: np.ndarray, density: float, lam: floa
             if moving:
                 fights.setdefault((label, claims[(moving[0], d)][1], f"{axis} velocity"), []).extend(moving)
         for i in nodes:
-            for _, _, other in rotated.by_node.get(int(i), []):
-                # dashpots act on free dofs, and the free component of a rotated node is not one
-                fights.setdefault((label, other, "velocity (dashpots and a rotated constraint)"), []).append(int(i))
+            for _, claim, other in rotated.by_node.get(int(i), []):
+                # as on a global dof: a dashpot on a moving constraint would take work from the drive
+                if claim[0] == "velocity":
+                    fights.setdefault((label, other, "velocity (dashpots on a moving rotated constraint)"),
+                                      []).append(int(i))
     for (label, other, what), nodes in fights.items():
         errors.append(f"{label} and {other} fight over the {what} of "
                       f"{describe_nodes(mesh, np.array(nodes))}: give each degree of freedom one condition (where groups "

@@ -35,7 +35,7 @@ def condition_bundle(conditions, triangles: np.ndarray, node_origin: np.ndarray,
                           pairs, empty_int, empty_int, empty, empty_int, empty, pairs,
                           empty_int, np.zeros((0, 3)), pairs,
                           empty_int, pairs, np.zeros((0, 2), np.int8), pairs, np.zeros((0, 2), np.int64), pairs,
-                          pairs, empty, pairs, empty_int, empty_int, empty, empty_int, pairs)
+                          pairs, empty, pairs, empty_int, empty_int, empty, empty_int, pairs, empty_int)
     c = conditions
     h = c.history_ptr.size - 1
 
@@ -57,6 +57,8 @@ def condition_bundle(conditions, triangles: np.ndarray, node_origin: np.ndarray,
     rotated_node = np.flatnonzero(np.isin(node_origin, c.rotated_vertex)).astype(np.int64)
     turn = np.searchsorted(c.rotated_vertex, node_origin[rotated_node])
     r = rotated_node.size
+    slot = np.searchsorted(rotated_node, dashpot_node)
+    dashpot_rotated = np.where(np.isin(dashpot_node, rotated_node), slot, -1).astype(np.int64)
     return Conditions(
         history_ptr=c.history_ptr, history_time=c.history_time, history_factor=c.history_factor,
         factor_now=np.zeros(h), factor_mid=np.zeros(h),
@@ -73,7 +75,7 @@ def condition_bundle(conditions, triangles: np.ndarray, node_origin: np.ndarray,
         follower_first=triangles[c.follower_element, c.follower_edge],
         follower_second=triangles[c.follower_element, (c.follower_edge + 1) % 3],
         follower_pressure=c.follower_pressure, follower_history=c.follower_history,
-        follower_applied=np.zeros((c.follower_element.size, 2)))
+        follower_applied=np.zeros((c.follower_element.size, 2)), dashpot_rotated=dashpot_rotated)
 
 
 def initial_velocities(conditions, v: np.ndarray) -> None:

@@ -17,7 +17,8 @@ What holds, and why:
 - The step holds v . e at its target along each constrained direction e of a node after the
   free update (fragdem.kernels.conditions.constrain_rotated): the component along e is
   replaced, the rest is kept, and m (target - v* . e) / dt is the reaction along e, whose
-  work enters the ledger as the prescribed velocities' does.
+  work enters the ledger as the prescribed velocities' does. Dashpots at a node with fixed
+  rotated constraints act along its free direction (fragdem.kernels.conditions.correct_dashpots).
 - At one node, constraints may meet when they are orthogonal (two rollers at the corner of a
   rotated block, a roller whose normal is along x with a support in y), within
   ALIGNED_TOLERANCE of the cosine; parallel ones agree when they prescribe the same velocity

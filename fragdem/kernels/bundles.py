@@ -221,3 +221,4 @@ class Conditions(NamedTuple):
     follower_pressure: np.ndarray  # (F,) pressure at factor 1 [Pa]
     follower_history: np.ndarray   # (F,) int64 its history
     follower_applied: np.ndarray   # (F, 2) scratch: the force on each end node this step [N/m]
+    dashpot_rotated: np.ndarray    # (D,) int64 the rotated entry of each dashpot node, -1 where it has none

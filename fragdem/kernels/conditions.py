@@ -158,8 +158,10 @@ def keep_dashpot_velocities(c, v):
 def correct_dashpots(c, x, v, mass, dof_kind, alpha, dt, node_damping, ledger):
     """Take the dashpot forces into the update just made (module docstring, step 6), on the
     FREE dofs of each dashpot node (a FIXED dof has v = 0, so it takes no dashpot force and
-    couples to nothing; the model refuses dashpots on moving constrained dofs). Moves x_{n+1}
-    with the corrected velocity, corrects the mass-damping work of the step (its force
+    couples to nothing; the model refuses dashpots on moving constrained dofs), and at a node
+    with fixed rotated constraints along its free direction f alone: (m + dt/2 f.Cf) w =
+    m v*.f - dt/2 f.C (v_{n-1/2} + u g), u the held component along g, the dashpot force along
+    g going into that direction's reaction. Moves x_{n+1} with the corrected velocity, corrects the mass-damping work of the step (its force
     -alpha m v_{n-1/2} now works on the corrected velocity) and books the absorbed energy."""
     absorbed = 0.0
     plus = 0.0
@@ -173,7 +175,22 @@ def correct_dashpots(c, x, v, mass, dof_kind, alpha, dt, node_damping, ledger):
         free_y = dof_kind[i, 1] == FREE
         h = 0.5 * dt
         nx, ny = ex, ey
-        if free_x and free_y:
+        j = c.dashpot_rotated[k]
+        if j >= 0:
+            # a rotated node (its constraints fixed, fragdem.conditions): the dashpot acts along
+            # its one free direction f, if it has one; the held direction g keeps its value
+            rn_x, rn_y = c.rotated_normal[j, 0], c.rotated_normal[j, 1]
+            if free_x and free_y and c.rotated_held[j, 0] + c.rotated_held[j, 1] == 1:
+                fx_, fy_ = (-rn_y, rn_x) if c.rotated_held[j, 0] == 1 else (rn_x, rn_y)
+                gx_, gy_ = (rn_x, rn_y) if c.rotated_held[j, 0] == 1 else (-rn_y, rn_x)
+                # dt/2 C f, grouped so that a roller along an axis is the axis's dashpot to the bit
+                hf_x, hf_y = h * (cxx * fx_ + cxy * fy_), h * (cxy * fx_ + cyy * fy_)
+                along = ex * gx_ + ey * gy_
+                w = ((m * (ex * fx_ + ey * fy_) - (hf_x * (ox + along * gx_) + hf_y * (oy + along * gy_)))
+                     / (m + (hf_x * fx_ + hf_y * fy_)))
+                nx = along * gx_ + w * fx_
+                ny = along * gy_ + w * fy_
+        elif free_x and free_y:
             a11, a12, a22 = m + h * cxx, h * cxy, m + h * cyy
             b1 = m * ex - h * (cxx * ox + cxy * oy)
             b2 = m * ey - h * (cxy * ox + cyy * oy)
@@ -194,6 +211,13 @@ def correct_dashpots(c, x, v, mass, dof_kind, alpha, dt, node_damping, ledger):
         fx, fy = cxx * ax + cxy * ay, cxy * ax + cyy * ay
         absorbed += dt * (fx * ax + fy * ay)
         plus += fx * nx + fy * ny
+        if j >= 0:
+            # the reaction along a held direction takes the dashpot force there, C v_avg . e
+            rn_x, rn_y = c.rotated_normal[j, 0], c.rotated_normal[j, 1]
+            if c.rotated_held[j, 0] == 1:
+                c.rotated_reaction[j, 0] += fx * rn_x + fy * rn_y
+            if c.rotated_held[j, 1] == 1:
+                c.rotated_reaction[j, 1] += -fx * rn_y + fy * rn_x
     ledger[ABSORBED_ENERGY] += absorbed
     ledger[ABSORBED_POWER_PLUS] = plus
 

@@ -89,10 +89,10 @@ BAD = [
                  'normal = fixed) fight over the rotated velocity (directions 0.0 deg apart) of node 0 at (0, 0) m',
                  id="fight-rotated"),
     pytest.param('[[boundary.condition]]\ngroup = "base"\nabsorbing = true\n'
-                 '[[boundary.condition]]\ngroup = "left"\ntangential = "fixed"\n',
+                 '[[boundary.condition]]\ngroup = "left"\ntangential = { velocity = "1 m/s" }\n',
                  'boundary.condition[0] (group "base", absorbing) and boundary.condition[1] (group "left", '
-                 'tangential = fixed) fight over the velocity (dashpots and a rotated constraint) of node 0 at '
-                 '(0, 0) m', id="fight-dashpot-rotated"),
+                 'tangential = velocity) fight over the velocity (dashpots on a moving rotated constraint) of '
+                 'node 0 at (0, 0) m', id="fight-dashpot-rotated"),
     pytest.param('[[boundary.condition]]\ngroup = { box = [0, 0, 0, 0] }\nnormal = "fixed"\n',
                  'boundary.condition[0] (group box [0, 0, 0, 0] m, normal = fixed): node 0 at (0, 0) m ends no '
                  'boundary edge of the group, so it has no normal; use a group whose nodes all lie on its edges '

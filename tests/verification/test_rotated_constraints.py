@@ -47,15 +47,19 @@ normal = {{ pressure = "1 MPa", history = {{ ramp = "0.5 ms" }} }}
 [[boundary.condition]]
 group = "right"
 tangential = {{ traction = "0.3 MPa" }}
+[[boundary.condition]]
+group = "left"
+absorbing = true
 """
 
 
 def test_a_roller_on_a_straight_side_is_the_global_constraint_bit_for_bit(tmp_path):
     """A block on a roller base, pressed by a ramped pressure on its top, sheared by a
-    tangential traction on its right side, under gravity and mass damping: ``normal = "fixed"``
-    on its left side gives the same positions, velocities, stresses and energy ledger as
+    tangential traction on its right side, under gravity and mass damping, its left side
+    absorbing: ``normal = "fixed"`` on its left side gives the same positions, velocities,
+    stresses and energy ledger (damping, load and velocity work, absorbed energy, error) as
     ``x = "fixed"`` there, bit for bit, at every one of 5 samples over 2 ms (the corner with the
-    base, x by the roller and y by the base, included)."""
+    base, x by the roller and y by the base, included; the dashpots along the free direction)."""
     runs = []
     for left in ('x = "fixed"', 'normal = "fixed"'):
         _, model = load_model(SUPPORTED_BLOCK.format(left=left), tmp_path, name=f"{left.split()[0]}.toml")
@@ -65,14 +69,15 @@ def test_a_roller_on_a_straight_side_is_the_global_constraint_bit_for_bit(tmp_pa
             snap = solver.snapshot_at(int(step))
             s = solver.state
             samples.append((s.x[:s.n_nodes].copy(), s.v[:s.n_nodes].copy(), s.stress.copy(),
-                            np.array([snap.damping_energy, snap.load_work, snap.velocity_work, snap.energy_error])))
+                            np.array([snap.damping_energy, snap.load_work, snap.velocity_work, snap.absorbed_energy,
+                                      snap.energy_error])))
         runs.append((model, solver, samples))
     (axis_model, _, axis_samples), (rotated_model, rotated_solver, rotated_samples) = runs
     assert rotated_solver.conditions.rotated_node.size == axis_model.mesh.groups["left"].size
     assert not (rotated_model.dof_kind[:, 0] != 0).any()
     moved = np.abs(axis_samples[-1][0] - axis_model.reference_nodes).max()
-    print(f"largest displacement {moved:.3e} m")
-    assert moved > 1e-5
+    print(f"largest displacement {moved:.3e} m, absorbed {axis_samples[-1][3][3]:.3e} J/m")
+    assert moved > 1e-5 and axis_samples[-1][3][3] > 0
     for axis, rotated in zip(axis_samples, rotated_samples):
         for a, b in zip(axis, rotated):
             np.testing.assert_array_equal(a, b)
@@ -238,3 +243,41 @@ def test_energy_balance_with_prescribed_normal_and_tangential_velocities(tmp_pat
     np.testing.assert_allclose(np.einsum("ij,ij->i", v, t), 0.1, rtol=1e-13)
     assert abs(snap.velocity_work) > snap.load_work > 0
     assert worst < 5e-8
+
+
+ABSORBING_HOLE = HOLE_PLATE[:HOLE_PLATE.index("[[boundary.condition]]")] + """
+[[boundary.condition]]
+group = "hole"
+normal = "fixed"
+[[boundary.condition]]
+group = "hole"
+absorbing = true
+[[boundary.condition]]
+group = "base"
+y = "fixed"
+[[boundary.condition]]
+group = "right"
+normal = { pressure = "1 MPa", history = { table = [[0, 0], ["0.1 ms", 1], ["0.2 ms", 0]] } }
+"""
+
+
+def test_energy_balance_of_dashpots_on_a_roller_hole(tmp_path):
+    """A pressure pulse from the right side of a plate reaches its hole, on a roller and
+    absorbing: the dashpots act along the wall's tangent alone (the normal velocity stays 0 to
+    round-off) and take energy out (absorbed above 1% of the work), and at every one of 20
+    samples over 1.5 ms |error| / external work is below 3e-7 (measured 3.3e-8; the corotational
+    elements' nonlinearity, as in the other balances; the issue's bound is 0.5%)."""
+    _, model = load_model(ABSORBING_HOLE, tmp_path)
+    solver = Solver(model)
+    worst = 0.0
+    for step in np.linspace(0, model.n_steps, 21).astype(int)[1:]:
+        snap = solver.snapshot_at(int(step))
+        worst = max(worst, abs(snap.energy_error) / snap.external_work)
+    c = solver.conditions
+    v = solver.state.v[c.rotated_node]
+    print(f"roller hole with dashpots: worst relative error {worst:.2e}; absorbed {snap.absorbed_energy:.4g} J/m "
+          f"of {snap.external_work:.4g} J/m")
+    assert (c.dashpot_rotated >= 0).all()
+    np.testing.assert_allclose(np.einsum("ij,ij->i", v, c.rotated_normal), 0.0, atol=1e-15)
+    assert snap.absorbed_energy > 0.01 * snap.external_work
+    assert worst < 3e-7
