@@ -109,3 +109,63 @@ def test_a_restored_solver_with_conditions_continues_bit_for_bit(tmp_path):
     assert np.array_equal(first.state.v[:n], second.state.v[:n])
     assert np.array_equal(first.state.ledger, second.state.ledger)
     assert first.state.ledger.any()
+
+
+ROTATED_BLOCK = BLOCK.replace('''[[boundary.condition]]
+group = "top"
+normal = { pressure = "2 MPa" }
+y = { velocity = "-0.1 m/s", history = { ramp = "0.2 ms" } }''', '''[[boundary.condition]]
+group = "top"
+normal = { velocity = "-0.1 m/s", history = { ramp = "0.2 ms" } }
+[[boundary.condition]]
+group = "right"
+normal = { pressure = "2 MPa", follower = true }
+[[boundary.condition]]
+group = "left"
+normal = "fixed"''')
+"""The block with a roller on its left side, its top pushed along its normal and a follower
+pressure on its right side (where the box's dashpots are: they add)."""
+
+
+def test_rotated_constraints_and_followers_map_to_split_nodes(tmp_path):
+    """A rotated constraint belongs to a vertex: a copy of a split top node carries the frame,
+    the held components and the velocity of its vertex. A follower pressure belongs to an edge:
+    after the split its entries name the current end nodes of their elements' edges. At the
+    corner (0, 0.5) the roller (normal (-1, 0)) and the top's normal velocity (normal (0, 1))
+    are orthogonal, so the corner holds both."""
+    _, model = load_model(ROTATED_BLOCK, tmp_path)
+    top = np.sort(model.mesh.groups["top"])
+    node = int(top[2])
+    triangles, origin, dof_kind, element = _split(model, node)
+    after = condition_bundle(model.conditions, triangles, origin, dof_kind)
+    rows = {int(i): k for k, i in enumerate(after.rotated_node)}
+    new = model.n_nodes
+    assert new in rows and node in rows
+    for field in (after.rotated_normal, after.rotated_held, after.rotated_value, after.rotated_history):
+        assert np.array_equal(field[rows[new]], field[rows[node]])
+    assert np.array_equal(after.rotated_normal[rows[node]], [0.0, 1.0])
+    assert after.rotated_value[rows[node], 0] == -0.1 and after.rotated_held[rows[node]].tolist() == [1, 0]
+    corner = int(np.flatnonzero((model.reference_nodes == [0.0, 0.5]).all(axis=1))[0])
+    assert after.rotated_held[rows[corner]].tolist() == [1, 1]
+    # each follower edge joins its element's current corners k and k + 1
+    c = model.conditions
+    assert np.array_equal(after.follower_first, triangles[c.follower_element, c.follower_edge])
+    assert np.array_equal(after.follower_second, triangles[c.follower_element, (c.follower_edge + 1) % 3])
+    assert after.follower_first.size == 2 and (after.dashpot_rotated == -1).all()
+
+
+def test_a_restored_solver_with_rotated_constraints_continues_bit_for_bit(tmp_path):
+    _, model = load_model(ROTATED_BLOCK, tmp_path)
+    first = Solver(model)
+    first.advance(40)
+    arrays, values = solver_arrays(first)
+    copies = {key: value.copy() for key, value in arrays.items()}
+    second = Solver(model)
+    restore_solver(second, copies, values)
+    first.advance(60)
+    second.advance(60)
+    n = first.state.n_nodes
+    assert np.array_equal(first.state.x[:n], second.state.x[:n])
+    assert np.array_equal(first.state.v[:n], second.state.v[:n])
+    assert np.array_equal(first.state.ledger, second.state.ledger)
+    assert first.state.ledger.any()
