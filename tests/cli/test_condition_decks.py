@@ -235,3 +235,43 @@ def test_a_gmsh_physical_line_is_a_group_for_conditions(tmp_path):
     assert_user_error(runner.invoke(app, ["validate", str(tmp_path / "bad.toml")]),
                       'boundary.condition[0].group = "loadd": no such group; the mesh has "base", "left", "right", '
                       '"top", "loaded"; did you mean "loaded"?')
+
+
+PLATE = """\
+[geometry]
+kind = "plate"
+width = "1 m"
+height = "1 m"
+hole = { radius = "0.1 m", size = "0.05 m" }
+[mesh]
+kind = "unstructured"
+size = "0.2 m"
+[material]
+density = "2000 kg/m^3"
+youngs_modulus = "1 GPa"
+poissons_ratio = 0.25
+[solver]
+end_time = "1 ms"
+[[boundary.condition]]
+group = "hole"
+normal = "fixed"
+[[boundary.condition]]
+group = { box = [0.55, 0.7, 0.3, 0.7] }
+normal = { velocity = "1 m/s" }
+"""
+
+
+def test_rotated_constraints_at_an_angle_fight(tmp_path):
+    """A box over the right half of a hole on a roller, pushing along the normal: inside the
+    box the two normals agree in direction but not in velocity (0 deg apart), and at the box's
+    end nodes its normal (of one edge) departs from the hole's (of two) by half the angle
+    between edges; both are refused, naming both conditions."""
+    deck = tmp_path / "plate.toml"
+    deck.write_text(PLATE, encoding="utf-8")
+    result = runner.invoke(app, ["validate", str(deck)])
+    text = " ".join(result.output.split())
+    assert result.exit_code == 1, result.output
+    assert ('boundary.condition[1] (group box [0.55, 0.7, 0.3, 0.7] m, normal = velocity) and boundary.condition[0] '
+            '(group "hole", normal = fixed) fight over the rotated velocity (directions 0.0 deg apart)') in text
+    angled = text.split("fight over the rotated velocity (directions ")
+    assert any(not part.startswith("0.0 deg") for part in angled[1:]), result.output

@@ -18,7 +18,7 @@ References:
   -1.5 p and -0.5 p at the wall (a free wall would give 0 and -2 p).
 - Energy balance: the reaction of a rotated constraint, m (target - v* . e) / dt along e, is
   booked as dt/2 R (v_{n-1/2} . e + v_{n+1/2} . e), the leapfrog form of every other term, so
-  the balance closes to the nonlinearity of the corotational elements.
+  the balance closes far below the issue's 0.5% (the bounds are set from the measured values).
 """
 
 import math
@@ -220,8 +220,9 @@ def test_energy_balance_with_prescribed_normal_and_tangential_velocities(tmp_pat
     """A plate whose hole wall is driven along its normal (out, back in and to rest: a table
     history) and twisted along its tangent (a ramp), on a roller base, pressed on its right
     side: at every one of 20 samples over 1.5 ms, |error| / external work below 5e-8 (measured
-    5.6e-9 both times, the corotational elements' nonlinearity; the issue's bound for elastic
-    cases is 0.5%), with and without mass damping; the
+    5.6e-9 both times; the issue's bound for elastic cases is 0.5%; with the loads 1000 times
+    smaller it is 1.9e-9, so not all of it is the elements' nonlinearity), with and without
+    mass damping; the
     velocity work is the larger term and changes sign, and a rotated node moves along its
     normal and tangent at the prescribed speeds."""
     _, model = load_model(HOLE_PLATE, tmp_path, [f"damping.mass_proportional={mass_damping}"])
@@ -281,3 +282,4 @@ def test_energy_balance_of_dashpots_on_a_roller_hole(tmp_path):
     np.testing.assert_allclose(np.einsum("ij,ij->i", v, c.rotated_normal), 0.0, atol=1e-15)
     assert snap.absorbed_energy > 0.01 * snap.external_work
     assert worst < 3e-7
+
