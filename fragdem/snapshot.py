@@ -30,14 +30,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fragdem.fracture.cohesive import crack_damage
+from fragdem.fracture.fragments import canonical_labels
 from fragdem.fracture.topology import elements_with_edge
 from fragdem.kernels.elements import strain_energy
 from fragdem.kernels.enumerations import (ABSORBED_ENERGY, ABSORBED_POWER_PLUS, CONTACT_ENERGY, CRACK_SHEAR,
-                                          CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY, INSERTION_ENERGY, INTACT,
-                                          LOAD_POWER_PLUS, LOAD_WORK, PL_POWER_PLUS, PL_WORK, POWER_PLUS, VELOCITY_POWER_PLUS, VELOCITY_WORK,
-                                          VH_DISSIPATION, VH_EFFECTIVE)
+                                          CRACK_TENSILE, EXTERNAL_WORK, FRICTION_ENERGY, INDENTER_FX, INDENTER_FY,
+                                          INDENTER_SPEED, INSERTION_ENERGY, INTACT, LOAD_POWER_PLUS, LOAD_WORK,
+                                          PL_POWER_PLUS, PL_WORK, POWER_PLUS, TRAVEL, VELOCITY_POWER_PLUS,
+                                          VELOCITY_WORK, VH_DISSIPATION, VH_EFFECTIVE, VH_TENSILE_FACTOR)
 from fragdem.kernels.stress import element_rotations
 from fragdem.kernels.viscoplastic import yield_values
+from fragdem.platens import platen_fields
 
 ROUNDOFF_STRAIN = 1e-8
 """Energy scales below that of this uniform strain over the body are round-off: the relative
@@ -210,3 +214,47 @@ def viscoplastic_fields(model, state, triangles, x_n, viscoplastic) -> dict:
                  yield_function)
     return {"yield_function": yield_function, "vp_effective_strain": s.vp_history[:, VH_EFFECTIVE].copy(),
             "vp_strain": rotated, "yielding": (np.abs(s.vp_rate).sum(axis=1) > 0).astype(np.int8)}
+
+
+def solver_crack_fields(solver) -> dict:
+    """The snapshot's crack fields (``crack_fields``), with cohesive cracks each crack's
+    damage (``crack_damage``: 1 once it bounds fragments)."""
+    topo, law = solver.topology, solver.model.cohesive
+    fields = crack_fields(topo, solver.model.n_elements)
+    if law is not None:
+        cracked = np.flatnonzero(topo.edge_state != INTACT)
+        fields["cracks"]["damage"] = crack_damage(solver.cohesive.table, cracked, float(law.stiffness))
+    return fields
+
+
+def solver_snapshot(solver, step: int, x_n: np.ndarray, v_before: np.ndarray) -> Snapshot:
+    """The Snapshot of a Solver at t_step, read after the step that followed it: ``x_n`` the
+    positions at t_step and ``v_before`` v_{step-1/2}, saved before that step. The fragments
+    are numbered canonically (by lowest element): the bodies, or with cohesive cracks the
+    fragments bounded by fully softened cracks (``solver.separation``)."""
+    m, s, topo = solver.model, solver.state, solver.topology
+    n = x_n.shape[0]
+    balance = energy_balance(m, s, x_n, v_before, solver.initial_energy, solver.energy_floor,
+                             solver.cohesive.totals() if solver.cohesive.active else None)
+    fr, labels = solver.fracture, solver.fracture.fragment
+    if solver.cohesive.active:
+        sep = solver.separation
+        fragment, order = canonical_labels(sep.label, sep.count)
+        n_fragments, fragment_area = sep.count, sep.quanta[order] * solver.area_quantum
+    else:
+        fragment, order = canonical_labels(labels, solver.n_fragments)
+        n_fragments, fragment_area = solver.n_fragments, solver.fragment_area[order]
+    sc = s.scalars
+    return Snapshot(
+        step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
+        node_origin=topo.node_origin[:n].copy(),
+        mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
+        stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
+        indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
+        fragment=fragment, n_fragments=int(n_fragments), fragment_area=fragment_area,
+        tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
+        compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
+        strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),
+        velocity_force=velocity_force(solver.conditions, s.reaction),
+        **balance, **solver_crack_fields(solver),
+        **viscoplastic_fields(m, s, topo.triangles, x_n, solver.viscoplastic))

@@ -20,23 +20,19 @@ import numpy as np
 
 from fragdem.conditions import condition_bundle
 from fragdem.contact.lists import ContactLists
-from fragdem.fracture.cohesive import crack_damage
 from fragdem.fracture.cohesive_cracks import NEWLY_SOFTENED, CohesiveCracks
-from fragdem.fracture.fragments import (area_quanta, canonical_labels, crack_graph, fragment_labels, labelled_quanta,
-                                        split_bodies)
+from fragdem.fracture.fragments import area_quanta, crack_graph, fragment_labels, labelled_quanta, split_bodies
 from fragdem.fracture.separation import SeparatedFragments
 from fragdem.fracture.split import insert_cracks_into, processing_order
 from fragdem.fracture.topology import build_topology, crackable_elements
 from fragdem.integrator.step import advance
 from fragdem.kernels.bundles import Elements, Fracture, Loading, Nodes, StepParameters, Viscoplastic
 from fragdem.kernels.enumerations import (BONDED_INDENTER, CONTACT_REBUILD, CUSHIONED_INDENTER, DRIVEN,
-                                          ELEMENTS_FAILED, INDENTER_FX, INDENTER_FY, INDENTER_SPEED, INSERTION_ENERGY,
-                                          INTACT, N_CUSHION, N_VP, NO_INDENTER, RIGID_INDENTER, TIME, TRAVEL,
-                                          VH_TENSILE_FACTOR)
+                                          ELEMENTS_FAILED, INSERTION_ENERGY, INTACT, N_CUSHION, N_VP, NO_INDENTER,
+                                          RIGID_INDENTER, TIME, TRAVEL, VH_TENSILE_FACTOR)
 from fragdem.kernels.incidence import node_element_csr, relist_node_elements
-from fragdem.platens import platen_arrays, platen_fields
-from fragdem.snapshot import (Snapshot, crack_fields, energy_balance, energy_floor, velocity_force,
-                              viscoplastic_fields)
+from fragdem.platens import platen_arrays
+from fragdem.snapshot import Snapshot, energy_floor, solver_snapshot
 from fragdem.state import State
 
 
@@ -381,42 +377,4 @@ class Solver:
         x_n = self.state.x[:n].copy()
         v_before = self.state.v[:n].copy()
         self.advance(1)   # any failure of this step is inserted after the snapshot
-        return self._snapshot(step, x_n, v_before)
-
-    def _crack_fields(self) -> dict:
-        """The snapshot's crack fields (``crack_fields``), with cohesive cracks each crack's
-        damage (``crack_damage``: 1 once it bounds fragments)."""
-        topo, law = self.topology, self.model.cohesive
-        fields = crack_fields(topo, self.model.n_elements)
-        if law is not None:
-            cracked = np.flatnonzero(topo.edge_state != INTACT)
-            fields["cracks"]["damage"] = crack_damage(self.cohesive.table, cracked, float(law.stiffness))
-        return fields
-
-    def _snapshot(self, step: int, x_n: np.ndarray, v_before: np.ndarray) -> Snapshot:
-        m, s, topo = self.model, self.state, self.topology
-        n = x_n.shape[0]
-        balance = energy_balance(m, s, x_n, v_before, self.initial_energy, self.energy_floor,
-                                 self.cohesive.totals() if self.cohesive.active else None)
-        fr, labels = self.fracture, self.fracture.fragment
-        if self.cohesive.active:
-            sep = self.separation
-            fragment, order = canonical_labels(sep.label, sep.count)
-            n_fragments, fragment_area = sep.count, sep.quanta[order] * self.area_quantum
-        else:
-            fragment, order = canonical_labels(labels, self.n_fragments)
-            n_fragments, fragment_area = self.n_fragments, self.fragment_area[order]
-        sc = s.scalars
-        return Snapshot(
-            step=step, time=step * m.dt, x=x_n, reference_x=s.reference_x[:n].copy(),
-            node_origin=topo.node_origin[:n].copy(),
-            mass=s.mass[:n].copy(), triangles=topo.triangles.copy(),
-            stress=s.stress.copy(), indenter_travel=float(sc[TRAVEL] - sc[INDENTER_SPEED] * m.dt),
-            indenter_force=-float(sc[INDENTER_FY]), indenter_force_x=float(sc[INDENTER_FX]),
-            fragment=fragment, n_fragments=int(n_fragments), fragment_area=fragment_area,
-            tensile_strength=fr.tensile_strength[labels] * s.vp_history[:, VH_TENSILE_FACTOR] * fr.strength_factor,
-            compressive_strength=fr.compressive_strength[labels] * fr.strength_factor,
-            strength_factor=m.strength_factor, **platen_fields(s.platen_state, m.dt),
-            velocity_force=velocity_force(self.conditions, s.reaction),
-            **balance, **self._crack_fields(),
-            **viscoplastic_fields(m, s, topo.triangles, x_n, self.viscoplastic))
+        return solver_snapshot(self, step, x_n, v_before)
