@@ -8,7 +8,10 @@ not renumbered, so the work is local to the change; snapshots number fragments c
 updates their strengths, and updates the node incidence and the contact lists where it
 cracked (``relist_node_elements``, ``ContactLists.update``). Splitting copies
 positions and velocities and partitions masses, so it changes no energy; the contact energy
-it changes at fixed positions is booked as insertion energy.
+it changes at fixed positions is booked as insertion energy. With cohesive cracks a step that
+softens cracks fully ends the compiled loop too: the solver retires them from the law's live
+list and splits the fragments they now bound (``separate_softened``; bodies and fragments are
+then different sets, ``fragdem.fracture.separation``).
 """
 
 from __future__ import annotations
