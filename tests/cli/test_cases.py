@@ -16,7 +16,7 @@ runner = CliRunner()
 def test_the_cases_folder_holds_the_shipped_decks():
     names = {path.name for path in CASE_DECKS}
     assert {"indentation.toml", "indentation-elastic.toml", "indentation-viscoplastic.toml",
-            "brazilian.toml", "file-mesh.toml", "tunnel.toml", "ucs.toml"} <= names
+            "brazilian.toml", "brazilian-cohesive.toml", "file-mesh.toml", "tunnel.toml", "ucs.toml"} <= names
 
 
 @pytest.mark.parametrize("deck", CASE_DECKS, ids=[path.stem for path in CASE_DECKS])
