@@ -62,8 +62,8 @@ AFTER_PEAK = 2e-3
 
 def disc_run(deck_name: str, size: float) -> dict:
     """Run the disc deck ``deck_name`` of cases/ at mesh size ``size`` with the light damping, sampled
-    every 20 steps, until AFTER_PEAK after the jaw force has fallen below half its peak (or the
-    deck's end). Returns the peak force and its time, the last snapshot, the energy errors sampled
+    every 20 steps, until AFTER_PEAK after the jaw force has fallen below half its peak (at the
+    latest t = 70 ms, twice the peak's time). Returns the peak force and its time, the last snapshot, the energy errors sampled
     every 1000 steps and the wall time."""
     path = CASES / f"{deck_name}.toml"
     overrides = [f"mesh.size={size} m", "solver.end_time=0.07 s", *LIGHT_DAMPING]
@@ -89,6 +89,7 @@ def disc_run(deck_name: str, size: float) -> dict:
 
 
 def describe(label: str, run: dict) -> str:
+    """One line of a run's measurements (``disc_run``), for the test log."""
     snap = run["snap"]
     share = np.sort(snap.fragment_area)[::-1][:2] / snap.fragment_area.sum()
     return (f"{label}: {run['elements']} elements, peak {run['peak']:.5g} N/m at {run['peak_time'] * 1e3:.3f} ms "
