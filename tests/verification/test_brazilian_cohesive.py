@@ -36,7 +36,8 @@ cracks within 0.5 ms on D/20), so no cohesive zone grows stably under a rising l
 effect a cohesive model predicts (a nominal strength above sigma_T at D / l_ch = 3.6) does not
 appear. What the cohesive cracks do change is what follows the peak: the disc stays in one or two
 pieces held by softening cracks instead of shattering into hundreds of fragments. D/80 is not
-run: it would cost about eight times D/40 (four times the elements, twice the steps).
+run: it would cost about eight times D/40 (four times the elements, twice the steps); the runs
+take 26 s (D/20) and 88 s (D/40) with cohesive cracks, 40 s and 89 s with the paper's scheme.
 """
 
 import math
@@ -169,11 +170,12 @@ def test_fully_softened_cracks_run_along_the_loaded_diameter(cohesive_runs, labe
 def test_paper_scheme_shatters_where_cohesive_cracks_hold_the_disc_together(cohesive_runs, label):
     """The paper's scheme (cases/brazilian.toml, no cohesive section) with the same light damping,
     run to the same point after the peak: its cracks release their elements' stress at once and
-    break the disc into hundreds of fragments (measured 587 on D/20), while with cohesive cracks the
+    break the disc into hundreds of fragments (measured 587 on D/20, 1,317 on D/40), while with cohesive cracks the
     disc is still one or two fragments held by softening cracks (measured 1 on D/20, 2 on D/40).
     Bounds: more than 100 against fewer than 10 fragments; the cohesive run dissipates a fracture
     energy (measured 100 and 96 J/m) and the paper's none. Its peak is reported beside the
-    cohesive one (docs/brazilian-disc.md): the same, since both come before the first crack."""
+    cohesive one (docs/brazilian-disc.md): the same (0.68318 and 0.74873 MN/m against 0.68316 and
+    0.74863), since both come before the first crack."""
     paper = disc_run("brazilian", SIZES[label])
     cohesive = cohesive_runs[label]
     print(describe(f"paper scheme {label}", paper), f"; cohesive peak {cohesive['peak']:.5g} N/m")
