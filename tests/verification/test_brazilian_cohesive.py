@@ -36,8 +36,10 @@ cracks within 0.5 ms on D/20), so no cohesive zone grows stably under a rising l
 effect a cohesive model predicts (a nominal strength above sigma_T at D / l_ch = 3.6) does not
 appear. What the cohesive cracks do change is what follows the peak: the disc stays in one or two
 pieces held by softening cracks instead of shattering into hundreds of fragments. D/80 (run once
-outside the test: 18,308 elements, peak 0.805 MN/m = 1.025 P_B at 36.0 ms, 417 s) is not run here: it costs about eight times D/40 (four times the elements, twice the steps); the runs
-take 26 s (D/20) and 88 s (D/40) with cohesive cracks, 40 s and 89 s with the paper's scheme.
+outside the test: 18,308 elements, peak 0.805 MN/m = 1.025 P_B at 36.0 ms, 417 s; the peaks rise
+by 18% from D/20 to D/80) is not run here: it costs about eight times D/40 (four times the
+elements, twice the steps); the runs take 26 s (D/20) and 88 s (D/40) with cohesive cracks, 40 s
+and 89 s with the paper's scheme.
 """
 
 import math
