@@ -488,16 +488,20 @@ def test_resume_of_a_crafted_checkpoint_runs_no_code(small_deck, tmp_path, name,
 
 def test_a_cohesive_run_stopped_and_resumed_equals_the_uninterrupted_run(tmp_path, monkeypatch):
     """The coarse Fig. 3 case with cohesive cracks ([fracture.cohesive]): the law's per-edge
-    state (strength, width, the ends' largest openings) and its list of edges go into the
-    checkpoint, so a run stopped after step 400 and resumed is byte for byte the
-    uninterrupted one, history.csv's cohesive_energy and fracture_energy columns included."""
-    bond = ["--set", "fracture.cohesive.tensile_energy=100 J/m^2"]
+    state (strength, width, the ends' largest openings), its lists of cracked and of live
+    edges, the retired edges' dissipation and the fragments bounded by fully softened cracks
+    go into the checkpoint, so a run stopped after step 400 (9.5 ms, while cracks soften) and
+    resumed is byte for byte the uninterrupted one, history.csv's cohesive_energy and
+    fracture_energy columns included. G_I = 20 J/m^2 lets cracks soften fully within the run."""
+    bond = ["--set", 'fracture.cohesive.law="munjiza"', "--set", "fracture.cohesive.tensile_energy=20 J/m^2",
+            "--set", "fracture.cohesive.shear_energy=60 J/m^2"]
     whole_run = tmp_path / "whole"
     result = _run(whole_run, *bond)
     assert result.exit_code == 0, result.output
     header = (whole_run / "history.csv").read_text().splitlines()[0]
     assert header.endswith("cohesive_energy,fracture_energy")
-    assert _summary(whole_run)["final"]["fragments"] > 10
+    final = _summary(whole_run)["final"]
+    assert final["fragments"] >= 2 and final["cracks_tensile"] + final["cracks_shear"] > 100
     out = tmp_path / "run"
     monkeypatch.setenv(STOP, "400")
     _stopped(_run(out, *bond), out, 400)
