@@ -33,6 +33,6 @@ nav:
   - Performance: performance.md
   - The Figs 3 and 4 study: study/study.md
   - Study notes: study/notes.md
-  - 'Mesh objectivity: the paper against cohesive cracks': study/mesh-objectivity/study.md
+  - Mesh objectivity, the paper against cohesive cracks: study/mesh-objectivity/study.md
   - Mesh objectivity, notes: study/mesh-objectivity/notes.md
   - Internal contracts: contracts.md
