@@ -43,6 +43,11 @@ Energy, per end (tributary length L/2 of the reference length L):
                 after it, Z(D) = int_0^D z: G once the end has fully softened.
 The forces are the exact gradient of U in every node position (the frame n, t turns with
 the ends), so unloading and reloading conserve energy.
+
+Fully softened edges. Once both ends of an edge are at D = 1 (or it has no strength) it
+carries nothing and never will: ``cohesive_forces`` counts such edges, the step ends, and the
+solver moves them out of the list the law runs over (``retire_softened``, their dissipation G L
+into a running sum) and splits the fragments they now bound (fragdem.fracture.separation).
 """
 
 from __future__ import annotations
@@ -227,10 +232,10 @@ def cohesive_forces(x, triangles, edges, elements, corners, table, law, stiffnes
             gny += cn * dy
             gtx += ct * dx
             gty += ct * dy
-        # the frame turns with d = m_b - m_a: dt/dd = (I - t t) / |d|, n = R t with R v = (v_y, -v_x),
-        # so dU/dd = (I - t t)(G_t + R^T G_n) / |d|, R^T v = (-v_y, v_x); d moves with half of each node
         if softened_ends == 2:
             separated += 1
+        # the frame turns with d = m_b - m_a: dt/dd = (I - t t) / |d|, n = R t with R v = (v_y, -v_x),
+        # so dU/dd = (I - t t)(G_t + R^T G_n) / |d|, R^T v = (-v_y, v_x); d moves with half of each node
         vx = gtx - gny
         vy = gty + gnx
         along = vx * tx + vy * ty
