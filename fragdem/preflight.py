@@ -15,6 +15,8 @@ groups of a file mesh, and warnings about a deck that is valid but probably not 
   thickness, a block's width and height: ``EXTENT_KEYS``; a disc takes no mesh file, the deck
   refuses it) and against millimetres, the unit CAD and Gmsh files often use: fragdem reads
   mesh coordinates as metres.
+- Cohesive cracks: a cohesive length the mesh does not resolve, and strengths at which the
+  law cannot hold the fracture energy (``cohesive_warnings``).
 
 Only numpy and the mesh reader are used, so validate stays fast.
 """
@@ -22,8 +24,6 @@ Only numpy and the mesh reader are used, so validate stays fast.
 from __future__ import annotations
 
 import numpy as np
-
-from fragdem.fracture.cohesive import cohesive_warnings
 
 RATES = {"fragmenting": 5e6, "elastic": 20e6}
 """Element-steps per second on 2 threads, measured on a 2-core machine (docs/performance.md):
@@ -171,3 +171,41 @@ def validate_report(deck, model) -> tuple[list[str], list[str]]:
     """(lines, warnings) that ``fragdem validate`` prints after the model summary."""
     lines, warnings = mesh_file_report(deck, model)
     return [cost_line(model), *lines], [*warnings, *load_warnings(model), *cohesive_warnings(model)]
+
+
+RESOLVING_ELEMENTS = 3
+"""Elements a cohesive length must span (``cohesive_warnings``): fewer, and the softening zone
+ahead of a crack tip is not resolved, so the dissipated energy depends on the mesh."""
+
+
+def cohesive_warnings(model) -> list[str]:
+    """What ``fragdem validate`` warns about a deck's cohesive cracks: a cohesive length
+    E G_I / sigma_T^2 (sigma_T of the intact body) under RESOLVING_ELEMENTS elements, naming
+    the mesh size that resolves it; and strengths, of the intact body or of the smallest
+    fragment that can still crack, at which the law's elastic part sigma^2 / (2 K) already
+    holds G_I, so those cracks drop to zero traction at the peak."""
+    law = model.cohesive
+    if law is None:
+        return []
+    warnings = []
+    body = float(np.sum(model.area))
+    intact = float(model.tensile_strength(np.array([body]))[0])
+    edge = float(np.median(np.sqrt(2.0 * model.area)))      # the legs of a right triangle of that area
+    length = law.cohesive_length(model.youngs_modulus, intact)
+    if length < RESOLVING_ELEMENTS * edge:
+        warnings.append(f"the cohesive length E G_I / sigma_T^2 = {length:.3g} m (sigma_T = {intact / 1e6:.4g} MPa of "
+                        f"the intact body) spans {length / edge:.2g} elements of about {edge:.3g} m: fewer than "
+                        f"{RESOLVING_ELEMENTS}, so the dissipated energy depends on the mesh; mesh.size = "
+                        f"{length / RESOLVING_ELEMENTS:.3g} m resolves it (or raise fracture.cohesive.tensile_energy)")
+    # a fragment is bounded by fully softened cracks, so the smallest that can still crack has
+    # two elements
+    strongest = float(model.tensile_strength(np.array([2.0 * float(np.min(model.area))]))[0])
+    for what, sigma in (("the intact body", intact), ("a two-element fragment", strongest)):
+        held = 0.5 * sigma * sigma / law.stiffness
+        if held >= law.tensile_energy:
+            warnings.append(f"at sigma_T = {sigma / 1e6:.4g} MPa ({what}) the cohesive law's elastic part "
+                            f"sigma_T^2 / (2 K) = {held:.3g} J/m^2 already holds G_I = {law.tensile_energy:g} J/m^2: "
+                            f"such cracks lose their traction at the peak; raise fracture.cohesive.stiffness "
+                            f"(now {law.stiffness:g} Pa/m) or tensile_energy")
+            break
+    return warnings
