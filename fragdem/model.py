@@ -30,11 +30,11 @@ from fragdem.fracture.size_laws import StrengthLaw
 from fragdem.initial import (describe_initial, element_initial_stress, initial_strain_energy, stress_field,
                              velocity_field)
 from fragdem.model_material import fracture_settings, viscoplastic_settings
-from fragdem.model_mesh import build_mesh
+from fragdem.model_mesh import (body_labels, build_mesh, outer_tributary_lengths, shape_gradients,
+                                vertex_only_joints)
 from fragdem.disc import Cushion, disc_cushion, disc_dof_kinds, disc_jaw_nodes
 from fragdem.kernels.enumerations import DRIVEN
-from fragdem.contact.faces import boundary_nodes_and_tributary
-from fragdem.mesh import Mesh, MeshError, boundary_edges, mesh_quality, unique_edges
+from fragdem.mesh import Mesh, MeshError, mesh_quality
 from fragdem.mesh.quality import MeshQuality
 from fragdem.platens import build_platens, with_servo_gains
 from fragdem.timestep import max_element_frequency, p_wave_speed, time_step_limits, viscoplastic_limit
@@ -196,60 +196,6 @@ class Model:
         return int(self.triangles.shape[0])
 
 
-def shape_gradients(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Areas (m,) [m^2] and CST shape-function gradients (m, 3, 2) [1/m] of CCW triangles."""
-    p = nodes[triangles]                                   # (m, 3, 2)
-    x, y = p[..., 0], p[..., 1]
-    two_area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
-    grad = np.empty(p.shape)
-    for a in range(3):
-        b, c = (a + 1) % 3, (a + 2) % 3
-        grad[:, a, 0] = (y[:, b] - y[:, c]) / two_area
-        grad[:, a, 1] = (x[:, c] - x[:, b]) / two_area
-    return 0.5 * two_area, grad
-
-
-def _outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boundary nodes and half the summed lengths of their boundary edges [m] (for the
-    indenter's contact time-step limit)."""
-    edges = boundary_edges(triangles)
-    lengths = np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1)
-    return boundary_nodes_and_tributary(edges, lengths, nodes.shape[0])
-
-
-def body_labels(triangles: np.ndarray) -> np.ndarray:
-    """Body (connected through shared edges, as fragments are) of each element, (m,) int64:
-    min-label propagation with pointer jumping, numpy only."""
-    _, element_edges = unique_edges(triangles)
-    flat = element_edges.ravel()
-    order = np.argsort(flat, kind="stable")
-    sorted_edges = flat[order]
-    shared = np.flatnonzero(sorted_edges[1:] == sorted_edges[:-1])
-    first, second = order[shared] // 3, order[shared + 1] // 3     # element pairs across edges
-    label = np.arange(triangles.shape[0])
-    while True:
-        smaller = np.minimum(label[first], label[second])
-        updated = label.copy()
-        np.minimum.at(updated, first, smaller)
-        np.minimum.at(updated, second, smaller)
-        updated = updated[updated]
-        if np.array_equal(updated, label):
-            return label
-        label = updated
-
-
-def _vertex_only_joints(triangles: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Nodes shared by elements of different bodies (bodies touching at a single vertex)."""
-    flat_nodes = triangles.ravel()
-    flat_labels = np.repeat(labels, 3)
-    n = int(flat_nodes.max()) + 1
-    low = np.full(n, np.iinfo(np.int64).max)
-    high = np.full(n, -1)
-    np.minimum.at(low, flat_nodes, flat_labels)
-    np.maximum.at(high, flat_nodes, flat_labels)
-    return np.flatnonzero(low != high)
-
-
 def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | None = None) -> Model:
     """Turn a validated Deck into a Model; raise ModelError for inconsistent combinations.
     ``mesh``: the (mesh, description) to use instead of the deck's (a resumed run's, from its
@@ -302,7 +248,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
                 errors.append("indenter: no mesh node lies under the bonded indenter; refine mesh.size")
             dof_kind[under, :] = DRIVEN
         elif not indenter.cushioned:
-            contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
+            contact_nodes, tributary = outer_tributary_lengths(nodes, triangles)
             contact_omega_sq = float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes]))
 
     initial = deck.initial
@@ -315,7 +261,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
     errors += platen_errors
     if platens:
         # a platen presses as the rigid indenter does (the same bound)
-        contact_nodes, tributary = _outer_tributary_lengths(nodes, triangles)
+        contact_nodes, tributary = outer_tributary_lengths(nodes, triangles)
         contact_omega_sq = max(contact_omega_sq,
                                float(np.max(deck.interface.normal_stiffness * tributary / mass[contact_nodes])))
 
@@ -327,7 +273,7 @@ def build_model(deck, deck_path: Path | None = None, mesh: tuple[Mesh, str] | No
             errors.append("indenter: no boundary edge lies on the cushioned arcs; refine mesh.size")
 
     bodies = body_labels(triangles)
-    joints = _vertex_only_joints(triangles, bodies)
+    joints = vertex_only_joints(triangles, bodies)
     if joints.size:
         errors.append(f"mesh: node(s) {', '.join(str(i) for i in joints[:8])}"
                       f"{' ...' if joints.size > 8 else ''} join bodies at a single vertex (no shared "

@@ -1,5 +1,7 @@
 """The model builder's mesh: generated for the deck's geometry (a layer or block, a plate with a
-hole, a disc) or read from its file, after checking that the element count is sensible."""
+hole, a disc) or read from its file, after checking that the element count is sensible; and
+what the builder derives from it (element areas and shape gradients, the boundary's
+tributary lengths, the bodies and the nodes where bodies meet at a vertex only)."""
 
 from __future__ import annotations
 
@@ -7,8 +9,10 @@ import math
 
 import numpy as np
 
+from fragdem.contact.faces import boundary_nodes_and_tributary
 from fragdem.disc import jaw_half_angle
-from fragdem.mesh import Mesh, MeshError, disc_mesh, layer_mesh, plate_mesh, read_mesh
+from fragdem.mesh import (Mesh, MeshError, boundary_edges, disc_mesh, layer_mesh, plate_mesh, read_mesh,
+                          unique_edges)
 
 MAX_ELEMENTS = 20_000_000
 """A generated mesh may not have more elements than this (about 10 GB of state): a larger one
@@ -84,3 +88,57 @@ def build_mesh(deck) -> tuple[Mesh, str]:
     block = f"block {along_x:g} m x {along_y:g} m, " if geometry.kind == "block" else ""
     return (layer_mesh(along_x, along_y, spec.size, spec.kind, min_angle_deg=min_angle),
             f"{block}{spec.kind}, size {spec.size:g} m")
+
+
+def shape_gradients(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Areas (m,) [m^2] and CST shape-function gradients (m, 3, 2) [1/m] of CCW triangles."""
+    p = nodes[triangles]                                   # (m, 3, 2)
+    x, y = p[..., 0], p[..., 1]
+    two_area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    grad = np.empty(p.shape)
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        grad[:, a, 0] = (y[:, b] - y[:, c]) / two_area
+        grad[:, a, 1] = (x[:, c] - x[:, b]) / two_area
+    return 0.5 * two_area, grad
+
+
+def outer_tributary_lengths(nodes: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary nodes and half the summed lengths of their boundary edges [m] (for the
+    indenter's contact time-step limit)."""
+    edges = boundary_edges(triangles)
+    lengths = np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1)
+    return boundary_nodes_and_tributary(edges, lengths, nodes.shape[0])
+
+
+def body_labels(triangles: np.ndarray) -> np.ndarray:
+    """Body (connected through shared edges, as fragments are) of each element, (m,) int64:
+    min-label propagation with pointer jumping, numpy only."""
+    _, element_edges = unique_edges(triangles)
+    flat = element_edges.ravel()
+    order = np.argsort(flat, kind="stable")
+    sorted_edges = flat[order]
+    shared = np.flatnonzero(sorted_edges[1:] == sorted_edges[:-1])
+    first, second = order[shared] // 3, order[shared + 1] // 3     # element pairs across edges
+    label = np.arange(triangles.shape[0])
+    while True:
+        smaller = np.minimum(label[first], label[second])
+        updated = label.copy()
+        np.minimum.at(updated, first, smaller)
+        np.minimum.at(updated, second, smaller)
+        updated = updated[updated]
+        if np.array_equal(updated, label):
+            return label
+        label = updated
+
+
+def vertex_only_joints(triangles: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Nodes shared by elements of different bodies (bodies touching at a single vertex)."""
+    flat_nodes = triangles.ravel()
+    flat_labels = np.repeat(labels, 3)
+    n = int(flat_nodes.max()) + 1
+    low = np.full(n, np.iinfo(np.int64).max)
+    high = np.full(n, -1)
+    np.minimum.at(low, flat_nodes, flat_labels)
+    np.maximum.at(high, flat_nodes, flat_labels)
+    return np.flatnonzero(low != high)
