@@ -27,28 +27,12 @@ import pytest
 from fragdem.snapshot import velocity_force
 from fragdem.solver import Solver
 from tests.conftest import load_model
+from tests.verification.test_ucs import BRITTLE_SPECIMEN
 
 WIDTH, HEIGHT = 0.05, 0.1
 SPEED, RAMP = 0.06, 1e-4
 
-DECK = f"""\
-[geometry]
-kind = "block"
-width = "50 mm"
-height = "100 mm"
-[mesh]
-kind = "crossed"
-size = "5 mm"
-[material]
-density = "2400 kg/m^3"
-youngs_modulus = "20 GPa"
-poissons_ratio = 0.25
-cohesion = "15 MPa"
-friction_angle = "35 deg"
-[fracture]
-scheme = "brittle"
-compressive_strength = {{ law = "power", reference = "60 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }}
-tensile_strength = {{ law = "power", reference = "6 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }}
+DECK = BRITTLE_SPECIMEN + f"""\
 [interface]
 normal_stiffness = "1e12 Pa/m"
 shear_stiffness = "1e12 Pa/m"

@@ -26,6 +26,7 @@ import pytest
 from fragdem.kernels.enumerations import PL_FY, PL_VY
 from fragdem.solver import Solver
 from tests.conftest import load_model
+from tests.verification.test_ucs import BRITTLE_SPECIMEN
 
 E, NU = 30e9, 0.25
 WIDTH, HEIGHT = 0.05, 0.1
@@ -142,24 +143,7 @@ def test_servo_platen_speed_is_capped_at_max_speed(tmp_path):
     assert float(solver.state.platen_state[1, PL_FY]) < 0.0
 
 
-BRITTLE = """\
-[geometry]
-kind = "block"
-width = "50 mm"
-height = "100 mm"
-[mesh]
-kind = "crossed"
-size = "5 mm"
-[material]
-density = "2400 kg/m^3"
-youngs_modulus = "20 GPa"
-poissons_ratio = 0.25
-cohesion = "15 MPa"
-friction_angle = "35 deg"
-[fracture]
-scheme = "brittle"
-compressive_strength = { law = "power", reference = "60 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }
-tensile_strength = { law = "power", reference = "6 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }
+BRITTLE = BRITTLE_SPECIMEN + """\
 [interface]
 normal_stiffness = "1e12 Pa/m"
 shear_stiffness = "1e12 Pa/m"

@@ -112,7 +112,7 @@ def test_elastic_block_between_frictionless_platens_has_the_plane_strain_modulus
     assert last.platen_work > 0.0
 
 
-BRITTLE = """\
+BRITTLE_SPECIMEN = """\
 [geometry]
 kind = "block"
 width = "50 mm"
@@ -130,6 +130,11 @@ friction_angle = "35 deg"
 scheme = "brittle"
 compressive_strength = { law = "power", reference = "60 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }
 tensile_strength = { law = "power", reference = "6 MPa", reference_area = "5e-3 m^2", exponent = 0.1 }
+"""
+"""The brittle 50 x 100 mm specimen of cases/ucs.toml with uniform size-law strengths, on a 5 mm
+mesh: geometry, mesh, material and fracture (the tests add the interface and the loading)."""
+
+BRITTLE = BRITTLE_SPECIMEN + """\
 [interface]
 normal_stiffness = "1e12 Pa/m"
 shear_stiffness = "1e12 Pa/m"
